@@ -1,0 +1,91 @@
+cmake_minimum_required(VERSION 3.16)
+project(flame3d VERSION 0.1.0 LANGUAGES C CXX)
+
+option(FLAME_WERROR "Treat warnings as errors" OFF)
+option(FLAME_BUILD_TESTS "Build the cmocka tests" ON)
+option(FLAME_BUILD_DEMO "Build the OSMesa demo" ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_C_STANDARD 99)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+set(FLAME_WARNINGS -Wall -Wextra -Wshadow -Wconversion -Wno-sign-conversion)
+if(FLAME_WERROR)
+  list(APPEND FLAME_WARNINGS -Werror)
+endif()
+
+include(GNUInstallDirs)
+find_package(PkgConfig REQUIRED)
+
+# Random123 is header-only (Debian librandom123-dev): a build-time dependency only.
+find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
+
+# ---- the library -----------------------------------------------------------
+set(FLAME_SOURCES
+  src/api.cpp
+  src/camera.cpp
+  src/emitter.cpp
+  src/interaction.cpp
+  src/message.cpp
+  src/params.cpp
+  src/presets.cpp
+  src/rasterizer.cpp
+  src/render.cpp
+  src/simulation.cpp
+  src/splat.cpp
+  src/vortex_field.cpp
+)
+
+# One object library, linked into both the shared and the static library.
+add_library(flame3d_objects OBJECT ${FLAME_SOURCES})
+target_include_directories(flame3d_objects
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${RANDOM123_INCLUDE_DIR})
+target_compile_definitions(flame3d_objects PRIVATE FLAME_BUILDING)
+target_compile_options(flame3d_objects PRIVATE ${FLAME_WARNINGS})
+set_target_properties(flame3d_objects PROPERTIES
+  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+
+add_library(flame3d SHARED $<TARGET_OBJECTS:flame3d_objects>)
+target_include_directories(flame3d PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(flame3d PROPERTIES
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/flame3d.map)
+target_link_options(flame3d PRIVATE
+  -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/src/flame3d.map -Wl,--no-undefined)
+
+add_library(flame3d_static STATIC $<TARGET_OBJECTS:flame3d_objects>)
+target_include_directories(flame3d_static PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(flame3d_static PROPERTIES OUTPUT_NAME flame3d)
+
+install(TARGETS flame3d flame3d_static
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(FILES include/flame3d.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+# ---- the demo ---------------------------------------------------------------
+if(FLAME_BUILD_DEMO)
+  pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+  pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
+  add_executable(flame_demo demo/flame_demo.c demo/png_write.c)
+  # -lOSMesa alone: with -lGL first, GL calls go to glvnd and do nothing.
+  target_link_libraries(flame_demo PRIVATE flame3d PkgConfig::OSMESA PkgConfig::PNG m)
+  target_compile_options(flame_demo PRIVATE ${FLAME_WARNINGS})
+endif()
+
+# ---- tests ------------------------------------------------------------------
+if(FLAME_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,335 @@
+/*
+ * flame3d: 3D flames from a vortex field and particles, after Takakura et al.,
+ * "3D CG Simulation of Flames" (1994).
+ *
+ * This header is the whole public API and its reference manual. It is C99 and
+ * also valid C++. Every call takes and returns fixed-width types, pointers and
+ * enums pinned to 32 bits, so it can be called from ctypes, LuaJIT and other
+ * FFIs without macros.
+ *
+ * Units: lengths are scene units (the presets use about 1 unit for a candle
+ * flame's height), times are seconds, speeds are units per second. +y is up.
+ *
+ * Ownership: the library allocates and frees the flame; every output buffer is
+ * the caller's, with its size given explicitly. Strings returned by the library
+ * are static, except flame_last_error(), which stays valid until the next call
+ * on the same handle.
+ *
+ * Errors: every fallible call returns a flame_result (FLAME_OK = 0). A call
+ * that fails leaves the flame exactly as it was and sets a message naming the
+ * argument and the allowed range, read with flame_last_error().
+ *
+ * Threads: different handles may be used from different threads at once; one
+ * handle must be used from one thread at a time. The library has no global
+ * state except the per-thread message of a failed flame_create().
+ *
+ * Allocation: flame_create() reserves everything; flame_step() and
+ * flame_render_rgba() allocate nothing afterwards.
+ */
+#ifndef FLAME3D_H
+#define FLAME3D_H
+
+#include <stdint.h>
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#if defined(_WIN32) && defined(FLAME_BUILDING_SHARED)
+#define FLAME_API __declspec(dllexport)
+#elif defined(__GNUC__) && defined(FLAME_BUILDING)
+#define FLAME_API __attribute__((visibility("default")))
+#else
+#define FLAME_API
+#endif
+
+/* ---- Version ------------------------------------------------------------ */
+
+#define FLAME_VERSION_MAJOR 0
+#define FLAME_VERSION_MINOR 1
+#define FLAME_VERSION_PATCH 0
+/** The version this header belongs to: MAJOR*10000 + MINOR*100 + PATCH. */
+#define FLAME_VERSION_NUMBER \
+    (FLAME_VERSION_MAJOR * 10000 + FLAME_VERSION_MINOR * 100 + FLAME_VERSION_PATCH)
+
+/** The version of the library linked at run time, as FLAME_VERSION_NUMBER. */
+FLAME_API uint32_t flame_version_number(void);
+/** The version of the library linked at run time, "MAJOR.MINOR.PATCH". Static. */
+FLAME_API const char *flame_version_string(void);
+
+/* ---- Results and errors ------------------------------------------------- */
+
+/** An opaque flame: its vortex field, particles, parameters and scratch. */
+typedef struct flame flame_t;
+
+/** Result of every fallible call. Values are stable and never renumbered. */
+typedef enum flame_result {
+    FLAME_OK = 0,                   /**< success */
+    FLAME_ERR_INVALID_ARGUMENT = 1, /**< NULL, out of range, NaN, wrong size */
+    FLAME_ERR_OUT_OF_MEMORY = 2,    /**< an allocation at creation failed */
+    FLAME_ERR_NOT_FOUND = 3,        /**< unknown preset or parameter name */
+    FLAME_ERR_PARSE = 4,            /**< text that could not be parsed */
+    FLAME_ERR_INTERNAL = 5,         /**< a bug: please report it */
+    FLAME_RESULT_FORCE32 = 0x7fffffff
+} flame_result;
+
+/** A static English name for a result, e.g. "invalid argument". Never NULL. */
+FLAME_API const char *flame_result_string(flame_result r);
+
+/**
+ * The message of f's last failed call, "" if none has failed. With f == NULL:
+ * the message of this thread's last failed call that takes no flame
+ * (flame_create, flame_param_find, flame_param_info, flame_camera_look_at) or
+ * was given f == NULL. Valid until the next failing call of the same kind.
+ */
+FLAME_API const char *flame_last_error(const flame_t *f);
+
+/* ---- Creation ----------------------------------------------------------- */
+
+/**
+ * Creation options. Always fill with flame_config_init() first, then change
+ * fields: new fields are appended at the end in later versions, and
+ * struct_size tells the library which fields the caller knows.
+ */
+typedef struct flame_config {
+    uint32_t struct_size;   /**< sizeof(flame_config); set by flame_config_init */
+    uint32_t max_particles; /**< particle capacity, reserved at creation;
+                                 1 .. 16777216, default 16384. Births beyond it
+                                 are dropped and counted (flame_stats.dropped). */
+    uint64_t seed;          /**< any value; same seed, same flame. Default 1. */
+    const char *preset;     /**< NULL or "candle" (default), "bonfire";
+                                 see flame_preset_name(). */
+} flame_config;
+
+/** Fill cfg with the defaults and set cfg->struct_size. cfg NULL: no-op. */
+FLAME_API void flame_config_init(flame_config *cfg);
+
+/**
+ * Create a flame at t = 0. cfg NULL means the defaults. On success *out is the
+ * new flame; on failure *out is set to NULL (when out is not NULL) and
+ * flame_last_error(NULL) says why. A struct_size smaller than this version's
+ * is accepted (missing fields take defaults); a larger one is refused.
+ */
+FLAME_API flame_result flame_create(const flame_config *cfg, flame_t **out);
+
+/** Free a flame and everything it owns. NULL is a no-op. */
+FLAME_API void flame_destroy(flame_t *f);
+
+/**
+ * Go back to t = 0 with the same seed and the current parameters: no
+ * particles, the vortex field's first generation redrawn from the seed.
+ */
+FLAME_API flame_result flame_reset(flame_t *f);
+
+/**
+ * Advance the simulation by dt >= 0 seconds (finite). The interval is split
+ * into equal substeps of at most sim.max_substep seconds (and at most the
+ * shortest vortex lifetime), each an explicit Euler step of the paper.
+ * Particles are born and die at their exact times inside a substep. dt = 0
+ * does nothing. Usually 1/24 s (one step of the paper) or one frame.
+ */
+FLAME_API flame_result flame_step(flame_t *f, double dt);
+
+/* ---- Presets ------------------------------------------------------------ */
+
+/** Number of built-in presets (at least 2: "candle", "bonfire"). */
+FLAME_API int32_t flame_preset_count(void);
+/** Name of preset index (0 .. count-1), or NULL when out of range. Static. */
+FLAME_API const char *flame_preset_name(int32_t index);
+
+/* ---- Parameters ----------------------------------------------------------
+ *
+ * Tunable physics. Each parameter has a stable id (the enum below, never
+ * renumbered) and a stable name (used by FFI users and scene files). Values are
+ * doubles; integer parameters refuse non-integers. Every value outside its
+ * bounds, NaN or infinite is refused with FLAME_ERR_INVALID_ARGUMENT and the
+ * old value kept. A change takes effect at the next step or render; the
+ * vortex.* ranges apply to vortices born after the change. The default listed
+ * is the "candle" preset's value; other presets start from their own values.
+ */
+typedef enum flame_param {
+    /** "sim.max_substep": longest substep, seconds. [1e-6, 1], default 1/24. */
+    FLAME_PARAM_SIM_MAX_SUBSTEP = 0,
+    /** "particle.lifetime": T_p, seconds a particle lives (paper: 10 steps).
+        [1e-3, 3600], default 10/24. Applies to particles born afterwards. */
+    FLAME_PARAM_PARTICLE_LIFETIME = 1,
+    /** "emit.rate": particles born per second. [0, 1e7]. Candle 192 (8 per
+        paper step of 1/24 s). */
+    FLAME_PARAM_EMIT_RATE = 2,
+    /** "emit.grid": N, the emitter is an N x N grid of points (paper Fig. 9);
+        particle k starts at grid point k mod N^2. Integer [1, 1024]. */
+    FLAME_PARAM_EMIT_GRID = 3,
+    /** "emit.size": side of the square emitter region (horizontal), units.
+        [0, 1e4]. 0 is a point source. */
+    FLAME_PARAM_EMIT_SIZE = 4,
+    /** "emit.jitter": random offset of each emission inside its grid cell, as
+        a fraction of the cell. [0, 1]; 0 = exact grid points. */
+    FLAME_PARAM_EMIT_JITTER = 5,
+    /** "buoyancy.k": F_a = k * e(t) * U, units/s per unit of temperature.
+        [-1e4, 1e4]. */
+    FLAME_PARAM_BUOYANCY_K = 6,
+    /** "temperature.max": e_max, the peak virtual temperature. [0, 1e6]. */
+    FLAME_PARAM_TEMPERATURE_MAX = 7,
+    /** "temperature.curve": 0 = the paper's e = e_max exp(t/T_p - 1), rising
+        to e_max at death; 1 = the paper's curve times (1 - (t/T_p)^4), which
+        fades continuously to zero at death. Integer {0, 1}. */
+    FLAME_PARAM_TEMPERATURE_CURVE = 8,
+    /** "interaction.k": k_r of the diffusion force F_r = k_r sum (P_n-P_m)/|P_n-P_m|,
+        units/s per pair. Signed: > 0 spreads the flame, < 0 draws it
+        together. [-1e3, 1e3]. */
+    FLAME_PARAM_INTERACTION_K = 9,
+    /** "vortex.count": number of random vortices, each reborn at the end of
+        its life. Integer [0, 4096]. */
+    FLAME_PARAM_VORTEX_COUNT = 10,
+    /** "vortex.radius_min": least initial outer radius R(0), units. [1e-4, 1e4];
+        must not exceed vortex.radius_max. */
+    FLAME_PARAM_VORTEX_RADIUS_MIN = 11,
+    /** "vortex.radius_max": greatest initial outer radius R(0). [1e-4, 1e4]. */
+    FLAME_PARAM_VORTEX_RADIUS_MAX = 12,
+    /** "vortex.core_ratio": core radius r_c as a fraction of R(0).
+        [0.01, 0.99]. */
+    FLAME_PARAM_VORTEX_CORE_RATIO = 13,
+    /** "vortex.speed_min": least initial peak speed v(0), units/s. [0, 1e4];
+        must not exceed vortex.speed_max. */
+    FLAME_PARAM_VORTEX_SPEED_MIN = 14,
+    /** "vortex.speed_max": greatest initial peak speed v(0). [0, 1e4]. */
+    FLAME_PARAM_VORTEX_SPEED_MAX = 15,
+    /** "vortex.lifetime_min": least vortex lifetime T, seconds. [1e-3, 1e6];
+        must not exceed vortex.lifetime_max. */
+    FLAME_PARAM_VORTEX_LIFETIME_MIN = 16,
+    /** "vortex.lifetime_max": greatest vortex lifetime T. [1e-3, 1e6]. */
+    FLAME_PARAM_VORTEX_LIFETIME_MAX = 17,
+    /** "color.r": red of C_max, the colour of a particle at or above
+        color.threshold. Linear, 1 = full scale. [0, 1e3]. */
+    FLAME_PARAM_COLOR_R = 18,
+    /** "color.g": green of C_max. [0, 1e3]. */
+    FLAME_PARAM_COLOR_G = 19,
+    /** "color.b": blue of C_max. [0, 1e3]. */
+    FLAME_PARAM_COLOR_B = 20,
+    /** "color.threshold": e_s, C = C_max min(e / e_s, 1). [1e-9, 1e6]. */
+    FLAME_PARAM_COLOR_THRESHOLD = 21,
+    /** "render.radius": radius of each particle's fan of triangles, units.
+        [1e-6, 1e4]. Too small leaves gaps (paper Fig. 15). */
+    FLAME_PARAM_RENDER_RADIUS = 22,
+    /** "render.triangles": K, triangles per particle (paper: 10).
+        Integer [3, 64]. */
+    FLAME_PARAM_RENDER_TRIANGLES = 23,
+    /** "particle.lifetime_jitter": each particle's lifetime is drawn uniformly
+        in T_p (1 +- jitter/2), so the mean stays T_p and the flame's tip is
+        ragged rather than cut straight. [0, 1], candle 0.5; 0 is the paper. */
+    FLAME_PARAM_PARTICLE_LIFETIME_JITTER = 24,
+    FLAME_PARAM_FORCE32 = 0x7fffffff
+} flame_param;
+
+/** Number of parameters; ids are 0 .. count-1. */
+FLAME_API int32_t flame_param_count(void);
+/** Id of the parameter called name (e.g. "buoyancy.k"). FLAME_ERR_NOT_FOUND if none. */
+FLAME_API flame_result flame_param_find(const char *name, int32_t *param);
+/**
+ * Name (static), bounds and default of a parameter. Any output pointer may be
+ * NULL. FLAME_ERR_INVALID_ARGUMENT for an unknown id.
+ */
+FLAME_API flame_result flame_param_info(int32_t param, const char **name, double *min_value,
+                                        double *max_value, double *default_value);
+/** Set a parameter; refused, with the old value kept, when out of bounds. */
+FLAME_API flame_result flame_set_param(flame_t *f, int32_t param, double value);
+/** Read a parameter's current value. */
+FLAME_API flame_result flame_get_param(const flame_t *f, int32_t param, double *value);
+
+/* ---- Camera ------------------------------------------------------------- */
+
+/**
+ * A camera: view (world -> eye) and proj (eye -> clip) matrices, column-major
+ * 4x4 with OpenGL conventions, so they can be loaded with glLoadMatrixf or
+ * passed to a shader as they are.
+ */
+typedef struct flame_camera {
+    float view[16];
+    float proj[16];
+} flame_camera;
+
+/**
+ * Fill cam as gluLookAt(eye, target, up) and gluPerspective(fov_y_degrees,
+ * aspect, z_near, z_far). fov in (0, 180), aspect > 0, 0 < z_near < z_far,
+ * eye != target, up not parallel to the view direction, all finite.
+ */
+FLAME_API flame_result flame_camera_look_at(flame_camera *cam, const float eye[3],
+                                            const float target[3], const float up[3],
+                                            float fov_y_degrees, float aspect, float z_near,
+                                            float z_far);
+
+/** The preset's camera framing the whole flame, for width/height = aspect > 0. */
+FLAME_API flame_result flame_default_camera(const flame_t *f, float aspect, flame_camera *cam);
+
+/* ---- Rendering ---------------------------------------------------------- */
+
+/**
+ * Render the flame into rgba (8 bits a channel, R,G,B,A order), overwriting
+ * every pixel of the width x height image. Row 0 is the top row; rows are
+ * stride_bytes apart (>= 4 * width). Each particle becomes a camera-facing fan
+ * of render.triangles triangles of radius render.radius, its colour at the
+ * centre and black at the rim, Gouraud shaded and added up in float with no
+ * depth test (paper 3); R,G,B are the sums clamped to [0, 1] and rounded to
+ * 0..255, A = max(R, G, B). OpenGL's rasterisation rules: pixel centres, the
+ * top-left fill rule, clipping at the near and far planes. width and height in
+ * [1, 65536], width * height <= 2^28.
+ */
+FLAME_API flame_result flame_render_rgba(flame_t *f, const flame_camera *cam, uint8_t *rgba,
+                                         int32_t width, int32_t height, int32_t stride_bytes);
+
+/** A vertex of the exported mesh: world position and linear RGB colour. */
+typedef struct flame_vertex {
+    float position[3];
+    float color[3];
+} flame_vertex;
+
+/**
+ * Export the triangles flame_render_rgba draws for cam, 3 vertices each, in
+ * world space: draw them additively (glBlendFunc(GL_ONE, GL_ONE), no depth
+ * test, no colour clamping) to get the same image. *count receives the number
+ * of vertices. vertices NULL: count only. capacity (in vertices) too small:
+ * FLAME_ERR_INVALID_ARGUMENT with *count set to the size needed.
+ */
+FLAME_API flame_result flame_build_mesh(flame_t *f, const flame_camera *cam,
+                                        flame_vertex *vertices, uint32_t capacity,
+                                        uint32_t *count);
+
+/* ---- State -------------------------------------------------------------- */
+
+/** Number of live particles; 0 for NULL. */
+FLAME_API uint32_t flame_particle_count(const flame_t *f);
+
+/**
+ * Copy the live particles, oldest first: positions_xyz gets 3 floats each
+ * (world units), temperatures gets e(t) each. Either array may be NULL.
+ * capacity is in particles; too small: FLAME_ERR_INVALID_ARGUMENT with *count
+ * set to the number needed. count must not be NULL.
+ */
+FLAME_API flame_result flame_get_particles(const flame_t *f, float *positions_xyz,
+                                           float *temperatures, uint32_t capacity,
+                                           uint32_t *count);
+
+/** Counters of a flame. Grows at the end: set struct_size before the call. */
+typedef struct flame_stats {
+    uint32_t struct_size; /**< sizeof(flame_stats) as the caller knows it */
+    uint32_t particles;   /**< live particles */
+    uint32_t vortices;    /**< vortices in the field, random and fixed */
+    uint32_t reserved0;   /**< 0 */
+    uint64_t steps;       /**< substeps taken since creation or reset */
+    uint64_t emitted;     /**< particles born (including dropped ones) */
+    uint64_t dropped;     /**< births refused because max_particles were alive */
+    double time;          /**< simulated seconds since creation or reset */
+} flame_stats;
+
+/**
+ * Fill the first stats->struct_size bytes of stats (at least up to and
+ * including time, 48 bytes in 0.1).
+ */
+FLAME_API flame_result flame_get_stats(const flame_t *f, flame_stats *stats);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* FLAME3D_H */

@@ -1,0 +1,16 @@
+// The interaction ("diffusion") force of paper 2.2 (2), Fig. 5:
+//   F_r(n) = k_r sum over m != n of (P_n - P_m) / |P_n - P_m|
+// The paper prints a leading minus (an attraction); the abstract calls the
+// effect diffusion, so k_r is signed: > 0 spreads. Pairs closer than eps add
+// nothing, so coincident particles are a normal case, never a NaN.
+#pragma once
+#include <cstdint>
+
+namespace flame3d {
+
+// Add k * sum of unit vectors to (vx, vy, vz)[0..n) by the exact all-pairs sum,
+// O(n^2), in the order m = 0 .. n-1 for every n.
+void add_interaction_exact(const double *x, const double *y, const double *z, uint32_t n,
+                           double k, double eps, double *vx, double *vy, double *vz);
+
+}  // namespace flame3d

@@ -1,0 +1,153 @@
+#include "rasterizer.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace flame3d {
+namespace {
+
+// Clipping against |x|, |y| <= guard * w keeps window coordinates of any
+// image (up to 65536 pixels wide) within 2^27 / 256 pixels, so that edge
+// functions on the 1/256 grid stay exact in 64-bit integers. Everything the
+// guard band removes lies far outside the view.
+constexpr double guard = 8.0;
+constexpr int max_poly = 9;  // a triangle clipped by 6 planes
+
+struct Plane {
+    double a, b, c, d;  // inside when a x + b y + c z + d w >= 0
+};
+constexpr Plane planes[6] = {
+    {0, 0, 1, 1},       // near: z >= -w
+    {0, 0, -1, 1},      // far: z <= w
+    {1, 0, 0, guard},   {-1, 0, 0, guard},
+    {0, 1, 0, guard},   {0, -1, 0, guard},
+};
+
+double side(const Plane &p, const ClipVertex &v) { return p.a * v.x + p.b * v.y + p.c * v.z + p.d * v.w; }
+
+ClipVertex mix(const ClipVertex &a, const ClipVertex &b, double t) {
+    ClipVertex r;
+    r.x = a.x + (b.x - a.x) * t;
+    r.y = a.y + (b.y - a.y) * t;
+    r.z = a.z + (b.z - a.z) * t;
+    r.w = a.w + (b.w - a.w) * t;
+    // Linear in clip space is perspective-correct.
+    for (int i = 0; i < 3; ++i) r.c[i] = static_cast<float>(a.c[i] + (b.c[i] - a.c[i]) * t);
+    return r;
+}
+
+// Sutherland-Hodgman against one plane; returns the new vertex count.
+int clip_polygon(const Plane &p, const ClipVertex *in, int n, ClipVertex *out) {
+    int m = 0;
+    for (int i = 0; i < n; ++i) {
+        const ClipVertex &a = in[i], &b = in[(i + 1) % n];
+        const double da = side(p, a), db = side(p, b);
+        if (da >= 0) out[m++] = a;
+        if ((da >= 0) != (db >= 0)) out[m++] = mix(a, b, da / (da - db));
+    }
+    return m;
+}
+
+struct Snapped {
+    int64_t x, y;     // window position in 1/256 pixel
+    float inv_w;      // 1/w for perspective-correct interpolation
+    float c[3];
+};
+
+// Edge function of a -> b at p, exact: > 0 left of the edge (counter-clockwise
+// interior, y up).
+int64_t edge(const Snapped &a, const Snapped &b, int64_t px, int64_t py) {
+    return (b.x - a.x) * (py - a.y) - (b.y - a.y) * (px - a.x);
+}
+
+// Top-left rule with y up and counter-clockwise order: the interior of a left
+// edge is to its right, so it runs downward; a top edge is horizontal and runs
+// toward -x. A centre exactly on one of these edges is inside.
+bool top_left(const Snapped &a, const Snapped &b) {
+    const int64_t dy = b.y - a.y, dx = b.x - a.x;
+    return dy < 0 || (dy == 0 && dx < 0);
+}
+
+int64_t floor_div(int64_t a, int64_t b) { return a / b - ((a % b != 0) && (a < 0)); }
+int64_t ceil_div(int64_t a, int64_t b) { return -floor_div(-a, b); }
+
+void raster(Snapped v0, Snapped v1, Snapped v2, Tile &t) {
+    int64_t area = edge(v0, v1, v2.x, v2.y);
+    if (area == 0) return;
+    if (area < 0) {  // no culling: make it counter-clockwise
+        std::swap(v1, v2);
+        area = -area;
+    }
+    const int64_t sub = 256, half = 128;
+    // Pixels whose centre (i + 0.5) * 256 lies inside the bounds, in the tile.
+    const int64_t minx = std::min({v0.x, v1.x, v2.x}), maxx = std::max({v0.x, v1.x, v2.x});
+    const int64_t miny = std::min({v0.y, v1.y, v2.y}), maxy = std::max({v0.y, v1.y, v2.y});
+    int64_t ix0 = ceil_div(minx - half, sub), ix1 = floor_div(maxx - half, sub);
+    int64_t iy0 = ceil_div(miny - half, sub), iy1 = floor_div(maxy - half, sub);
+    ix0 = std::max<int64_t>(ix0, t.x0); iy0 = std::max<int64_t>(iy0, t.y0);
+    ix1 = std::min<int64_t>(ix1, t.x0 + t.w - 1); iy1 = std::min<int64_t>(iy1, t.y0 + t.h - 1);
+    if (ix0 > ix1 || iy0 > iy1) return;
+
+    // Edge i is opposite vertex i; bias makes "on a non-top-left edge" outside.
+    const Snapped *v[3] = {&v0, &v1, &v2};
+    int64_t bias[3], dx[3], dy[3], row[3];
+    const int64_t px0 = ix0 * sub + half, py0 = iy0 * sub + half;
+    for (int i = 0; i < 3; ++i) {
+        const Snapped &a = *v[(i + 1) % 3], &b = *v[(i + 2) % 3];
+        bias[i] = top_left(a, b) ? 0 : -1;
+        dx[i] = -(b.y - a.y) * sub;  // change per pixel step in x
+        dy[i] = (b.x - a.x) * sub;   // per step in y
+        row[i] = edge(a, b, px0, py0) + bias[i];
+    }
+    const float inv_area = 1.0f / static_cast<float>(area);
+    for (int64_t iy = iy0; iy <= iy1; ++iy) {
+        int64_t e0 = row[0], e1 = row[1], e2 = row[2];
+        float *dst = t.accum + ((iy - t.y0) * t.w + (ix0 - t.x0)) * 3;
+        for (int64_t ix = ix0; ix <= ix1; ++ix, dst += 3) {
+            if ((e0 | e1 | e2) >= 0) {
+                // Barycentrics from the unbiased edge values, then weighted by
+                // 1/w (perspective-correct, as OpenGL interpolates).
+                const float l0 = static_cast<float>(e0 - bias[0]) * inv_area * v0.inv_w;
+                const float l1 = static_cast<float>(e1 - bias[1]) * inv_area * v1.inv_w;
+                const float l2 = static_cast<float>(e2 - bias[2]) * inv_area * v2.inv_w;
+                const float norm = 1.0f / (l0 + l1 + l2);
+                for (int c = 0; c < 3; ++c)
+                    dst[c] += (l0 * v0.c[c] + l1 * v1.c[c] + l2 * v2.c[c]) * norm;
+            }
+            e0 += dx[0]; e1 += dx[1]; e2 += dx[2];
+        }
+        row[0] += dy[0]; row[1] += dy[1]; row[2] += dy[2];
+    }
+}
+
+}  // namespace
+
+void draw_triangle(const ClipVertex tri[3], Tile &tile) {
+    // Trivially outside one plane: nothing to do.
+    for (const Plane &p : planes)
+        if (side(p, tri[0]) < 0 && side(p, tri[1]) < 0 && side(p, tri[2]) < 0) return;
+    ClipVertex a[max_poly], b[max_poly];
+    int n = 3;
+    std::copy(tri, tri + 3, a);
+    for (const Plane &p : planes) {
+        bool all_in = true;
+        for (int i = 0; i < n; ++i) all_in = all_in && side(p, a[i]) >= 0;
+        if (all_in) continue;
+        n = clip_polygon(p, a, n, b);
+        std::copy(b, b + n, a);
+        if (n < 3) return;
+    }
+    Snapped s[max_poly];
+    const double W = tile.image_width, H = tile.image_height;
+    for (int i = 0; i < n; ++i) {
+        const double iw = 1.0 / a[i].w;
+        const double X = (a[i].x * iw + 1.0) * 0.5 * W, Y = (a[i].y * iw + 1.0) * 0.5 * H;
+        s[i].x = std::llround(X * 256.0);
+        s[i].y = std::llround(Y * 256.0);
+        s[i].inv_w = static_cast<float>(iw);
+        for (int c = 0; c < 3; ++c) s[i].c[c] = a[i].c[c];
+    }
+    for (int i = 1; i + 1 < n; ++i) raster(s[0], s[i], s[i + 1], tile);
+}
+
+}  // namespace flame3d

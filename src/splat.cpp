@@ -1,0 +1,83 @@
+#include "splat.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "buoyancy.hpp"
+#include "camera.hpp"
+#include "simulation.hpp"
+
+namespace flame3d {
+
+Fan::Fan(const flame_camera &cam, int K, float radius) : triangles(K) {
+    // The rows of the view matrix are the camera's axes in world space.
+    for (int j = 0; j < 3; ++j) {
+        right[j] = cam.view[j * 4 + 0];
+        up[j] = cam.view[j * 4 + 1];
+    }
+    for (int i = 0; i < K; ++i) {
+        const double a = 2.0 * M_PI * i / K;
+        rim_x[i] = static_cast<float>(radius * std::cos(a));
+        rim_y[i] = static_cast<float>(radius * std::sin(a));
+    }
+}
+
+uint32_t collect_splats(const Simulation &sim, const flame_camera &cam, const Fan &fan,
+                        int32_t width, int32_t height, Splat *out) {
+    const Params &p = sim.scene().params;
+    const double cr = p[FLAME_PARAM_COLOR_R], cg = p[FLAME_PARAM_COLOR_G], cb = p[FLAME_PARAM_COLOR_B];
+    const double e_s = p[FLAME_PARAM_COLOR_THRESHOLD];
+    const ParticleStore &s = sim.particles();
+    uint32_t n = 0;
+    for (uint32_t i = 0; i < s.count; ++i) {
+        const double e = sim.temperature_of(i);
+        Splat sp;
+        sp.c[0] = static_cast<float>(particle_color(cr, e, e_s));
+        sp.c[1] = static_cast<float>(particle_color(cg, e, e_s));
+        sp.c[2] = static_cast<float>(particle_color(cb, e, e_s));
+        if (!(sp.c[0] > 0.0f || sp.c[1] > 0.0f || sp.c[2] > 0.0f)) continue;
+        sp.p[0] = static_cast<float>(s.x[i]);
+        sp.p[1] = static_cast<float>(s.y[i]);
+        sp.p[2] = static_cast<float>(s.z[i]);
+        // The fan lies in a plane of constant eye depth: the centre decides
+        // the near and far planes (the rasteriser still clips exactly).
+        const Vec4 e0 = transform(cam.view, sp.p[0], sp.p[1], sp.p[2]);
+        const Vec4 c0 = transform(cam.proj, e0.x, e0.y, e0.z, e0.w);
+        if (!(c0.w > 0.0) || c0.z < -c0.w || c0.z > c0.w) continue;
+        // Bounds in normalised device coordinates from the rim.
+        double lo_x = INFINITY, lo_y = INFINITY, hi_x = -INFINITY, hi_y = -INFINITY;
+        bool behind = false;
+        for (int k = 0; k < fan.triangles; ++k) {
+            float r[3];
+            fan.rim(sp.p, k, r);
+            const Vec4 e1 = transform(cam.view, r[0], r[1], r[2]);
+            const Vec4 c1 = transform(cam.proj, e1.x, e1.y, e1.z, e1.w);
+            if (!(c1.w > 0.0)) { behind = true; break; }
+            lo_x = std::min(lo_x, c1.x / c1.w); hi_x = std::max(hi_x, c1.x / c1.w);
+            lo_y = std::min(lo_y, c1.y / c1.w); hi_y = std::max(hi_y, c1.y / c1.w);
+        }
+        if (!behind) {
+            lo_x = std::min(lo_x, c0.x / c0.w); hi_x = std::max(hi_x, c0.x / c0.w);
+            lo_y = std::min(lo_y, c0.y / c0.w); hi_y = std::max(hi_y, c0.y / c0.w);
+            if (hi_x < -1.0 || lo_x > 1.0 || hi_y < -1.0 || lo_y > 1.0) continue;
+        }
+        if (width > 0 && height > 0) {
+            if (behind) {
+                sp.x0 = 0; sp.y0 = 0; sp.x1 = width - 1; sp.y1 = height - 1;
+            } else {
+                // Pixel centres at i + 0.5; one pixel of margin for rounding.
+                auto px = [](double ndc, int32_t size) {
+                    return (ndc + 1.0) * 0.5 * size - 0.5;
+                };
+                sp.x0 = static_cast<int32_t>(std::max(0.0, std::floor(px(lo_x, width)) - 1));
+                sp.x1 = static_cast<int32_t>(std::min(width - 1.0, std::ceil(px(hi_x, width)) + 1));
+                sp.y0 = static_cast<int32_t>(std::max(0.0, std::floor(px(lo_y, height)) - 1));
+                sp.y1 = static_cast<int32_t>(std::min(height - 1.0, std::ceil(px(hi_y, height)) + 1));
+            }
+        }
+        out[n++] = sp;
+    }
+    return n;
+}
+
+}  // namespace flame3d

@@ -1,0 +1,46 @@
+// The splat (paper 3 (2)-(3), Fig. 11): each particle becomes a fan of K
+// triangles sharing the particle P0 as one vertex; the other two vertices of
+// each lie on a circle of radius r_poly around P0 in the plane facing the
+// camera (spanned by the camera's right and up axes). Colours: the particle's
+// C_n at P0, black at the rim.
+#pragma once
+#include <cstdint>
+
+#include "flame3d.h"
+
+namespace flame3d {
+
+class Simulation;
+
+constexpr int max_fan_triangles = 64;
+
+// The fan's plane and rim, shared by every particle of one render.
+struct Fan {
+    float right[3], up[3];  // world-space camera axes
+    float rim_x[max_fan_triangles], rim_y[max_fan_triangles];  // r cos, r sin of each rim angle
+    int triangles;
+
+    Fan(const flame_camera &cam, int K, float radius);
+
+    // Rim vertex i (0 <= i < K) of a particle at p, in world space.
+    void rim(const float p[3], int i, float out[3]) const {
+        for (int j = 0; j < 3; ++j) out[j] = p[j] + rim_x[i] * right[j] + rim_y[i] * up[j];
+    }
+};
+
+// A particle as the renderer sees it: position, colour, and its pixel bounds
+// (window coordinates, y up, inclusive) once a viewport is known.
+struct Splat {
+    float p[3];
+    float c[3];
+    int32_t x0, y0, x1, y1;
+};
+
+// The splats that can put light in the image: coloured, between the near and
+// far planes, and overlapping the view. With width/height > 0 the pixel
+// bounds are filled too. Returns the number written to out (room for every
+// live particle). Allocates nothing.
+uint32_t collect_splats(const Simulation &sim, const flame_camera &cam, const Fan &fan,
+                        int32_t width, int32_t height, Splat *out);
+
+}  // namespace flame3d

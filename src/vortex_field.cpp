@@ -1,0 +1,91 @@
+#include "vortex_field.hpp"
+
+#include "random.hpp"
+
+namespace flame3d {
+namespace {
+
+Vec3 draw_axis(AxisMode mode, double u1, double u2) {
+    const double phi = 2.0 * M_PI * u2;
+    switch (mode) {
+    case AxisMode::horizontal:
+        return {std::cos(phi), 0.0, std::sin(phi)};
+    case AxisMode::view:
+        return {0.0, 0.0, u1 < 0.5 ? -1.0 : 1.0};
+    case AxisMode::sphere:
+    default: {
+        // Uniform on the sphere (Archimedes): height uniform in [-1, 1].
+        const double y = 2.0 * u1 - 1.0;
+        const double s = std::sqrt(std::max(0.0, 1.0 - y * y));
+        return {s * std::cos(phi), y, s * std::sin(phi)};
+    }
+    }
+}
+
+uint64_t vortex_key(uint32_t j, uint32_t r) { return (static_cast<uint64_t>(j) << 32) | r; }
+
+}  // namespace
+
+Vortex VortexField::draw_generation(const Scene &scene, uint64_t seed, uint32_t j, uint32_t r,
+                                    double birth) {
+    const Params &p = scene.params;
+    const Box &box = scene.vortex_region;
+    const Draws a = draw(seed, DrawKind::vortex, vortex_key(j, r), 0);
+    const Draws b = draw(seed, DrawKind::vortex, vortex_key(j, r), 1);
+    Vortex v;
+    v.centre = {lerp(box.lo.x, box.hi.x, a.u[0]), lerp(box.lo.y, box.hi.y, a.u[1]),
+                lerp(box.lo.z, box.hi.z, a.u[2])};
+    v.radius0 = lerp(p[FLAME_PARAM_VORTEX_RADIUS_MIN], p[FLAME_PARAM_VORTEX_RADIUS_MAX], a.u[3]);
+    v.core = p[FLAME_PARAM_VORTEX_CORE_RATIO] * v.radius0;
+    v.speed0 = lerp(p[FLAME_PARAM_VORTEX_SPEED_MIN], p[FLAME_PARAM_VORTEX_SPEED_MAX], b.u[0]);
+    v.axis = draw_axis(scene.vortex_axes, b.u[1], b.u[2]);
+    v.lifetime =
+        lerp(p[FLAME_PARAM_VORTEX_LIFETIME_MIN], p[FLAME_PARAM_VORTEX_LIFETIME_MAX], b.u[3]);
+    v.birth = birth;
+    if (r == 0) {
+        // The first generation is already part-way through its life at t0.
+        const Draws c = draw(seed, DrawKind::vortex, vortex_key(j, r), 2);
+        v.birth = birth - c.u[0] * v.lifetime;
+    }
+    return v;
+}
+
+void VortexField::reset(const Scene &scene, uint64_t seed, double t0) {
+    fixed_.clear();
+    for (const FixedVortex &f : scene.fixed)
+        fixed_.push_back({f.centre, f.axis, f.radius, f.core, f.speed, 0.0, INFINITY});
+    slots_.clear();
+    resize(scene, seed, t0, static_cast<uint32_t>(scene.params[FLAME_PARAM_VORTEX_COUNT]));
+}
+
+void VortexField::resize(const Scene &scene, uint64_t seed, double t, uint32_t count) {
+    const uint32_t old = static_cast<uint32_t>(slots_.size());
+    slots_.resize(count);
+    for (uint32_t j = old; j < count; ++j) {
+        const Vortex v = draw_generation(scene, seed, j, 0, t);
+        slots_[j] = {v, v, 0};
+    }
+}
+
+void VortexField::advance_to(const Scene &scene, uint64_t seed, double t) {
+    for (uint32_t j = 0; j < slots_.size(); ++j) {
+        Slot &s = slots_[j];
+        bool reborn = false;
+        while (t >= s.current.birth + s.current.lifetime) {
+            // "Reborn at once with fresh draws": the next generation starts
+            // exactly when this one ends.
+            const double end = s.current.birth + s.current.lifetime;
+            if (!reborn) s.previous = s.current;
+            reborn = true;
+            s.current = draw_generation(scene, seed, j, ++s.rebirth, end);
+        }
+    }
+}
+
+void VortexField::states_at(double t, VortexState *out) const {
+    uint32_t n = 0;
+    for (const Vortex &v : fixed_) out[n++] = {v.centre, v.axis, v.radius0, v.core, v.speed0};
+    for (const Slot &s : slots_) out[n++] = (t >= s.current.birth ? s.current : s.previous).at(t);
+}
+
+}  // namespace flame3d

@@ -1,0 +1,107 @@
+// The vortex field (MODEL.md section 2, paper 2.1 and 2.3): random vortices
+// that are born, grow, decline and are reborn, plus fixed ones.
+#pragma once
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "scene.hpp"
+#include "vec3.hpp"
+
+namespace flame3d {
+
+// A vortex at one instant: what the velocity needs.
+struct VortexState {
+    Vec3 centre;
+    Vec3 axis;
+    double radius;  // R(t)
+    double core;    // r_c
+    double speed;   // v(t), the peak speed at r_c
+};
+
+// The speed profile v(d) / d, so that w = (v(d)/d) a x r needs no division by
+// a vanishing d: inside the core it is the rigid rotation v_peak / r_c.
+//   v(d) = v_peak d / r_c                                  d <= r_c
+//   v(d) = v_peak (1 - sin(pi/2 (d - r_c) / (R - r_c)))    r_c < d < R
+//   v(d) = 0                                               d >= R
+// Paper 2.1 prints "(d < R < const)" and theta = pi/2 (R - d)/R; read with
+// Fig. 1 as MODEL.md section 2 explains: peak at the core, zero at the rim.
+inline double speed_over_distance(double d2, double R, double rc, double v_peak) {
+    if (d2 >= R * R) return 0.0;
+    if (d2 <= rc * rc) return v_peak / rc;
+    const double d = std::sqrt(d2);
+    return v_peak * (1.0 - std::sin(M_PI / 2.0 * (d - rc) / (R - rc))) / d;
+}
+
+// w(x): tangent to the vortex's sphere through x, in its sense of rotation
+// (paper Fig. 7); zero on the axis and beyond R.
+inline Vec3 vortex_velocity(const VortexState &v, Vec3 x) {
+    const Vec3 r = x - v.centre;
+    const double s = speed_over_distance(dot(r, r), v.radius, v.core, v.speed);
+    return s * cross(v.axis, r);
+}
+
+// One generation of a random vortex (or a fixed vortex: lifetime infinite).
+struct Vortex {
+    Vec3 centre;
+    Vec3 axis;
+    double radius0;   // R(0)
+    double core;      // r_c, fixed at birth
+    double speed0;    // v(0)
+    double birth;     // time of birth, seconds
+    double lifetime;  // T
+
+    // The state at time t: R(t) = R(0)(1 + age/T), v(t) = v(0)(1 - age/T)
+    // (paper 2.1 (2), (3)). Outside its life, the vortex moves nothing.
+    VortexState at(double t) const {
+        const double age = t - birth;
+        if (!(age >= 0.0 && age < lifetime)) return {centre, axis, radius0, core, 0.0};
+        const double f = age / lifetime;
+        return {centre, axis, radius0 * (1.0 + f), core, speed0 * (1.0 - f)};
+    }
+};
+
+class VortexField {
+public:
+    // The first generation at time t0, spread over its lifetimes so that the
+    // field is statistically steady from the start. Allocates.
+    void reset(const Scene &scene, uint64_t seed, double t0);
+    // Change the number of random vortices at time t: new slots start as a
+    // first generation, slots beyond count are removed. Allocates.
+    void resize(const Scene &scene, uint64_t seed, double t, uint32_t count);
+    // Rebirth every vortex whose life ended by time t (at its exact time, with
+    // fresh draws from the current parameters). After this, states at any time
+    // in [t_prev, t] are available when each vortex lives longer than t - t_prev.
+    void advance_to(const Scene &scene, uint64_t seed, double t);
+    // The states of all vortices (fixed first, then slots in order) at time t.
+    // out must have room for size(). Allocates nothing.
+    void states_at(double t, VortexState *out) const;
+
+    uint32_t size() const { return static_cast<uint32_t>(fixed_.size() + slots_.size()); }
+    uint32_t random_count() const { return static_cast<uint32_t>(slots_.size()); }
+
+    struct Slot {
+        Vortex current;
+        Vortex previous;   // the generation before current, for times just before its birth
+        uint32_t rebirth;  // r: current is the r-th generation of this slot
+    };
+    const std::vector<Slot> &slots() const { return slots_; }
+
+    // The r-th generation of slot j born at time birth (r = 0: the first
+    // generation, whose birth is drawn before t0). Pure function of its keys.
+    static Vortex draw_generation(const Scene &scene, uint64_t seed, uint32_t j, uint32_t r,
+                                  double birth);
+
+private:
+    std::vector<Vortex> fixed_;
+    std::vector<Slot> slots_;
+};
+
+// The sum of w(x) over states[0..n), in order (the vortex force F_s).
+inline Vec3 field_velocity(const VortexState *states, uint32_t n, Vec3 x) {
+    Vec3 w;
+    for (uint32_t i = 0; i < n; ++i) w += vortex_velocity(states[i], x);
+    return w;
+}
+
+}  // namespace flame3d

@@ -1,0 +1,239 @@
+// Particles (MODEL.md sections 1 and 3): emission at exact times on the grid,
+// buoyancy's closed form, deaths at exact age, steady counts, capacity,
+// identity-keyed draws.
+#include <cmath>
+#include <cstring>
+#include <vector>
+extern "C" {
+#include "check.h"
+}
+#include "buoyancy.hpp"
+#include "emitter.hpp"
+#include "scenes.hpp"
+#include "simulation.hpp"
+
+using namespace flame3d;
+
+// Births at k / rate: after 1 s at 192/s, particles 0..191 were born.
+static void test_emission_count(void **) {
+    Scene s = test::quiet_scene();
+    s.params[FLAME_PARAM_EMIT_RATE] = 192;
+    Simulation sim(s, 1, 1000);
+    for (int i = 0; i < 24; ++i) sim.step(1.0 / 24);
+    assert_int_equal(sim.emitted(), 192);
+    assert_int_equal(sim.particles().count, 192);
+    for (uint32_t i = 0; i < 192; ++i) {
+        assert_int_equal(sim.particles().id[i], i);
+        assert_true(sim.particles().birth[i] == i / 192.0);
+    }
+}
+
+// Jitter 0 and no forces: particle k sits on grid point k mod N^2.
+static void test_grid_positions(void **) {
+    Scene s = test::quiet_scene();
+    Params &p = s.params;
+    p[FLAME_PARAM_EMIT_RATE] = 100;
+    p[FLAME_PARAM_EMIT_GRID] = 3;
+    p[FLAME_PARAM_EMIT_SIZE] = 0.3;
+    p[FLAME_PARAM_EMIT_JITTER] = 0;
+    s.emitter_centre = {1, 2, 3};
+    Simulation sim(s, 1, 1000);
+    sim.step(0.5);
+    const ParticleStore &ps = sim.particles();
+    assert_int_equal(ps.count, 50);
+    for (uint32_t i = 0; i < ps.count; ++i) {
+        const uint64_t g = ps.id[i] % 9;
+        assert_near(ps.x[i], 1 + (static_cast<double>(g % 3) - 1) * 0.1, 1e-15);
+        assert_near(ps.z[i], 3 + (static_cast<double>(g / 3) - 1) * 0.1, 1e-15);
+        assert_true(ps.y[i] == 2.0);
+    }
+    // With jitter, each point stays inside its cell.
+    p[FLAME_PARAM_EMIT_JITTER] = 1;
+    for (uint64_t k = 0; k < 900; ++k) {
+        const Vec3 q = Emitter::position(s, 5, k);
+        const uint64_t g = k % 9;
+        const double cx = 1 + (static_cast<double>(g % 3) - 1) * 0.1;
+        const double cz = 3 + (static_cast<double>(g / 3) - 1) * 0.1;
+        assert_true(std::fabs(q.x - cx) <= 0.05 && std::fabs(q.z - cz) <= 0.05);
+    }
+}
+
+// Buoyancy alone: dy/dt = k e_max exp(t/T - 1), so y(t) = k e_max T
+// (exp(t/T - 1) - exp(-1)). Euler's y_n is the left Riemann sum, exactly, and
+// its error against the integral halves with h.
+static void test_buoyancy_closed_form(void **) {
+    const double k = 2.0, e_max = 1.5, T = 1.0, t = 0.8;
+    double err[2];
+    int run = 0;
+    for (double h : {1e-3, 5e-4}) {
+        Scene s = test::quiet_scene();
+        s.params[FLAME_PARAM_BUOYANCY_K] = k;
+        s.params[FLAME_PARAM_TEMPERATURE_MAX] = e_max;
+        s.params[FLAME_PARAM_PARTICLE_LIFETIME] = T;
+        s.params[FLAME_PARAM_SIM_MAX_SUBSTEP] = h;
+        Simulation sim(s, 1, 16);
+        sim.step(t);
+        assert_int_equal(sim.particles().count, 1);
+        const double y = sim.particles().y[0];
+        const int n = static_cast<int>(std::lround(t / h));
+        double riemann = 0;
+        for (int i = 0; i < n; ++i) riemann += h * k * e_max * std::exp(t * i / n / T - 1.0);
+        assert_near(y, riemann, 1e-12);
+        const double exact = k * e_max * T * (std::exp(t / T - 1.0) - std::exp(-1.0));
+        err[run++] = exact - y;
+        assert_near(y, exact, 2e-3);
+    }
+    assert_near(err[0] / err[1], 2.0, 0.01);
+}
+
+// The temperature curves: the paper's rises from e_max/e to e_max; the fade
+// curve follows it, then reaches 0 at death.
+static void test_temperature_curves(void **) {
+    assert_near(temperature(temperature_paper, 2.0, 0.0, 1.0), 2.0 / M_E, 1e-15);
+    assert_near(temperature(temperature_paper, 2.0, 1.0, 1.0), 2.0, 1e-15);
+    assert_near(temperature(temperature_fade, 2.0, 0.0, 1.0), 2.0 / M_E, 1e-15);
+    assert_near(temperature(temperature_fade, 2.0, 1.0, 1.0), 0.0, 1e-15);
+    assert_near(temperature(temperature_fade, 2.0, 0.999, 1.0), 0.0, 0.01);
+    assert_near(particle_color(0.8, 0.5, 1.0), 0.4, 1e-15);
+    assert_near(particle_color(0.8, 3.0, 1.0), 0.8, 0);
+}
+
+// A particle of lifetime T lives on (birth, birth + T) exactly, whatever the
+// substep: a death inside a substep is not moved to a step boundary.
+static void test_death_at_exact_age(void **) {
+    Scene s = test::quiet_scene();
+    s.params[FLAME_PARAM_PARTICLE_LIFETIME] = 0.25;
+    Simulation a(s, 1, 16);
+    a.step(0.2499);
+    assert_int_equal(a.particles().count, 1);
+    a.step(0.0001);
+    assert_int_equal(a.particles().count, 0);
+    // A death at 0.25 inside a substep of 0.1: gone after the substep at 0.3,
+    // alive after the one ending at 0.2.
+    s.params[FLAME_PARAM_SIM_MAX_SUBSTEP] = 0.1;
+    Simulation b(s, 1, 16);
+    b.step(0.2);
+    assert_int_equal(b.particles().count, 1);
+    b.step(0.1);
+    assert_int_equal(b.particles().count, 0);
+}
+
+// Steady state: the live count is rate x lifetime at every time after one
+// lifetime (births and deaths are exact, so +-1 at a boundary).
+static void test_steady_count(void **) {
+    Scene s = test::quiet_scene();
+    s.params[FLAME_PARAM_EMIT_RATE] = 240;
+    s.params[FLAME_PARAM_PARTICLE_LIFETIME] = 0.5;
+    Simulation sim(s, 1, 1000);
+    sim.step(0.5);
+    for (int i = 0; i < 100; ++i) {
+        sim.step(0.0137);
+        assert_true(sim.particles().count >= 119 && sim.particles().count <= 121);
+    }
+    // With random lifetimes the mean stays rate x lifetime.
+    s.params[FLAME_PARAM_PARTICLE_LIFETIME_JITTER] = 1.0;
+    Simulation j(s, 1, 1000);
+    j.step(1.0);
+    double sum = 0;
+    for (int i = 0; i < 400; ++i) {
+        j.step(0.01);
+        sum += j.particles().count;
+    }
+    assert_near(sum / 400, 120.0, 6.0);
+}
+
+// Births beyond capacity are dropped and counted, never stored.
+static void test_capacity(void **) {
+    Scene s = test::quiet_scene();
+    s.params[FLAME_PARAM_EMIT_RATE] = 100;
+    s.params[FLAME_PARAM_PARTICLE_LIFETIME] = 1;
+    Simulation sim(s, 1, 10);
+    sim.step(0.5);
+    assert_int_equal(sim.particles().count, 10);
+    assert_int_equal(sim.emitted(), 50);
+    assert_int_equal(sim.dropped(), 40);
+    // Particles that are born and die inside one substep are counted, not stored.
+    s.params[FLAME_PARAM_EMIT_RATE] = 1e6;
+    s.params[FLAME_PARAM_PARTICLE_LIFETIME] = 1e-4;
+    Simulation fast(s, 1, 1000);
+    fast.step(0.1);
+    assert_int_equal(fast.emitted(), 100000);
+    assert_true(fast.particles().count >= 99 && fast.particles().count <= 101);
+    assert_int_equal(fast.dropped(), 0);
+}
+
+static bool same_particles(const Simulation &a, const Simulation &b) {
+    const ParticleStore &p = a.particles(), &q = b.particles();
+    if (p.count != q.count) return false;
+    const size_t n = p.count * sizeof(double);
+    return std::memcmp(p.x.data(), q.x.data(), n) == 0 && std::memcmp(p.y.data(), q.y.data(), n) == 0 &&
+           std::memcmp(p.z.data(), q.z.data(), n) == 0 &&
+           std::memcmp(p.id.data(), q.id.data(), p.count * sizeof(uint64_t)) == 0;
+}
+
+// Same seed, same particles bit for bit; another seed differs; halving the
+// substep changes no birth, no lifetime and no draw, only the integration.
+static void test_determinism(void **) {
+    Scene s = test::quiet_scene();
+    Params &p = s.params;
+    p[FLAME_PARAM_EMIT_RATE] = 192;
+    p[FLAME_PARAM_EMIT_SIZE] = 0.1;
+    p[FLAME_PARAM_EMIT_JITTER] = 1;
+    p[FLAME_PARAM_PARTICLE_LIFETIME] = 10.0 / 24;
+    p[FLAME_PARAM_PARTICLE_LIFETIME_JITTER] = 0.5;
+    p[FLAME_PARAM_BUOYANCY_K] = 2;
+    p[FLAME_PARAM_INTERACTION_K] = 0.01;
+    p[FLAME_PARAM_VORTEX_COUNT] = 8;
+    s.vortex_region = {{-0.3, 0, -0.3}, {0.3, 1, 0.3}};
+    Simulation a(s, 42, 1000), b(s, 42, 1000), c(s, 43, 1000);
+    Scene fine = s;
+    fine.params[FLAME_PARAM_SIM_MAX_SUBSTEP] = 1.0 / 48;
+    Simulation d(fine, 42, 1000);
+    for (int i = 0; i < 48; ++i) {
+        a.step(1.0 / 24); b.step(1.0 / 24); c.step(1.0 / 24); d.step(1.0 / 24);
+    }
+    assert_true(same_particles(a, b));
+    assert_false(same_particles(a, c));
+    assert_int_equal(d.substeps(), 2 * a.substeps());
+    const ParticleStore &pa = a.particles(), &pd = d.particles();
+    assert_int_equal(pa.count, pd.count);
+    for (uint32_t i = 0; i < pa.count; ++i) {
+        assert_int_equal(pa.id[i], pd.id[i]);
+        assert_true(pa.birth[i] == pd.birth[i] && pa.lifetime[i] == pd.lifetime[i]);
+    }
+    for (uint32_t j = 0; j < a.field().random_count(); ++j) {
+        assert_int_equal(a.field().slots()[j].rebirth, d.field().slots()[j].rebirth);
+        assert_true(a.field().slots()[j].current.centre.x == d.field().slots()[j].current.centre.x);
+    }
+}
+
+// A reset is a fresh start: the same particles again.
+static void test_reset(void **) {
+    Scene s = test::quiet_scene();
+    s.params[FLAME_PARAM_EMIT_RATE] = 100;
+    s.params[FLAME_PARAM_BUOYANCY_K] = 1;
+    s.params[FLAME_PARAM_VORTEX_COUNT] = 4;
+    Simulation a(s, 9, 100), b(s, 9, 100);
+    a.step(0.7);
+    a.reset();
+    assert_int_equal(a.particles().count, 0);
+    assert_true(a.time() == 0.0);
+    a.step(0.3);
+    b.step(0.3);
+    assert_true(same_particles(a, b));
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_emission_count),
+        cmocka_unit_test(test_grid_positions),
+        cmocka_unit_test(test_buoyancy_closed_form),
+        cmocka_unit_test(test_temperature_curves),
+        cmocka_unit_test(test_death_at_exact_age),
+        cmocka_unit_test(test_steady_count),
+        cmocka_unit_test(test_capacity),
+        cmocka_unit_test(test_determinism),
+        cmocka_unit_test(test_reset),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}

@@ -9,6 +9,10 @@
 #include <stdio.h>
 #include <cmocka.h>
 
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
 /* |a - b| <= tol, printing both on failure. */
 #define assert_near(a, b, tol)                                                                  \
     do {                                                                                        \

@@ -1,7 +1,7 @@
 pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
 
 # Tests through the public C API, against the shared library.
-foreach(t api params render)
+foreach(t api params render presets)
   add_executable(test_${t} test_${t}.c)
   target_link_libraries(test_${t} PRIVATE flame3d PkgConfig::CMOCKA m)
   target_compile_options(test_${t} PRIVATE ${FLAME_WARNINGS})

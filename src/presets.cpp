@@ -22,8 +22,9 @@ using P = flame_param;
 
 // The candle of paper Fig. 14: 80 particles on average, 10 polygons each,
 // particles living 10 steps of 1/24 s. A small emitter, a few small random
-// vortices for the flicker, and an updraft ring above the flame that draws the
-// particles together into a tip.
+// vortices for the flicker, and an updraft ring above the flame whose flow
+// reaches the wick: the particles leave the base fast (a narrow, dim base)
+// and are drawn together into a tip.
 Scene candle() {
     Scene s;
     s.name = "candle";
@@ -31,38 +32,39 @@ Scene candle() {
     s.emitter_centre = {0.0, 0.0, 0.0};
     s.vortex_region = {{-0.25, 0.1, -0.25}, {0.25, 1.2, 0.25}};
     s.vortex_axes = AxisMode::sphere;
-    add_updraft_ring(s, 0.8, 0.3, 8, 0.7, 0.15, 1.0);
-    s.camera = {{0.0, 0.55, 3.2}, {0.0, 0.55, 0.0}, {0.0, 1.0, 0.0}, 30.0, 0.1, 100.0};
+    add_updraft_ring(s, 0.9, 0.3, 8, 1.0, 0.2, 1.2);
+    s.camera = {{0.0, 0.45, 2.2}, {0.0, 0.45, 0.0}, {0.0, 1.0, 0.0}, 30.0, 0.1, 100.0};
     s.length_scale = 1.0;
     return s;
 }
 
 // The bonfire of paper Fig. 13: 200 particles on average, a wide emitter,
-// larger and faster random vortices.
+// larger and faster random vortices, and an updraft ring wider than the
+// emitter, so that the whole fire is drawn in and up into tongues.
 Scene bonfire() {
     Scene s;
     s.name = "bonfire";
     Params &p = s.params;
     p[P::FLAME_PARAM_EMIT_RATE] = 480.0;  // 20 per step: 200 alive for 10 steps
     p[P::FLAME_PARAM_EMIT_GRID] = 5.0;
-    p[P::FLAME_PARAM_EMIT_SIZE] = 1.2;
-    p[P::FLAME_PARAM_BUOYANCY_K] = 6.0;
-    p[P::FLAME_PARAM_INTERACTION_K] = 0.004;
+    p[P::FLAME_PARAM_EMIT_SIZE] = 1.0;
+    p[P::FLAME_PARAM_BUOYANCY_K] = 4.0;
+    p[P::FLAME_PARAM_INTERACTION_K] = 0.0015;
     p[P::FLAME_PARAM_PARTICLE_LIFETIME_JITTER] = 0.6;
     p[P::FLAME_PARAM_VORTEX_COUNT] = 12.0;
     p[P::FLAME_PARAM_VORTEX_RADIUS_MIN] = 0.3;
     p[P::FLAME_PARAM_VORTEX_RADIUS_MAX] = 0.6;
     p[P::FLAME_PARAM_VORTEX_SPEED_MIN] = 1.0;
-    p[P::FLAME_PARAM_VORTEX_SPEED_MAX] = 2.5;
+    p[P::FLAME_PARAM_VORTEX_SPEED_MAX] = 3.0;
     p[P::FLAME_PARAM_COLOR_R] = 0.6;
     p[P::FLAME_PARAM_COLOR_G] = 0.22;
     p[P::FLAME_PARAM_COLOR_B] = 0.06;
-    p[P::FLAME_PARAM_RENDER_RADIUS] = 0.22;
+    p[P::FLAME_PARAM_RENDER_RADIUS] = 0.18;
     s.emitter_centre = {0.0, 0.0, 0.0};
     s.vortex_region = {{-0.9, 0.1, -0.9}, {0.9, 2.2, 0.9}};
     s.vortex_axes = AxisMode::sphere;
-    add_updraft_ring(s, 1.8, 0.8, 10, 1.5, 0.3, 2.5);
-    s.camera = {{0.0, 1.0, 6.0}, {0.0, 1.0, 0.0}, {0.0, 1.0, 0.0}, 35.0, 0.1, 100.0};
+    add_updraft_ring(s, 1.4, 1.0, 12, 1.7, 0.4, 1.8);
+    s.camera = {{0.0, 1.1, 6.0}, {0.0, 1.1, 0.0}, {0.0, 1.0, 0.0}, 35.0, 0.1, 100.0};
     s.length_scale = 2.0;
     return s;
 }

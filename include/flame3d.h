@@ -99,7 +99,8 @@ typedef struct flame_config {
                                  are dropped and counted (flame_stats.dropped). */
     uint64_t seed;          /**< any value; same seed, same flame. Default 1. */
     const char *preset;     /**< NULL or "candle" (default), "bonfire";
-                                 see flame_preset_name(). */
+                                 see flame_preset_name(). Read only during
+                                 flame_create(); need not outlive it. */
 } flame_config;
 
 /** Fill cfg with the defaults and set cfg->struct_size. cfg NULL: no-op. */
@@ -271,7 +272,9 @@ FLAME_API flame_result flame_default_camera(const flame_t *f, float aspect, flam
  * of render.triangles triangles of radius render.radius, its colour at the
  * centre and black at the rim, Gouraud shaded and added up in float with no
  * depth test (paper 3); R,G,B are the sums clamped to [0, 1] and rounded to
- * 0..255, A = max(R, G, B). OpenGL's rasterisation rules: pixel centres, the
+ * 0..255, A = max(R, G, B): the image is premultiplied light, to composite
+ * with (ONE, ONE_MINUS_SRC_ALPHA) or add; a viewer that takes PNG alpha as
+ * straight shows dim edges as grey. OpenGL's rasterisation rules: pixel centres, the
  * top-left fill rule, clipping at the near and far planes. width and height in
  * [1, 65536], width * height <= 2^28.
  */

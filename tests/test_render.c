@@ -14,8 +14,10 @@ static void set(flame_t *f, const char *name, double v) {
     assert_ok(flame_set_param(f, id, v));
 }
 
-/* A candle with every motion off and a point emitter at the origin: n
- * particles sit at the origin with colour exactly C_max (threshold tiny). */
+/* A candle with the random vortices, buoyancy and interaction off and a point
+ * emitter at the origin: n particles born 1e-7 s apart, so that even the
+ * preset's updraft has moved them by about 1e-7 units (1e-5 pixel), all with
+ * colour exactly C_max (the threshold is tiny). */
 static flame_t *still_particles(int n) {
     flame_t *f = NULL;
     assert_ok(flame_create(NULL, &f));
@@ -31,15 +33,14 @@ static flame_t *still_particles(int n) {
     set(f, "color.g", 0.3);
     set(f, "color.b", 0.2);
     set(f, "render.radius", 0.5);
-    set(f, "emit.rate", 1.0);
+    set(f, "emit.rate", 1e7);
     assert_ok(flame_reset(f));
-    /* Births at 0, 1, 2, ... s; the preset's updraft ring does not reach the origin. */
-    assert_ok(flame_step(f, (double)n - 0.5));
+    assert_ok(flame_step(f, ((double)n - 0.5) * 1e-7));
     assert_int_equal(flame_particle_count(f), n);
     float pos[3 * 8];
     uint32_t count = 0;
     assert_ok(flame_get_particles(f, pos, NULL, 8, &count));
-    for (uint32_t i = 0; i < 3 * count; ++i) assert_true(pos[i] == 0.0f);
+    for (uint32_t i = 0; i < 3 * count; ++i) assert_true(fabs(pos[i]) < 1e-6);
     return f;
 }
 
@@ -155,12 +156,15 @@ static void test_mesh(void **state) {
         assert_ok(flame_build_mesh(f, &cam, v, n, &n));
         for (int t = 0; t < K; ++t) {
             const flame_vertex *tri = v + 3 * t;
-            assert_true(tri[0].position[0] == 0 && tri[0].position[1] == 0 && tri[0].position[2] == 0);
+            assert_true(hypot(tri[0].position[0], tri[0].position[1]) < 1e-6);
             assert_near(tri[0].color[0], 0.4, 1e-6);
             assert_near(tri[0].color[1], 0.3, 1e-6);
             for (int k = 1; k < 3; ++k) {
-                assert_near(hypot(tri[k].position[0], tri[k].position[1]), 0.5, 1e-6);
-                assert_near(tri[k].position[2], 0.0, 1e-7); /* faces the camera on +z */
+                const double dx = tri[k].position[0] - tri[0].position[0];
+                const double dy = tri[k].position[1] - tri[0].position[1];
+                assert_near(hypot(dx, dy), 0.5, 1e-6);
+                /* faces the camera on +z: the rim has the particle's depth */
+                assert_near(tri[k].position[2], tri[0].position[2], 1e-7);
                 assert_true(tri[k].color[0] == 0 && tri[k].color[1] == 0 && tri[k].color[2] == 0);
             }
             /* Consecutive triangles share their rim vertex: a closed fan. */

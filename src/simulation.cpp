@@ -26,13 +26,16 @@ void Simulation::reset() {
 }
 
 void Simulation::set_param(int id, double value) {
-    scene_.params.v[id] = value;
     if (id == FLAME_PARAM_VORTEX_COUNT) {
+        // The one change that allocates: done first, so that if it throws the
+        // value is not stored either (std::vector::resize is all or nothing;
+        // states_ has room for the maximum since construction).
         field_.resize(scene_, seed_, time_, static_cast<uint32_t>(value));
         states_.resize(field_.size());
     } else if (id == FLAME_PARAM_EMIT_RATE) {
         emitter_.set_rate(time_, value);
     }
+    scene_.params.v[id] = value;
 }
 
 double Simulation::max_substep() const {
@@ -65,9 +68,9 @@ double Simulation::temperature_of(uint32_t i) const {
                        particles_.lifetime[i]);
 }
 
-// Births in [t0, t1), each at its exact time (MODEL.md section 1).
-void Simulation::emit(double t0, double t1) {
-    (void)t0;
+// Births before t1 not yet emitted (those in [t0, t1) of the substep), each at
+// its exact time (MODEL.md section 1).
+void Simulation::emit(double t1) {
     const uint64_t n = emitter_.count_before(t1);
     if (n == 0) return;
     const uint64_t first = emitter_.next();
@@ -127,7 +130,7 @@ void Simulation::substep(double t0, double t1) {
     ParticleStore &s = particles_;
     const uint32_t first_newborn = s.count;
     for (uint32_t i = 0; i < first_newborn; ++i) s.start[i] = t0;
-    emit(t0, t1);
+    emit(t1);
     const uint32_t n = s.count;
     std::fill_n(s.vx.data(), n, 0.0);
     std::fill_n(s.vy.data(), n, 0.0);

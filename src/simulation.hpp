@@ -45,7 +45,7 @@ public:
 
 private:
     void substep(double t0, double t1);
-    void emit(double t0, double t1);
+    void emit(double t1);
     void add_vortex_velocity(double t0, uint32_t first_newborn);
 
     Scene scene_;

@@ -253,7 +253,8 @@ typedef struct flame_camera {
 /**
  * Fill cam as gluLookAt(eye, target, up) and gluPerspective(fov_y_degrees,
  * aspect, z_near, z_far). fov in (0, 180), aspect > 0, 0 < z_near < z_far,
- * eye != target, up not parallel to the view direction, all finite.
+ * eye != target, up not parallel to the view direction, all finite; also
+ * refused: values whose matrices overflow float (e.g. fov 1e-37 degrees).
  */
 FLAME_API flame_result flame_camera_look_at(flame_camera *cam, const float eye[3],
                                             const float target[3], const float up[3],

@@ -92,6 +92,9 @@ if [ -n "$extra" ]; then
 fi
 
 if [ $status -eq 0 ]; then
-    echo "check_symbols: $(wc -l <"$tmp/exported") symbols, all flame_*, all $(wc -l <"$tmp/expected") FLAME_API functions present"
+    n_exported=$(wc -l <"$tmp/exported")
+    n_expected=$(wc -l <"$tmp/expected")
+    echo "check_symbols: $n_exported symbols, all flame_*;" \
+        "all $n_expected FLAME_API functions present"
 fi
 exit $status

@@ -266,6 +266,28 @@ static void test_create_unknown_preset(void **state) {
     expect_create_fails(&cfg, FLAME_ERR_NOT_FOUND, "bonfire");
 }
 
+static void test_create_preset_copied(void **state) {
+    (void)state;
+    /* cfg->preset is read only during flame_create: the string may go at once. */
+    char *name = malloc(16);
+    assert_non_null(name);
+    strcpy(name, "bonfire");
+    flame_t *f = make_flame(4, name);
+    memset(name, 'x', 15);
+    name[15] = '\0';
+    free(name);
+    flame_t *g = make_flame(4, "bonfire");
+    step_n(f, 12, STEP);
+    step_n(g, 12, STEP);
+    snapshot a = snap(f), b = snap(g);
+    assert_true(a.count > 0);
+    assert_snap_equal(&a, &b);
+    snap_free(&a);
+    snap_free(&b);
+    flame_destroy(f);
+    flame_destroy(g);
+}
+
 static void test_presets(void **state) {
     (void)state;
     const int32_t n = flame_preset_count();
@@ -385,6 +407,34 @@ static void test_reset(void **state) {
     step_n(fresh, 20, STEP);
     a = snap(f);
     b = snap(fresh);
+    assert_snap_equal(&a, &b);
+    snap_free(&a);
+    snap_free(&b);
+    flame_destroy(f);
+    flame_destroy(fresh);
+}
+
+static void test_reset_keeps_parameters(void **state) {
+    (void)state;
+    /* A reset keeps the current parameters: it replays a fresh flame given the
+       same changes before its first step. */
+    flame_t *f = make_flame(21, NULL), *fresh = make_flame(21, NULL);
+    step_n(f, 10, STEP);
+    flame_t *both[2] = {f, fresh};
+    for (int i = 0; i < 2; ++i) {
+        assert_int_equal(flame_set_param(both[i], FLAME_PARAM_EMIT_RATE, 300.0), FLAME_OK);
+        assert_int_equal(flame_set_param(both[i], FLAME_PARAM_BUOYANCY_K, 3.0), FLAME_OK);
+        assert_int_equal(flame_set_param(both[i], FLAME_PARAM_VORTEX_COUNT, 10.0), FLAME_OK);
+        assert_int_equal(flame_set_param(both[i], FLAME_PARAM_PARTICLE_LIFETIME, 0.3), FLAME_OK);
+    }
+    assert_int_equal(flame_reset(f), FLAME_OK);
+    double v = 0.0;
+    assert_int_equal(flame_get_param(f, FLAME_PARAM_EMIT_RATE, &v), FLAME_OK);
+    assert_true(v == 300.0);
+    step_n(f, 24, STEP);
+    step_n(fresh, 24, STEP);
+    snapshot a = snap(f), b = snap(fresh);
+    assert_true(a.count > 0);
     assert_snap_equal(&a, &b);
     snap_free(&a);
     snap_free(&b);
@@ -644,7 +694,8 @@ static void assert_camera_near(const flame_camera *cam, const double view[16],
                                const double proj[16]) {
     for (int i = 0; i < 16; ++i) {
         const double tv = 1e-6 * (1.0 + fabs(view[i])), tp = 1e-6 * (1.0 + fabs(proj[i]));
-        if (fabs((double)cam->view[i] - view[i]) > tv || fabs((double)cam->proj[i] - proj[i]) > tp) {
+        if (fabs((double)cam->view[i] - view[i]) > tv ||
+            fabs((double)cam->proj[i] - proj[i]) > tp) {
             print_error("entry %d: view %.9g (want %.9g), proj %.9g (want %.9g)\n", i,
                         (double)cam->view[i], view[i], (double)cam->proj[i], proj[i]);
             fail();
@@ -747,10 +798,12 @@ static void test_camera_look_at_matrices(void **state) {
     assert_true(cam.proj[11] == -1.0f);
     assert_true(cam.proj[15] == 0.0f);
     const int zero[] = {1, 2, 3, 4, 6, 7, 8, 9, 12, 13};
-    for (size_t i = 0; i < sizeof zero / sizeof zero[0]; ++i) assert_true(cam.proj[zero[i]] == 0.0f);
+    for (size_t i = 0; i < sizeof zero / sizeof zero[0]; ++i)
+        assert_true(cam.proj[zero[i]] == 0.0f);
 
     /* An oblique camera against gluLookAt and gluPerspective computed here. */
-    const float e2[3] = {1.0f, 2.0f, 3.0f}, t2[3] = {-0.5f, 0.25f, 0.0f}, u2[3] = {0.1f, 1.0f, 0.2f};
+    const float e2[3] = {1.0f, 2.0f, 3.0f}, t2[3] = {-0.5f, 0.25f, 0.0f},
+                u2[3] = {0.1f, 1.0f, 0.2f};
     assert_int_equal(flame_camera_look_at(&cam, e2, t2, u2, 35.0f, 0.75f, 0.1f, 100.0f), FLAME_OK);
     const double de[3] = {1.0, 2.0, 3.0}, dt[3] = {-0.5, 0.25, 0.0},
                  du[3] = {(double)0.1f, 1.0, (double)0.2f};
@@ -964,6 +1017,82 @@ static void test_build_mesh(void **state) {
     flame_destroy(f);
 }
 
+/* ---- threads ------------------------------------------------------------ */
+
+/* pthreads are in glibc itself from 2.34 on: no -pthread needed to link. */
+#if defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 34))
+#define FLAME_TEST_THREADS 1
+#include <pthread.h>
+
+typedef struct thread_job {
+    uint64_t seed;
+    snapshot result;
+    int fresh_error_empty;
+    int own_error_seen;
+} thread_job;
+
+static void *thread_main(void *arg) {
+    thread_job *job = arg;
+    /* This thread has its own message of calls without a flame. */
+    job->fresh_error_empty = flame_last_error(NULL)[0] == '\0';
+    int32_t id = 0;
+    job->own_error_seen = flame_param_find("thread.only", &id) == FLAME_ERR_NOT_FOUND &&
+                          strstr(flame_last_error(NULL), "thread.only") != NULL;
+    flame_config cfg;
+    flame_config_init(&cfg);
+    cfg.seed = job->seed;
+    flame_t *f = NULL;
+    if (flame_create(&cfg, &f) != FLAME_OK) return NULL;
+    for (int i = 0; i < 36; ++i) flame_step(f, STEP);
+    job->result.stats.struct_size = sizeof job->result.stats;
+    flame_get_stats(f, &job->result.stats);
+    uint32_t n = flame_particle_count(f);
+    job->result.count = n;
+    job->result.positions = malloc(sizeof(float) * 3 * (n + 1u));
+    job->result.temperatures = malloc(sizeof(float) * (n + 1u));
+    if (job->result.positions && job->result.temperatures)
+        flame_get_particles(f, job->result.positions, job->result.temperatures, n, &n);
+    flame_destroy(f);
+    return NULL;
+}
+
+static void test_threads(void **state) {
+    (void)state;
+    /* This thread's message of a failed flame_create. */
+    flame_config cfg;
+    flame_config_init(&cfg);
+    cfg.struct_size = 3;
+    flame_t *f = NULL;
+    assert_int_equal(flame_create(&cfg, &f), FLAME_ERR_INVALID_ARGUMENT);
+    assert_contains(flame_last_error(NULL), "struct_size");
+
+    /* Different handles in different threads at once: each the same as alone. */
+    thread_job jobs[4];
+    pthread_t th[4];
+    memset(jobs, 0, sizeof jobs);
+    for (int i = 0; i < 4; ++i) {
+        jobs[i].seed = (uint64_t)(100 + i % 2);
+        assert_int_equal(pthread_create(&th[i], NULL, thread_main, &jobs[i]), 0);
+    }
+    for (int i = 0; i < 4; ++i) assert_int_equal(pthread_join(th[i], NULL), 0);
+    /* The other threads' failures did not touch this thread's message. */
+    assert_contains(flame_last_error(NULL), "struct_size");
+    for (int i = 0; i < 4; ++i) {
+        assert_true(jobs[i].fresh_error_empty);
+        assert_true(jobs[i].own_error_seen);
+        assert_non_null(jobs[i].result.positions);
+        assert_true(jobs[i].result.count > 0);
+        flame_t *g = make_flame(jobs[i].seed, NULL);
+        step_n(g, 36, STEP);
+        snapshot alone = snap(g);
+        assert_snap_equal(&jobs[i].result, &alone);
+        snap_free(&alone);
+        snap_free(&jobs[i].result);
+        flame_destroy(g);
+    }
+}
+#endif
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_version),
@@ -974,10 +1103,12 @@ int main(void) {
         cmocka_unit_test(test_create_struct_size),
         cmocka_unit_test(test_create_max_particles),
         cmocka_unit_test(test_create_unknown_preset),
+        cmocka_unit_test(test_create_preset_copied),
         cmocka_unit_test(test_presets),
         cmocka_unit_test(test_destroy_null),
         cmocka_unit_test(test_step_refusals),
         cmocka_unit_test(test_reset),
+        cmocka_unit_test(test_reset_keeps_parameters),
         cmocka_unit_test(test_determinism),
         cmocka_unit_test(test_get_particles),
         cmocka_unit_test(test_get_stats),
@@ -988,6 +1119,9 @@ int main(void) {
         cmocka_unit_test(test_default_camera),
         cmocka_unit_test(test_render_refusals),
         cmocka_unit_test(test_build_mesh),
+#ifdef FLAME_TEST_THREADS
+        cmocka_unit_test(test_threads),
+#endif
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

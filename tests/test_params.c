@@ -265,7 +265,8 @@ static void test_info_refusals(void **state) {
 static void test_set_get_refusals(void **state) {
     (void)state;
     double v = 0.0;
-    assert_int_equal(flame_set_param(NULL, FLAME_PARAM_EMIT_RATE, 10.0), FLAME_ERR_INVALID_ARGUMENT);
+    assert_int_equal(flame_set_param(NULL, FLAME_PARAM_EMIT_RATE, 10.0),
+                     FLAME_ERR_INVALID_ARGUMENT);
     assert_int_equal(flame_get_param(NULL, FLAME_PARAM_EMIT_RATE, &v), FLAME_ERR_INVALID_ARGUMENT);
     flame_t *f = make_flame(NULL, 1024);
     const int32_t bad[] = {-1, flame_param_count(), INT32_MIN, INT32_MAX, FLAME_PARAM_FORCE32};
@@ -303,7 +304,8 @@ static void test_defaults(void **state) {
             assert_true(v >= i.min_value && v <= i.max_value);
             if (is_integer_param(p)) assert_true(v == floor(v));
         }
-        for (int j = 0; j < PAIR_COUNT; ++j) assert_true(get(f, pairs[j][0]) <= get(f, pairs[j][1]));
+        for (int j = 0; j < PAIR_COUNT; ++j)
+            assert_true(get(f, pairs[j][0]) <= get(f, pairs[j][1]));
         flame_destroy(f);
     }
     /* The bonfire is not the candle. */

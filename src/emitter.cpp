@@ -29,7 +29,7 @@ uint64_t Emitter::count_before(double t) const {
     return end > next_ ? end - next_ : 0;
 }
 
-Vec3 Emitter::position(const Scene &scene, uint64_t seed, uint64_t k) {
+Emitter::Birth Emitter::birth(const Scene &scene, uint64_t seed, uint64_t k) {
     const Params &p = scene.params;
     const uint64_t n = static_cast<uint64_t>(p[FLAME_PARAM_EMIT_GRID]);
     const uint64_t g = k % (n * n);
@@ -38,17 +38,12 @@ Vec3 Emitter::position(const Scene &scene, uint64_t seed, uint64_t k) {
     const double nd = static_cast<double>(n);
     const Draws d = draw(seed, DrawKind::particle, k, 0);
     const Vec3 c = scene.emitter_centre;
-    return {c.x + ((i + 0.5 + jitter * (d.u[0] - 0.5)) / nd - 0.5) * size, c.y,
-            c.z + ((j + 0.5 + jitter * (d.u[1] - 0.5)) / nd - 0.5) * size};
-}
-
-double Emitter::lifetime(const Scene &scene, uint64_t seed, uint64_t k) {
-    const Params &p = scene.params;
-    const double T = p[FLAME_PARAM_PARTICLE_LIFETIME];
-    const double jitter = p[FLAME_PARAM_PARTICLE_LIFETIME_JITTER];
-    if (jitter == 0.0) return T;
-    const Draws d = draw(seed, DrawKind::particle, k, 0);
-    return T * (1.0 + jitter * (d.u[2] - 0.5));
+    Birth b;
+    b.position = {c.x + ((i + 0.5 + jitter * (d.u[0] - 0.5)) / nd - 0.5) * size, c.y,
+                  c.z + ((j + 0.5 + jitter * (d.u[1] - 0.5)) / nd - 0.5) * size};
+    b.lifetime = p[FLAME_PARAM_PARTICLE_LIFETIME] *
+                 (1.0 + p[FLAME_PARAM_PARTICLE_LIFETIME_JITTER] * (d.u[2] - 0.5));
+    return b;
 }
 
 }  // namespace flame3d

@@ -25,10 +25,14 @@ public:
     uint64_t next() const { return next_; }
     void consume(uint64_t n) { next_ += n; }
 
-    // Where particle k starts (paper Fig. 9), in the flame's frame.
-    static Vec3 position(const Scene &scene, uint64_t seed, uint64_t k);
-    // Particle k's lifetime: T_p, randomised by particle.lifetime_jitter.
-    static double lifetime(const Scene &scene, uint64_t seed, uint64_t k);
+    // What particle k is born with, from its one block of draws: where it
+    // starts (paper Fig. 9), in the flame's frame, and its lifetime (T_p,
+    // randomised by particle.lifetime_jitter).
+    struct Birth {
+        Vec3 position;
+        double lifetime;
+    };
+    static Birth birth(const Scene &scene, uint64_t seed, uint64_t k);
 
 private:
     uint64_t next_ = 0;         // the next particle to be born

@@ -1,7 +1,6 @@
 #include "params.hpp"
 
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 
 #include "message.hpp"

@@ -15,12 +15,11 @@ struct ParticleStore {
     std::vector<uint64_t> id;       // k: the draws of particle k are keyed by k
     // Scratch of a substep, per particle.
     std::vector<double> vx, vy, vz; // dP/dt
-    std::vector<double> start;      // the time the substep's update starts from
     uint32_t count = 0;
     uint32_t capacity = 0;
 
     void reserve(uint32_t cap) {
-        for (auto *v : {&x, &y, &z, &birth, &lifetime, &vx, &vy, &vz, &start}) v->assign(cap, 0.0);
+        for (auto *v : {&x, &y, &z, &birth, &lifetime, &vx, &vy, &vz}) v->assign(cap, 0.0);
         id.assign(cap, 0);
         capacity = cap;
         count = 0;

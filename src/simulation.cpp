@@ -92,20 +92,19 @@ void Simulation::emit(double t1) {
     for (uint64_t j = 0; j < stored; ++j) {
         const uint64_t k = first + dead + j;
         const uint32_t i = s.count++;
-        const Vec3 at = Emitter::position(scene_, seed_, k);
-        s.x[i] = at.x; s.y[i] = at.y; s.z[i] = at.z;
+        const Emitter::Birth b = Emitter::birth(scene_, seed_, k);
+        s.x[i] = b.position.x; s.y[i] = b.position.y; s.z[i] = b.position.z;
         s.birth[i] = emitter_.birth_time(k);
-        s.lifetime[i] = Emitter::lifetime(scene_, seed_, k);
+        s.lifetime[i] = b.lifetime;
         s.id[i] = k;
-        s.start[i] = s.birth[i];
     }
     emitted_ += n;
     dropped_ += live - stored;
     emitter_.consume(n);
 }
 
-// F_s: particles already alive feel the field at t0; a newborn feels it at its
-// own birth time.
+// F_s: particles already alive feel the field at t0; a newborn (from
+// first_newborn on) feels it at its own birth time.
 void Simulation::add_vortex_velocity(double t0, uint32_t first_newborn) {
     ParticleStore &s = particles_;
     const uint32_t nv = field_.size();
@@ -117,19 +116,20 @@ void Simulation::add_vortex_velocity(double t0, uint32_t first_newborn) {
         s.vx[i] += w.x; s.vy[i] += w.y; s.vz[i] += w.z;
     }
     for (uint32_t i = first_newborn; i < s.count; ++i) {
-        field_.states_at(s.start[i], st);
+        field_.states_at(s.birth[i], st);
         const Vec3 w = field_velocity(st, nv, {s.x[i], s.y[i], s.z[i]});
         s.vx[i] += w.x; s.vy[i] += w.y; s.vz[i] += w.z;
     }
 }
 
 // One explicit Euler step of the paper over [t0, t1]: dP/dt = F(P, t), the
-// force acting as a velocity (MODEL.md section 3, "Motion").
+// force acting as a velocity (MODEL.md section 3, "Motion"). Each particle's
+// update starts at max(t0, its birth): t0 for those alive before the substep
+// (all born before t0), the birth time for the newborns.
 void Simulation::substep(double t0, double t1) {
     field_.advance_to(scene_, seed_, t1);
     ParticleStore &s = particles_;
     const uint32_t first_newborn = s.count;
-    for (uint32_t i = 0; i < first_newborn; ++i) s.start[i] = t0;
     emit(t1);
     const uint32_t n = s.count;
     std::fill_n(s.vx.data(), n, 0.0);
@@ -143,8 +143,8 @@ void Simulation::substep(double t0, double t1) {
     const int curve = static_cast<int>(p[FLAME_PARAM_TEMPERATURE_CURVE]);
     const double e_max = p[FLAME_PARAM_TEMPERATURE_MAX], k_a = p[FLAME_PARAM_BUOYANCY_K];
     for (uint32_t i = 0; i < n; ++i)
-        s.vy[i] += buoyancy_velocity(k_a, temperature(curve, e_max, s.start[i] - s.birth[i],
-                                                      s.lifetime[i]));
+        s.vy[i] += buoyancy_velocity(
+            k_a, temperature(curve, e_max, std::max(t0, s.birth[i]) - s.birth[i], s.lifetime[i]));
 
     // F_r, the exact all-pairs sum.
     const double k_r = p[FLAME_PARAM_INTERACTION_K];
@@ -153,7 +153,7 @@ void Simulation::substep(double t0, double t1) {
                               coincidence_distance(), s.vx.data(), s.vy.data(), s.vz.data());
 
     for (uint32_t i = 0; i < n; ++i) {
-        const double h = t1 - s.start[i];
+        const double h = t1 - std::max(t0, s.birth[i]);
         s.x[i] += s.vx[i] * h;
         s.y[i] += s.vy[i] * h;
         s.z[i] += s.vz[i] * h;

@@ -96,6 +96,17 @@ static void assert_unchanged(const flame_t *f, const snapshot *s) {
     snap_free(&now);
 }
 
+/* Step f and g n steps each; they must then be the same flame, with particles. */
+static void assert_same_after(flame_t *f, flame_t *g, int n) {
+    step_n(f, n, STEP);
+    step_n(g, n, STEP);
+    snapshot a = snap(f), b = snap(g);
+    assert_true(a.count > 0);
+    assert_snap_equal(&a, &b);
+    snap_free(&a);
+    snap_free(&b);
+}
+
 /* ---- version and results ------------------------------------------------ */
 
 static void test_version(void **state) {
@@ -277,13 +288,7 @@ static void test_create_preset_copied(void **state) {
     name[15] = '\0';
     free(name);
     flame_t *g = make_flame(4, "bonfire");
-    step_n(f, 12, STEP);
-    step_n(g, 12, STEP);
-    snapshot a = snap(f), b = snap(g);
-    assert_true(a.count > 0);
-    assert_snap_equal(&a, &b);
-    snap_free(&a);
-    snap_free(&b);
+    assert_same_after(f, g, 12);
     flame_destroy(f);
     flame_destroy(g);
 }
@@ -354,12 +359,7 @@ static void test_step_refusals(void **state) {
     }
 
     /* The refused calls left no hidden trace: the flame goes on as its twin. */
-    step_n(f, 12, STEP);
-    step_n(twin, 12, STEP);
-    snapshot a = snap(f), b = snap(twin);
-    assert_snap_equal(&a, &b);
-    snap_free(&a);
-    snap_free(&b);
+    assert_same_after(f, twin, 12);
     snap_free(&before);
     flame_destroy(f);
     flame_destroy(twin);
@@ -403,13 +403,7 @@ static void test_reset(void **state) {
     assert_int_equal(flame_reset(f), FLAME_OK);
     assert_int_equal(flame_reset(f), FLAME_OK);
     assert_int_equal(flame_reset(fresh), FLAME_OK);
-    step_n(f, 20, STEP);
-    step_n(fresh, 20, STEP);
-    a = snap(f);
-    b = snap(fresh);
-    assert_snap_equal(&a, &b);
-    snap_free(&a);
-    snap_free(&b);
+    assert_same_after(f, fresh, 20);
     flame_destroy(f);
     flame_destroy(fresh);
 }
@@ -431,13 +425,7 @@ static void test_reset_keeps_parameters(void **state) {
     double v = 0.0;
     assert_int_equal(flame_get_param(f, FLAME_PARAM_EMIT_RATE, &v), FLAME_OK);
     assert_true(v == 300.0);
-    step_n(f, 24, STEP);
-    step_n(fresh, 24, STEP);
-    snapshot a = snap(f), b = snap(fresh);
-    assert_true(a.count > 0);
-    assert_snap_equal(&a, &b);
-    snap_free(&a);
-    snap_free(&b);
+    assert_same_after(f, fresh, 24);
     flame_destroy(f);
     flame_destroy(fresh);
 }

@@ -50,7 +50,7 @@ static void test_grid_positions(void **) {
     // With jitter, each point stays inside its cell.
     p[FLAME_PARAM_EMIT_JITTER] = 1;
     for (uint64_t k = 0; k < 900; ++k) {
-        const Vec3 q = Emitter::position(s, 5, k);
+        const Vec3 q = Emitter::birth(s, 5, k).position;
         const uint64_t g = k % 9;
         const double cx = 1 + (static_cast<double>(g % 3) - 1) * 0.1;
         const double cz = 3 + (static_cast<double>(g / 3) - 1) * 0.1;

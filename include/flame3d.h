@@ -332,6 +332,15 @@ typedef struct flame_stats {
  */
 FLAME_API flame_result flame_get_stats(const flame_t *f, flame_stats *stats);
 
+/**
+ * A 64-bit hash of everything that decides the flame's future: time,
+ * counters, parameters, emitter, vortices and every particle, bit for bit.
+ * Equal hashes: the same flame (up to hash collisions); use it to check
+ * determinism or that a refused call changed nothing. Stable within one
+ * library version and platform, not across them.
+ */
+FLAME_API flame_result flame_state_hash(const flame_t *f, uint64_t *hash);
+
 #ifdef __cplusplus
 }
 #endif

@@ -321,4 +321,11 @@ flame_result flame_get_stats(const flame_t *f, flame_stats *stats) {
     return FLAME_OK;
 }
 
+flame_result flame_state_hash(const flame_t *f, uint64_t *hash) {
+    if (!f) return fail(f, FLAME_ERR_INVALID_ARGUMENT, "flame_state_hash: f must not be NULL");
+    FLAME_REQUIRE(f, hash, "flame_state_hash: hash must not be NULL");
+    *hash = f->sim.state_hash();
+    return FLAME_OK;
+}
+
 }  // extern "C"

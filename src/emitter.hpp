@@ -24,6 +24,14 @@ public:
     uint64_t count_before(double t) const;
     uint64_t next() const { return next_; }
     void consume(uint64_t n) { next_ += n; }
+    // Feed the emitter's state to hash(const void *, size_t).
+    template <class Hash>
+    void hash_into(Hash &hash) const {
+        hash(&next_, sizeof next_);
+        hash(&epoch_index_, sizeof epoch_index_);
+        hash(&epoch_time_, sizeof epoch_time_);
+        hash(&rate_, sizeof rate_);
+    }
 
     // What particle k is born with, from its one block of draws: where it
     // starts (paper Fig. 9), in the flame's frame, and its lifetime (T_p,

@@ -61,6 +61,35 @@ void Simulation::step(double dt) {
     time_ = t_start + dt;
 }
 
+uint64_t Simulation::state_hash() const {
+    // FNV-1a over the bytes of the state, in a fixed order.
+    uint64_t h = 0xcbf29ce484222325ull;
+    auto hash = [&h](const void *data, size_t n) {
+        const auto *b = static_cast<const unsigned char *>(data);
+        for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 0x100000001b3ull;
+    };
+    hash(&time_, sizeof time_);
+    hash(&substeps_, sizeof substeps_);
+    hash(&emitted_, sizeof emitted_);
+    hash(&dropped_, sizeof dropped_);
+    hash(scene_.params.v, sizeof scene_.params.v);
+    emitter_.hash_into(hash);
+    for (const auto &s : field_.slots()) {
+        for (const Vortex *v : {&s.current, &s.previous}) {
+            const double d[] = {v->centre.x, v->centre.y, v->centre.z, v->axis.x, v->axis.y,
+                                v->axis.z, v->radius0, v->core, v->speed0, v->birth, v->lifetime};
+            hash(d, sizeof d);
+        }
+        hash(&s.rebirth, sizeof s.rebirth);
+    }
+    const ParticleStore &p = particles_;
+    hash(&p.count, sizeof p.count);
+    for (const auto *v : {&p.x, &p.y, &p.z, &p.birth, &p.lifetime})
+        hash(v->data(), p.count * sizeof(double));
+    hash(p.id.data(), p.count * sizeof(uint64_t));
+    return h;
+}
+
 double Simulation::temperature_of(uint32_t i) const {
     const Params &p = scene_.params;
     return temperature(static_cast<int>(p[FLAME_PARAM_TEMPERATURE_CURVE]),

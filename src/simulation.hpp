@@ -38,6 +38,9 @@ public:
     uint64_t emitted() const { return emitted_; }
     uint64_t dropped() const { return dropped_; }
 
+    // A hash of the whole state (flame_state_hash).
+    uint64_t state_hash() const;
+
     // e(t) of live particle i now.
     double temperature_of(uint32_t i) const;
     // The coincidence distance of the interaction: tiny against the scene.

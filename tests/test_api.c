@@ -430,6 +430,38 @@ static void test_reset_keeps_parameters(void **state) {
     flame_destroy(fresh);
 }
 
+/* The state hash: equal for equal flames, different after a step or for
+ * another seed, unchanged by a refused call. */
+static void test_state_hash(void **state) {
+    (void)state;
+    flame_t *a = make_flame(5, NULL), *b = make_flame(5, NULL), *c = make_flame(6, NULL);
+    uint64_t ha, hb, hc, h0;
+    assert_int_equal(flame_state_hash(a, &h0), FLAME_OK);
+    step_n(a, 24, STEP);
+    step_n(b, 24, STEP);
+    step_n(c, 24, STEP);
+    assert_int_equal(flame_state_hash(a, &ha), FLAME_OK);
+    assert_int_equal(flame_state_hash(b, &hb), FLAME_OK);
+    assert_int_equal(flame_state_hash(c, &hc), FLAME_OK);
+    assert_true(ha == hb);
+    assert_true(ha != hc);
+    assert_true(ha != h0);
+    assert_int_equal(flame_set_param(a, FLAME_PARAM_BUOYANCY_K, NAN), FLAME_ERR_INVALID_ARGUMENT);
+    assert_int_equal(flame_step(a, -1.0), FLAME_ERR_INVALID_ARGUMENT);
+    assert_int_equal(flame_state_hash(a, &ha), FLAME_OK);
+    assert_true(ha == hb);
+    /* A parameter change is part of the state. */
+    assert_int_equal(flame_set_param(b, FLAME_PARAM_BUOYANCY_K, 2.0), FLAME_OK);
+    assert_int_equal(flame_state_hash(b, &hb), FLAME_OK);
+    assert_true(ha != hb);
+    assert_int_equal(flame_state_hash(NULL, &ha), FLAME_ERR_INVALID_ARGUMENT);
+    assert_int_equal(flame_state_hash(a, NULL), FLAME_ERR_INVALID_ARGUMENT);
+    assert_contains(flame_last_error(a), "hash");
+    flame_destroy(a);
+    flame_destroy(b);
+    flame_destroy(c);
+}
+
 static void test_determinism(void **state) {
     (void)state;
     flame_t *a = make_flame(42, NULL), *b = make_flame(42, NULL), *c = make_flame(43, NULL);
@@ -1098,6 +1130,7 @@ int main(void) {
         cmocka_unit_test(test_reset),
         cmocka_unit_test(test_reset_keeps_parameters),
         cmocka_unit_test(test_determinism),
+        cmocka_unit_test(test_state_hash),
         cmocka_unit_test(test_get_particles),
         cmocka_unit_test(test_get_stats),
         cmocka_unit_test(test_particle_count),

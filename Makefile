@@ -9,6 +9,7 @@ PRESET     ?= candle
 
 DEPS = cmake make g++ gcc pkg-config libosmesa6-dev libpng-dev libcmocka-dev \
        librandom123-dev python3 binutils
+DEPS_EMBED = luajit abigail-tools
 
 .PHONY: all deps build demo test install clean
 
@@ -16,7 +17,7 @@ all: build
 
 # Install only what is missing: `apt-get update` once, then install.
 deps:
-	@missing=""; for p in $(DEPS); do \
+	@missing=""; for p in $(DEPS) $(DEPS_EMBED); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \
 	done; \
 	if [ -n "$$missing" ]; then \

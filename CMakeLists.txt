@@ -41,6 +41,7 @@ set(FLAME_SOURCES
   src/simulation.cpp
   src/splat.cpp
   src/vortex_field.cpp
+  src/vortex_grid.cpp
 )
 
 # One object library, linked into both the shared and the static library.

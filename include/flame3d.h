@@ -101,6 +101,12 @@ typedef struct flame_config {
     const char *preset;     /**< NULL or "candle" (default), "bonfire";
                                  see flame_preset_name(). Read only during
                                  flame_create(); need not outlive it. */
+    /* ---- 0.2 ---- */
+    const char *scene_text; /**< NULL, or a scene in TOML (docs/scenes.md); when
+                                 set it wins over preset. A bad scene is refused
+                                 with FLAME_ERR_PARSE and a message giving the
+                                 line, the column and what was expected. Read
+                                 only during flame_create(). */
 } flame_config;
 
 /** Fill cfg with the defaults and set cfg->struct_size. cfg NULL: no-op. */
@@ -220,6 +226,24 @@ typedef enum flame_param {
         in T_p (1 +- jitter/2), so the mean stays T_p and the flame's tip is
         ragged rather than cut straight. [0, 1], candle 0.5; 0 is the paper. */
     FLAME_PARAM_PARTICLE_LIFETIME_JITTER = 24,
+    /** "wind.x": a constant wind, world space, units/s (effect WIND; it is
+        turned into the flame's frame by flame_set_transform's matrix).
+        [-1e4, 1e4], default 0. */
+    FLAME_PARAM_WIND_X = 25,
+    /** "wind.y": the wind's world y, as wind.x. [-1e4, 1e4], default 0. */
+    FLAME_PARAM_WIND_Y = 26,
+    /** "wind.z": the wind's world z, as wind.x. [-1e4, 1e4], default 0. */
+    FLAME_PARAM_WIND_Z = 27,
+    /** "vortex.drift": upward speed at which random vortices are carried by
+        the updraft, units/s (effect VORTEX_DRIFT). [-1e4, 1e4], default 0. */
+    FLAME_PARAM_VORTEX_DRIFT = 28,
+    /** "fixed.speed_scale": factor on every fixed vortex's speed (the
+        updraft's strength). [0, 1e3], default 1. */
+    FLAME_PARAM_FIXED_SPEED_SCALE = 29,
+    /** "render.accumulate": 1 = triangles add up (paper Fig. 12); 0 = each
+        triangle replaces what lies under it, in submission order (the flat
+        look of paper Fig. 16). Integer {0, 1}, default 1. */
+    FLAME_PARAM_RENDER_ACCUMULATE = 30,
     FLAME_PARAM_FORCE32 = 0x7fffffff
 } flame_param;
 
@@ -324,6 +348,17 @@ typedef struct flame_stats {
     uint64_t emitted;     /**< particles born (including dropped ones) */
     uint64_t dropped;     /**< births refused because max_particles were alive */
     double time;          /**< simulated seconds since creation or reset */
+    /* ---- 0.2: what the work cost, since creation or reset ---- */
+    uint32_t effects;     /**< the enabled effects, FLAME_EFFECT_* bits */
+    uint32_t reserved1;   /**< 0 */
+    uint64_t force_evaluations;    /**< particle velocity evaluations */
+    uint64_t vortex_evaluations;   /**< particle-vortex pairs evaluated */
+    uint64_t pair_interactions;    /**< particle pairs of the interaction */
+    uint64_t buoyancy_evaluations; /**< particles given buoyancy */
+    uint64_t wind_evaluations;     /**< particles given wind */
+    uint64_t drift_evaluations;    /**< vortex states moved by the drift */
+    uint64_t triangles_drawn;      /**< triangles rasterised (all renders) */
+    uint64_t pixels_shaded;        /**< pixel writes of those triangles */
 } flame_stats;
 
 /**
@@ -331,6 +366,39 @@ typedef struct flame_stats {
  * including time, 48 bytes in 0.1).
  */
 FLAME_API flame_result flame_get_stats(const flame_t *f, flame_stats *stats);
+
+/* ---- Effects ------------------------------------------------------------
+ *
+ * A flame simulates only the effects it has: the step is assembled from the
+ * enabled ones, so a disabled effect costs nothing per particle (its counters
+ * in flame_stats stay 0). Disabling an effect gives, bit for bit, the same
+ * particles as setting its strength to 0. Bit values are stable.
+ */
+typedef enum flame_effect {
+    FLAME_EFFECT_RANDOM_VORTICES = 1 << 0,  /**< born, growing, declining (vortex.*) */
+    FLAME_EFFECT_FIXED_VORTICES = 1 << 1,   /**< the scene's fixed vortices (fixed.speed_scale) */
+    FLAME_EFFECT_INTERACTION = 1 << 2,      /**< diffusion between particles (interaction.k) */
+    FLAME_EFFECT_BUOYANCY = 1 << 3,         /**< rise by virtual temperature (buoyancy.k) */
+    FLAME_EFFECT_WIND = 1 << 4,             /**< constant world-space wind (wind.*) */
+    FLAME_EFFECT_VORTEX_DRIFT = 1 << 5,     /**< random vortices carried up (vortex.drift) */
+    FLAME_EFFECT_TEMPERATURE_FADE = 1 << 6, /**< the same as temperature.curve = 1 */
+    FLAME_EFFECT_ALL = 0x7f,
+    FLAME_EFFECT_FORCE32 = 0x7fffffff
+} flame_effect;
+
+/** Enable exactly the effects in mask (FLAME_EFFECT_* bits; others refused). */
+FLAME_API flame_result flame_set_effects(flame_t *f, uint32_t mask);
+/** The enabled effects. */
+FLAME_API flame_result flame_get_effects(const flame_t *f, uint32_t *mask);
+
+/**
+ * Place the flame in the world: m is a column-major 4x4 affine matrix from the
+ * flame's frame to world space (last row 0 0 0 1, invertible, finite). The
+ * simulation stays in the flame's frame; the matrix applies to rendering, the
+ * mesh, flame_get_particles and the default camera, and turns the world-space
+ * wind into the flame's frame. NULL restores the identity.
+ */
+FLAME_API flame_result flame_set_transform(flame_t *f, const float m[16]);
 
 /**
  * A 64-bit hash of everything that decides the flame's future: time,

@@ -1,5 +1,6 @@
 // The C ABI. The only file that speaks C: it validates every argument, turns
 // every exception into a result, and leaves the flame as it was on failure.
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstring>
@@ -144,6 +145,7 @@ flame_result flame_reset(flame_t *f) {
     if (!f) return fail(f, FLAME_ERR_INVALID_ARGUMENT, "flame_reset: f must not be NULL");
     return guarded(f, "flame_reset", [&]() -> flame_result {
         f->sim.reset();
+        f->scratch.triangles = f->scratch.pixels = 0;
         return FLAME_OK;
     });
 }
@@ -236,9 +238,11 @@ flame_result flame_default_camera(const flame_t *f, float aspect, flame_camera *
     FLAME_REQUIRE(f, cam, "flame_default_camera: cam must not be NULL");
     FLAME_REQUIRE(f, std::isfinite(aspect) && aspect > 0.0f,
                   "flame_default_camera: aspect = %g must be finite and > 0", aspect);
+    // The scene's camera is in the flame's frame: it follows the transform.
     const flame3d::CameraSpec &c = f->sim.scene().camera;
-    const std::string bad =
-        flame3d::camera_look_at(*cam, c.eye, c.target, c.up, c.fov_y_degrees, aspect, c.z_near, c.z_far);
+    const std::string bad = flame3d::camera_look_at(
+        *cam, f->sim.to_world(c.eye), f->sim.to_world(c.target), f->sim.direction_to_world(c.up),
+        c.fov_y_degrees, aspect, c.z_near, c.z_far);
     FLAME_REQUIRE(f, bad.empty(), "flame_default_camera: %s", bad.c_str());
     return FLAME_OK;
 }
@@ -292,9 +296,10 @@ flame_result flame_get_particles(const flame_t *f, float *positions_xyz, float *
                   capacity, s.count);
     for (uint32_t i = 0; i < s.count; ++i) {
         if (positions_xyz) {
-            positions_xyz[3 * i + 0] = static_cast<float>(s.x[i]);
-            positions_xyz[3 * i + 1] = static_cast<float>(s.y[i]);
-            positions_xyz[3 * i + 2] = static_cast<float>(s.z[i]);
+            const flame3d::Vec3 w = f->sim.to_world({s.x[i], s.y[i], s.z[i]});
+            positions_xyz[3 * i + 0] = static_cast<float>(w.x);
+            positions_xyz[3 * i + 1] = static_cast<float>(w.y);
+            positions_xyz[3 * i + 2] = static_cast<float>(w.z);
         }
         if (temperatures) temperatures[i] = static_cast<float>(f->sim.temperature_of(i));
     }
@@ -317,7 +322,67 @@ flame_result flame_get_stats(const flame_t *f, flame_stats *stats) {
     s.emitted = f->sim.emitted();
     s.dropped = f->sim.dropped();
     s.time = f->sim.time();
+    const flame3d::Counters &c = f->sim.counters();
+    s.effects = f->sim.effects();
+    s.force_evaluations = c.force;
+    s.vortex_evaluations = c.vortex;
+    s.pair_interactions = c.pairs;
+    s.buoyancy_evaluations = c.buoyancy;
+    s.wind_evaluations = c.wind;
+    s.drift_evaluations = c.drift;
+    s.triangles_drawn = f->scratch.triangles;
+    s.pixels_shaded = f->scratch.pixels;
     std::memcpy(stats, &s, stats->struct_size);
+    return FLAME_OK;
+}
+
+flame_result flame_set_effects(flame_t *f, uint32_t mask) {
+    if (!f) return fail(f, FLAME_ERR_INVALID_ARGUMENT, "flame_set_effects: f must not be NULL");
+    FLAME_REQUIRE(f, (mask & ~uint32_t{FLAME_EFFECT_ALL}) == 0,
+                  "flame_set_effects: mask = 0x%x has bits outside FLAME_EFFECT_ALL = 0x%x",
+                  mask, static_cast<unsigned>(FLAME_EFFECT_ALL));
+    f->sim.set_effects(mask);
+    return FLAME_OK;
+}
+
+flame_result flame_get_effects(const flame_t *f, uint32_t *mask) {
+    if (!f) return fail(f, FLAME_ERR_INVALID_ARGUMENT, "flame_get_effects: f must not be NULL");
+    FLAME_REQUIRE(f, mask, "flame_get_effects: mask must not be NULL");
+    *mask = f->sim.effects();
+    return FLAME_OK;
+}
+
+flame_result flame_set_transform(flame_t *f, const float m[16]) {
+    if (!f) return fail(f, FLAME_ERR_INVALID_ARGUMENT, "flame_set_transform: f must not be NULL");
+    if (!m) {
+        f->sim.set_transform(nullptr, nullptr);
+        return FLAME_OK;
+    }
+    for (int i = 0; i < 16; ++i)
+        FLAME_REQUIRE(f, std::isfinite(m[i]), "flame_set_transform: m[%d] = %g is not finite", i,
+                      static_cast<double>(m[i]));
+    FLAME_REQUIRE(f, m[3] == 0.0f && m[7] == 0.0f && m[11] == 0.0f && m[15] == 1.0f,
+                  "flame_set_transform: m must be affine: its last row (m[3], m[7], m[11], "
+                  "m[15]) must be 0 0 0 1, got %g %g %g %g", static_cast<double>(m[3]),
+                  static_cast<double>(m[7]), static_cast<double>(m[11]), static_cast<double>(m[15]));
+    // The inverse of the linear part (row-major), for the world-space wind.
+    auto a = [m](int row, int col) { return static_cast<double>(m[col * 4 + row]); };
+    const double c00 = a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1), c01 = a(1, 2) * a(2, 0) - a(1, 0) * a(2, 2),
+                 c02 = a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0);
+    const double det = a(0, 0) * c00 + a(0, 1) * c01 + a(0, 2) * c02;
+    double scale = 0;
+    for (int i = 0; i < 12; ++i) scale = std::max(scale, std::fabs(static_cast<double>(m[i])));
+    FLAME_REQUIRE(f, std::fabs(det) > 1e-12 * scale * scale * scale && std::isfinite(1.0 / det),
+                  "flame_set_transform: m's linear part is singular (determinant %g)", det);
+    const double inv[9] = {c00 / det, (a(0, 2) * a(2, 1) - a(0, 1) * a(2, 2)) / det,
+                           (a(0, 1) * a(1, 2) - a(0, 2) * a(1, 1)) / det,
+                           c01 / det, (a(0, 0) * a(2, 2) - a(0, 2) * a(2, 0)) / det,
+                           (a(0, 2) * a(1, 0) - a(0, 0) * a(1, 2)) / det,
+                           c02 / det, (a(0, 1) * a(2, 0) - a(0, 0) * a(2, 1)) / det,
+                           (a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0)) / det};
+    for (double v : inv)
+        FLAME_REQUIRE(f, std::isfinite(v), "flame_set_transform: m's inverse is not finite");
+    f->sim.set_transform(m, inv);
     return FLAME_OK;
 }
 

@@ -29,18 +29,59 @@ uint64_t Emitter::count_before(double t) const {
     return end > next_ ? end - next_ : 0;
 }
 
-Emitter::Birth Emitter::birth(const Scene &scene, uint64_t seed, uint64_t k) {
+EmitterSpec Emitter::spec(const Scene &scene, uint32_t e) {
+    EmitterSpec s = scene.emitters[e];
+    if (e == 0) {
+        const Params &p = scene.params;
+        s.size = p[FLAME_PARAM_EMIT_SIZE];
+        s.rate = p[FLAME_PARAM_EMIT_RATE];
+        s.grid = p[FLAME_PARAM_EMIT_GRID];
+        s.jitter = p[FLAME_PARAM_EMIT_JITTER];
+    }
+    return s;
+}
+
+namespace {
+
+// Offset of cell i of n, jittered by u in [0, 1), on a segment of length size
+// centred on 0.
+double cell(double i, double n, double jitter, double u, double size) {
+    return ((i + 0.5 + jitter * (u - 0.5)) / n - 0.5) * size;
+}
+
+}  // namespace
+
+Emitter::Birth Emitter::birth(const Scene &scene, const EmitterSpec &spec, uint64_t seed,
+                              uint64_t id, uint64_t k) {
     const Params &p = scene.params;
-    const uint64_t n = static_cast<uint64_t>(p[FLAME_PARAM_EMIT_GRID]);
-    const uint64_t g = k % (n * n);
-    const double i = static_cast<double>(g % n), j = static_cast<double>(g / n);
-    const double size = p[FLAME_PARAM_EMIT_SIZE], jitter = p[FLAME_PARAM_EMIT_JITTER];
-    const double nd = static_cast<double>(n);
-    const Draws d = draw(seed, DrawKind::particle, k, 0);
-    const Vec3 c = scene.emitter_centre;
+    const Draws d = draw(seed, DrawKind::particle, id, 0);
+    const uint64_t n = static_cast<uint64_t>(spec.grid);
+    const double nd = static_cast<double>(n), size = spec.size;
+    Vec3 off;
+    switch (spec.shape) {
+    case EmitterShape::grid: {
+        const uint64_t g = k % (n * n);
+        off = {cell(static_cast<double>(g % n), nd, spec.jitter, d.u[0], size), 0.0,
+               cell(static_cast<double>(g / n), nd, spec.jitter, d.u[1], size)};
+        break;
+    }
+    case EmitterShape::point:
+        break;
+    case EmitterShape::disk: {
+        // Uniform in area: the radius goes as the square root.
+        const double r = 0.5 * size * std::sqrt(d.u[0]), a = 2.0 * M_PI * d.u[1];
+        off = {r * std::cos(a), 0.0, r * std::sin(a)};
+        break;
+    }
+    case EmitterShape::line:
+        off = {cell(static_cast<double>(k % n), nd, spec.jitter, d.u[0], size), 0.0, 0.0};
+        break;
+    case EmitterShape::box:
+        off = {(d.u[0] - 0.5) * size, (d.u[1] - 0.5) * size, (d.u[3] - 0.5) * size};
+        break;
+    }
     Birth b;
-    b.position = {c.x + ((i + 0.5 + jitter * (d.u[0] - 0.5)) / nd - 0.5) * size, c.y,
-                  c.z + ((j + 0.5 + jitter * (d.u[1] - 0.5)) / nd - 0.5) * size};
+    b.position = spec.centre + off;
     b.lifetime = p[FLAME_PARAM_PARTICLE_LIFETIME] *
                  (1.0 + p[FLAME_PARAM_PARTICLE_LIFETIME_JITTER] * (d.u[2] - 0.5));
     return b;

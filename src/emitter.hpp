@@ -1,6 +1,8 @@
-// The emitter (paper 2.2 (1), 2.3 (2), Fig. 9): an N x N grid of points on a
-// horizontal square, emitting at a constant rate. Particle k is born at an
-// exact time and starts at grid point k mod N^2, jittered inside its cell.
+// The emitters (paper 2.2 (1), 2.3 (2), Fig. 9). Each emits at a constant
+// rate; its particle k is born at an exact time. Emitter 0 is the paper's
+// N x N grid by default and takes its size, rate, grid and jitter from the
+// emit.* parameters; a scene may add emitters of other shapes (the logs of a
+// bonfire, a line of fire).
 #pragma once
 #include <cstdint>
 
@@ -8,6 +10,8 @@
 #include "vec3.hpp"
 
 namespace flame3d {
+
+constexpr uint32_t max_emitters = 256;
 
 class Emitter {
 public:
@@ -33,14 +37,20 @@ public:
         hash(&rate_, sizeof rate_);
     }
 
-    // What particle k is born with, from its one block of draws: where it
-    // starts (paper Fig. 9), in the flame's frame, and its lifetime (T_p,
-    // randomised by particle.lifetime_jitter).
+    // Emitter e of the scene, with emitter 0's numbers from the parameters.
+    static EmitterSpec spec(const Scene &scene, uint32_t e);
+    // The identity of particle k of emitter e: its draws are keyed by it.
+    static uint64_t particle_id(uint32_t e, uint64_t k) { return (uint64_t{e} << 48) | k; }
+
+    // What a particle is born with, from its one block of draws: where it
+    // starts, in the flame's frame, and its lifetime (T_p, randomised by
+    // particle.lifetime_jitter).
     struct Birth {
         Vec3 position;
         double lifetime;
     };
-    static Birth birth(const Scene &scene, uint64_t seed, uint64_t k);
+    static Birth birth(const Scene &scene, const EmitterSpec &spec, uint64_t seed, uint64_t id,
+                       uint64_t k);
 
 private:
     uint64_t next_ = 0;         // the next particle to be born

@@ -35,6 +35,12 @@ const ParamInfo table[param_count] = {
     {"render.radius", 1e-6, 1e4, 0.1, false},
     {"render.triangles", 3.0, 64.0, 10.0, true},
     {"particle.lifetime_jitter", 0.0, 1.0, 0.5, false},
+    {"wind.x", -1e4, 1e4, 0.0, false},
+    {"wind.y", -1e4, 1e4, 0.0, false},
+    {"wind.z", -1e4, 1e4, 0.0, false},
+    {"vortex.drift", -1e4, 1e4, 0.0, false},
+    {"fixed.speed_scale", 0.0, 1e3, 1.0, false},
+    {"render.accumulate", 0.0, 1.0, 1.0, true},
 };
 
 // Pairs (lower, upper) that must satisfy lower <= upper.

@@ -29,7 +29,7 @@ Scene candle() {
     Scene s;
     s.name = "candle";
     s.params = Params();  // the parameter defaults are the candle's
-    s.emitter_centre = {0.0, 0.0, 0.0};
+    s.emitters[0].centre = {0.0, 0.0, 0.0};
     s.vortex_region = {{-0.25, 0.1, -0.25}, {0.25, 1.2, 0.25}};
     s.vortex_axes = AxisMode::sphere;
     add_updraft_ring(s, 0.9, 0.3, 8, 1.0, 0.2, 1.2);
@@ -60,7 +60,7 @@ Scene bonfire() {
     p[P::FLAME_PARAM_COLOR_G] = 0.22;
     p[P::FLAME_PARAM_COLOR_B] = 0.06;
     p[P::FLAME_PARAM_RENDER_RADIUS] = 0.18;
-    s.emitter_centre = {0.0, 0.0, 0.0};
+    s.emitters[0].centre = {0.0, 0.0, 0.0};
     s.vortex_region = {{-0.9, 0.1, -0.9}, {0.9, 2.2, 0.9}};
     s.vortex_axes = AxisMode::sphere;
     add_updraft_ring(s, 1.4, 1.0, 12, 1.7, 0.4, 1.8);

@@ -100,6 +100,8 @@ void raster(Snapped v0, Snapped v1, Snapped v2, Tile &t) {
         row[i] = edge(a, b, px0, py0) + bias[i];
     }
     const float inv_area = 1.0f / static_cast<float>(area);
+    ++t.triangles;
+    uint64_t written = 0;
     for (int64_t iy = iy0; iy <= iy1; ++iy) {
         int64_t e0 = row[0], e1 = row[1], e2 = row[2];
         float *dst = t.accum + ((iy - t.y0) * t.w + (ix0 - t.x0)) * 3;
@@ -111,13 +113,20 @@ void raster(Snapped v0, Snapped v1, Snapped v2, Tile &t) {
                 const float l1 = static_cast<float>(e1 - bias[1]) * inv_area * v1.inv_w;
                 const float l2 = static_cast<float>(e2 - bias[2]) * inv_area * v2.inv_w;
                 const float norm = 1.0f / (l0 + l1 + l2);
-                for (int c = 0; c < 3; ++c)
-                    dst[c] += (l0 * v0.c[c] + l1 * v1.c[c] + l2 * v2.c[c]) * norm;
+                if (t.replace) {
+                    for (int c = 0; c < 3; ++c)
+                        dst[c] = (l0 * v0.c[c] + l1 * v1.c[c] + l2 * v2.c[c]) * norm;
+                } else {
+                    for (int c = 0; c < 3; ++c)
+                        dst[c] += (l0 * v0.c[c] + l1 * v1.c[c] + l2 * v2.c[c]) * norm;
+                }
+                ++written;
             }
             e0 += dx[0]; e1 += dx[1]; e2 += dx[2];
         }
         row[0] += dy[0]; row[1] += dy[1]; row[2] += dy[2];
     }
+    t.pixels += written;
 }
 
 }  // namespace

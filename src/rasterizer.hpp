@@ -21,10 +21,13 @@ struct Tile {
     float *accum;
     int32_t x0, y0, w, h;
     int32_t image_width, image_height;
+    bool replace = false;       // write instead of add (render.accumulate = 0)
+    uint64_t triangles = 0;     // triangles rasterised, after clipping
+    uint64_t pixels = 0;        // pixel writes
 };
 
 // Clip a triangle to the near and far planes (and a guard band far outside
-// the view), then add its pixels that lie in the tile.
+// the view), then add (or write) its pixels that lie in the tile.
 void draw_triangle(const ClipVertex tri[3], Tile &tile);
 
 }  // namespace flame3d

@@ -39,6 +39,7 @@ void render_rgba(const Simulation &sim, const flame_camera &cam, uint8_t *rgba, 
         for (int32_t tx = 0; tx < width; tx += ts) {
             Tile t{scratch.tile.data(), tx, ty, std::min(ts, width - tx), std::min(ts, height - ty),
                    width, height};
+            t.replace = sim.scene().params[FLAME_PARAM_RENDER_ACCUMULATE] == 0.0;
             std::fill_n(t.accum, static_cast<size_t>(t.w) * t.h * 3, 0.0f);
             for (uint32_t i = 0; i < n; ++i) {
                 const Splat &s = scratch.splats[i];
@@ -58,6 +59,8 @@ void render_rgba(const Simulation &sim, const flame_camera &cam, uint8_t *rgba, 
                     prev = next;
                 }
             }
+            scratch.triangles += t.triangles;
+            scratch.pixels += t.pixels;
             // Window row y (bottom up) is image row height - 1 - y.
             for (int32_t y = 0; y < t.h; ++y) {
                 uint8_t *dst = rgba + static_cast<size_t>(height - 1 - (t.y0 + y)) * stride_bytes +

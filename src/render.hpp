@@ -15,6 +15,7 @@ struct RenderScratch {
     static constexpr int32_t tile_size = 64;
     std::vector<Splat> splats;  // one per particle of capacity
     std::vector<float> tile;    // tile_size^2 RGB floats
+    uint64_t triangles = 0, pixels = 0;  // the work of every render so far
     explicit RenderScratch(uint32_t capacity)
         : splats(capacity), tile(static_cast<size_t>(tile_size) * tile_size * 3) {}
 };

@@ -1,7 +1,8 @@
 // A validated scene: the parameters plus what scalar parameters cannot hold
-// (where the emitter and the vortex region are, the fixed vortices, the camera).
-// The presets (presets.cpp) are Scenes.
+// (the emitters, the vortex region, the fixed vortices, the camera, the
+// effects). The presets are scenes, loaded from scenes/*.toml.
 #pragma once
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,26 @@ enum class AxisMode {
     view,        // +z or -z: the 2D flame of the 1993 method, motion in the xy plane
 };
 
+// Where an emitter puts its particles (paper Fig. 9 is the grid).
+enum class EmitterShape {
+    grid,   // N x N points on a horizontal square of side size, jittered in their cells
+    point,  // all at the centre
+    disk,   // uniform on a horizontal disk of diameter size
+    line,   // N points along x over a length size, jittered in their cells
+    box,    // uniform in a cube of side size
+};
+
+struct EmitterSpec {
+    EmitterShape shape = EmitterShape::grid;
+    Vec3 centre;
+    // Emitter 0 takes these four from the parameters emit.size, emit.rate,
+    // emit.grid and emit.jitter; further emitters keep their own.
+    double size = 0.0;
+    double rate = 0.0;
+    double grid = 1.0;
+    double jitter = 0.0;
+};
+
 struct Box {
     Vec3 lo, hi;
 };
@@ -38,7 +59,9 @@ struct CameraSpec {
 struct Scene {
     std::string name;
     Params params;
-    Vec3 emitter_centre;        // centre of the square N x N emitter (a horizontal plane)
+    uint32_t effects = FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES |
+                       FLAME_EFFECT_INTERACTION | FLAME_EFFECT_BUOYANCY;
+    std::vector<EmitterSpec> emitters = std::vector<EmitterSpec>(1);  // at least one
     Box vortex_region;          // random vortex centres are uniform in this box
     AxisMode vortex_axes = AxisMode::sphere;
     std::vector<FixedVortex> fixed;

@@ -2,27 +2,43 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "buoyancy.hpp"
 #include "interaction.hpp"
 
 namespace flame3d {
 
+namespace {
+// Below this many vortices, visiting all is as cheap as the grid.
+constexpr uint32_t grid_threshold = 32;
+}  // namespace
+
 Simulation::Simulation(const Scene &scene, uint64_t seed, uint32_t capacity)
-    : scene_(scene), seed_(seed) {
+    : scene_(scene), seed_(seed), effects_(scene.effects) {
     particles_.reserve(capacity);
-    const auto max_vortices = static_cast<size_t>(param_info(FLAME_PARAM_VORTEX_COUNT).max_value);
-    states_.reserve(max_vortices + scene_.fixed.size());
+    const auto max_vortices =
+        static_cast<uint32_t>(param_info(FLAME_PARAM_VORTEX_COUNT).max_value) +
+        static_cast<uint32_t>(scene_.fixed.size());
+    states_.reserve(max_vortices);
+    bounds_.resize(max_vortices);
+    grid_.reserve(max_vortices);
+    emitters_.resize(scene_.emitters.size());
+    set_transform(nullptr, nullptr);
+    set_effects(effects_ | (scene_.params[FLAME_PARAM_TEMPERATURE_CURVE] == 1.0
+                                ? uint32_t{FLAME_EFFECT_TEMPERATURE_FADE} : 0u));
     reset();
 }
 
 void Simulation::reset() {
     time_ = 0.0;
     substeps_ = emitted_ = dropped_ = 0;
+    counters_ = Counters();
     particles_.count = 0;
     field_.reset(scene_, seed_, 0.0);
     states_.resize(field_.size());
-    emitter_.reset(0.0, scene_.params[FLAME_PARAM_EMIT_RATE]);
+    for (uint32_t e = 0; e < emitters_.size(); ++e)
+        emitters_[e].reset(0.0, Emitter::spec(scene_, e).rate);
 }
 
 void Simulation::set_param(int id, double value) {
@@ -33,9 +49,49 @@ void Simulation::set_param(int id, double value) {
         field_.resize(scene_, seed_, time_, static_cast<uint32_t>(value));
         states_.resize(field_.size());
     } else if (id == FLAME_PARAM_EMIT_RATE) {
-        emitter_.set_rate(time_, value);
+        emitters_[0].set_rate(time_, value);
     }
     scene_.params.v[id] = value;
+    if (id == FLAME_PARAM_TEMPERATURE_CURVE)
+        effects_ = (effects_ & ~uint32_t{FLAME_EFFECT_TEMPERATURE_FADE}) |
+                   (value == 1.0 ? uint32_t{FLAME_EFFECT_TEMPERATURE_FADE} : 0u);
+}
+
+void Simulation::set_effects(uint32_t mask) {
+    effects_ = mask;
+    // The fade is the temperature curve: one setting, two names.
+    scene_.params[FLAME_PARAM_TEMPERATURE_CURVE] = (mask & FLAME_EFFECT_TEMPERATURE_FADE) ? 1.0 : 0.0;
+    rebuild_pipeline();
+}
+
+// The step's force terms: only those of enabled effects exist, so a disabled
+// effect costs no work and no branch per particle.
+void Simulation::rebuild_pipeline() {
+    term_count_ = 0;
+    if (effects_ & (FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES))
+        terms_[term_count_++] = &Simulation::vortex_term;
+    if (effects_ & FLAME_EFFECT_BUOYANCY) terms_[term_count_++] = &Simulation::buoyancy_term;
+    if (effects_ & FLAME_EFFECT_INTERACTION) terms_[term_count_++] = &Simulation::interaction_term;
+    if (effects_ & FLAME_EFFECT_WIND) terms_[term_count_++] = &Simulation::wind_term;
+}
+
+void Simulation::set_transform(const float m[16], const double inv[9]) {
+    static const float identity[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+    static const double identity3[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    std::memcpy(world_from_flame_, m ? m : identity, sizeof world_from_flame_);
+    std::memcpy(flame_from_world_, m ? inv : identity3, sizeof flame_from_world_);
+}
+
+Vec3 Simulation::to_world(Vec3 p) const {
+    const float *m = world_from_flame_;
+    return {m[0] * p.x + m[4] * p.y + m[8] * p.z + m[12], m[1] * p.x + m[5] * p.y + m[9] * p.z + m[13],
+            m[2] * p.x + m[6] * p.y + m[10] * p.z + m[14]};
+}
+
+Vec3 Simulation::direction_to_world(Vec3 d) const {
+    const float *m = world_from_flame_;
+    return {m[0] * d.x + m[4] * d.y + m[8] * d.z, m[1] * d.x + m[5] * d.y + m[9] * d.z,
+            m[2] * d.x + m[6] * d.y + m[10] * d.z};
 }
 
 double Simulation::max_substep() const {
@@ -72,8 +128,10 @@ uint64_t Simulation::state_hash() const {
     hash(&substeps_, sizeof substeps_);
     hash(&emitted_, sizeof emitted_);
     hash(&dropped_, sizeof dropped_);
+    hash(&effects_, sizeof effects_);
     hash(scene_.params.v, sizeof scene_.params.v);
-    emitter_.hash_into(hash);
+    hash(world_from_flame_, sizeof world_from_flame_);
+    for (const Emitter &e : emitters_) e.hash_into(hash);
     for (const auto &s : field_.slots()) {
         for (const Vortex *v : {&s.current, &s.previous}) {
             const double d[] = {v->centre.x, v->centre.y, v->centre.z, v->axis.x, v->axis.y,
@@ -98,57 +156,124 @@ double Simulation::temperature_of(uint32_t i) const {
 }
 
 // Births before t1 not yet emitted (those in [t0, t1) of the substep), each at
-// its exact time (MODEL.md section 1).
+// its exact time (MODEL.md section 1), emitter by emitter.
 void Simulation::emit(double t1) {
-    const uint64_t n = emitter_.count_before(t1);
-    if (n == 0) return;
-    const uint64_t first = emitter_.next();
+    const Params &p = scene_.params;
     // Births that are sure to be dead at t1 (older than the longest possible
     // lifetime) are emitted and gone: count them without storing them.
-    const Params &p = scene_.params;
     const double T_longest =
         p[FLAME_PARAM_PARTICLE_LIFETIME] * (1.0 + 0.5 * p[FLAME_PARAM_PARTICLE_LIFETIME_JITTER]);
-    uint64_t lo = 0, hi = n;
-    while (lo < hi) {
-        const uint64_t mid = lo + (hi - lo) / 2;
-        if (t1 - emitter_.birth_time(first + mid) > T_longest) lo = mid + 1; else hi = mid;
-    }
-    const uint64_t dead = lo;
-    const uint64_t live = n - dead;
-    const uint64_t room = particles_.capacity - particles_.count;
-    const uint64_t stored = std::min(live, room);
     ParticleStore &s = particles_;
-    for (uint64_t j = 0; j < stored; ++j) {
-        const uint64_t k = first + dead + j;
-        const uint32_t i = s.count++;
-        const Emitter::Birth b = Emitter::birth(scene_, seed_, k);
-        s.x[i] = b.position.x; s.y[i] = b.position.y; s.z[i] = b.position.z;
-        s.birth[i] = emitter_.birth_time(k);
-        s.lifetime[i] = b.lifetime;
-        s.id[i] = k;
+    for (uint32_t e = 0; e < emitters_.size(); ++e) {
+        Emitter &em = emitters_[e];
+        const uint64_t n = em.count_before(t1);
+        if (n == 0) continue;
+        const EmitterSpec spec = Emitter::spec(scene_, e);
+        const uint64_t first = em.next();
+        uint64_t lo = 0, hi = n;
+        while (lo < hi) {
+            const uint64_t mid = lo + (hi - lo) / 2;
+            if (t1 - em.birth_time(first + mid) > T_longest) lo = mid + 1; else hi = mid;
+        }
+        const uint64_t dead = lo, live = n - dead;
+        const uint64_t stored = std::min<uint64_t>(live, s.capacity - s.count);
+        for (uint64_t j = 0; j < stored; ++j) {
+            const uint64_t k = first + dead + j, id = Emitter::particle_id(e, k);
+            const uint32_t i = s.count++;
+            const Emitter::Birth b = Emitter::birth(scene_, spec, seed_, id, k);
+            s.x[i] = b.position.x; s.y[i] = b.position.y; s.z[i] = b.position.z;
+            s.birth[i] = em.birth_time(k);
+            s.lifetime[i] = b.lifetime;
+            s.id[i] = id;
+        }
+        emitted_ += n;
+        dropped_ += live - stored;
+        em.consume(n);
     }
-    emitted_ += n;
-    dropped_ += live - stored;
-    emitter_.consume(n);
+}
+
+VortexField::Selection Simulation::vortex_selection() const {
+    VortexField::Selection sel;
+    sel.fixed = (effects_ & FLAME_EFFECT_FIXED_VORTICES) != 0;
+    sel.random = (effects_ & FLAME_EFFECT_RANDOM_VORTICES) != 0;
+    sel.fixed_scale = scene_.params[FLAME_PARAM_FIXED_SPEED_SCALE];
+    sel.drift = sel.random && (effects_ & FLAME_EFFECT_VORTEX_DRIFT) != 0;
+    sel.drift_speed = scene_.params[FLAME_PARAM_VORTEX_DRIFT];
+    return sel;
 }
 
 // F_s: particles already alive feel the field at t0; a newborn (from
 // first_newborn on) feels it at its own birth time.
-void Simulation::add_vortex_velocity(double t0, uint32_t first_newborn) {
+void Simulation::vortex_term(double t0, double t1, uint32_t first_newborn) {
     ParticleStore &s = particles_;
-    const uint32_t nv = field_.size();
-    if (nv == 0) return;
+    const VortexField::Selection sel = vortex_selection();
     VortexState *st = states_.data();
-    field_.states_at(t0, st);
-    for (uint32_t i = 0; i < first_newborn; ++i) {
-        const Vec3 w = field_velocity(st, nv, {s.x[i], s.y[i], s.z[i]});
+    const uint32_t nv = field_.states_at(t0, sel, st);
+    const uint64_t drifted = sel.drift ? field_.random_count() : 0;
+    if (nv == 0) return;
+    counters_.drift += drifted;
+    const bool use_grid = grid_mode_ == 1 || (grid_mode_ == -1 && nv > grid_threshold);
+    // The velocity at x from states st: every vortex, or those the grid lists.
+    auto add = [&](uint32_t i) {
+        const Vec3 x{s.x[i], s.y[i], s.z[i]};
+        Vec3 w;
+        if (use_grid) {
+            uint32_t m;
+            const uint32_t *list = grid_.query(x, &m);
+            for (uint32_t j = 0; j < m; ++j) w += vortex_velocity(st[list[j]], x);
+            counters_.vortex += m;
+        } else {
+            w = field_velocity(st, nv, x);
+            counters_.vortex += nv;
+        }
         s.vx[i] += w.x; s.vy[i] += w.y; s.vz[i] += w.z;
+    };
+    if (use_grid) {
+        field_.bounds_over(t0, t1, sel, bounds_.data());
+        grid_.build(bounds_.data(), nv);
     }
+    for (uint32_t i = 0; i < first_newborn; ++i) add(i);
     for (uint32_t i = first_newborn; i < s.count; ++i) {
-        field_.states_at(s.birth[i], st);
-        const Vec3 w = field_velocity(st, nv, {s.x[i], s.y[i], s.z[i]});
-        s.vx[i] += w.x; s.vy[i] += w.y; s.vz[i] += w.z;
+        field_.states_at(s.birth[i], sel, st);
+        add(i);
+        counters_.drift += drifted;
     }
+}
+
+// F_a = k_a e(t) U, e at the start of each particle's update.
+void Simulation::buoyancy_term(double t0, double, uint32_t) {
+    ParticleStore &s = particles_;
+    const Params &p = scene_.params;
+    const int curve = static_cast<int>(p[FLAME_PARAM_TEMPERATURE_CURVE]);
+    const double e_max = p[FLAME_PARAM_TEMPERATURE_MAX], k_a = p[FLAME_PARAM_BUOYANCY_K];
+    for (uint32_t i = 0; i < s.count; ++i)
+        s.vy[i] += buoyancy_velocity(
+            k_a, temperature(curve, e_max, std::max(t0, s.birth[i]) - s.birth[i], s.lifetime[i]));
+    counters_.buoyancy += s.count;
+}
+
+// F_r, the exact all-pairs sum.
+void Simulation::interaction_term(double, double, uint32_t) {
+    ParticleStore &s = particles_;
+    add_interaction_exact(s.x.data(), s.y.data(), s.z.data(), s.count,
+                          scene_.params[FLAME_PARAM_INTERACTION_K], coincidence_distance(),
+                          s.vx.data(), s.vy.data(), s.vz.data());
+    counters_.pairs += s.count > 0 ? uint64_t{s.count} * (s.count - 1) : 0;
+}
+
+// A constant wind, given in world space, in the flame's frame.
+void Simulation::wind_term(double, double, uint32_t) {
+    ParticleStore &s = particles_;
+    const Params &p = scene_.params;
+    const double wx = p[FLAME_PARAM_WIND_X], wy = p[FLAME_PARAM_WIND_Y], wz = p[FLAME_PARAM_WIND_Z];
+    const double *m = flame_from_world_;
+    const double fx = m[0] * wx + m[1] * wy + m[2] * wz;
+    const double fy = m[3] * wx + m[4] * wy + m[5] * wz;
+    const double fz = m[6] * wx + m[7] * wy + m[8] * wz;
+    for (uint32_t i = 0; i < s.count; ++i) {
+        s.vx[i] += fx; s.vy[i] += fy; s.vz[i] += fz;
+    }
+    counters_.wind += s.count;
 }
 
 // One explicit Euler step of the paper over [t0, t1]: dP/dt = F(P, t), the
@@ -164,23 +289,8 @@ void Simulation::substep(double t0, double t1) {
     std::fill_n(s.vx.data(), n, 0.0);
     std::fill_n(s.vy.data(), n, 0.0);
     std::fill_n(s.vz.data(), n, 0.0);
-
-    const Params &p = scene_.params;
-    add_vortex_velocity(t0, first_newborn);
-
-    // F_a = k_a e(t) U.
-    const int curve = static_cast<int>(p[FLAME_PARAM_TEMPERATURE_CURVE]);
-    const double e_max = p[FLAME_PARAM_TEMPERATURE_MAX], k_a = p[FLAME_PARAM_BUOYANCY_K];
-    for (uint32_t i = 0; i < n; ++i)
-        s.vy[i] += buoyancy_velocity(
-            k_a, temperature(curve, e_max, std::max(t0, s.birth[i]) - s.birth[i], s.lifetime[i]));
-
-    // F_r, the exact all-pairs sum.
-    const double k_r = p[FLAME_PARAM_INTERACTION_K];
-    if (k_r != 0.0)
-        add_interaction_exact(s.x.data(), s.y.data(), s.z.data(), n, k_r,
-                              coincidence_distance(), s.vx.data(), s.vy.data(), s.vz.data());
-
+    for (int k = 0; k < term_count_; ++k) (this->*terms_[k])(t0, t1, first_newborn);
+    counters_.force += n;
     for (uint32_t i = 0; i < n; ++i) {
         const double h = t1 - std::max(t0, s.birth[i]);
         s.x[i] += s.vx[i] * h;

@@ -1,5 +1,6 @@
 // The simulation (MODEL.md sections 1 to 3): a vortex field and particles that
 // it, buoyancy and their interaction move, in continuous time with substeps.
+// The step is assembled from the scene's enabled effects only.
 #pragma once
 #include <cstdint>
 #include <string>
@@ -9,8 +10,14 @@
 #include "particles.hpp"
 #include "scene.hpp"
 #include "vortex_field.hpp"
+#include "vortex_grid.hpp"
 
 namespace flame3d {
+
+// What the work cost (flame_stats).
+struct Counters {
+    uint64_t force = 0, vortex = 0, pairs = 0, buoyancy = 0, wind = 0, drift = 0;
+};
 
 class Simulation {
 public:
@@ -28,6 +35,19 @@ public:
 
     // Store a value param_check() accepted. May allocate (vortex.count).
     void set_param(int id, double value);
+    // Enable exactly these FLAME_EFFECT_* bits (checked by the caller).
+    void set_effects(uint32_t mask);
+    uint32_t effects() const { return effects_; }
+    // World from flame frame, column-major affine, checked by the caller; and
+    // its inverse's linear part (for the wind), row-major.
+    void set_transform(const float world_from_flame[16], const double flame_from_world[9]);
+    const float *transform() const { return world_from_flame_; }
+    Vec3 to_world(Vec3 p) const;
+    Vec3 direction_to_world(Vec3 d) const;
+
+    // Select vortices with the grid (true) or visit every vortex (false):
+    // the same velocities bit for bit. Automatic by default.
+    void force_vortex_grid(int mode) { grid_mode_ = mode; }
 
     const Scene &scene() const { return scene_; }
     const ParticleStore &particles() const { return particles_; }
@@ -37,8 +57,7 @@ public:
     uint64_t substeps() const { return substeps_; }
     uint64_t emitted() const { return emitted_; }
     uint64_t dropped() const { return dropped_; }
-
-    // A hash of the whole state (flame_state_hash).
+    const Counters &counters() const { return counters_; }
     uint64_t state_hash() const;
 
     // e(t) of live particle i now.
@@ -47,18 +66,34 @@ public:
     double coincidence_distance() const { return 1e-9 * scene_.length_scale; }
 
 private:
+    using Term = void (Simulation::*)(double t0, double t1, uint32_t first_newborn);
+    void rebuild_pipeline();
     void substep(double t0, double t1);
     void emit(double t1);
-    void add_vortex_velocity(double t0, uint32_t first_newborn);
+    VortexField::Selection vortex_selection() const;
+    // The terms of F; each adds its velocity to (vx, vy, vz).
+    void vortex_term(double t0, double t1, uint32_t first_newborn);
+    void buoyancy_term(double t0, double t1, uint32_t first_newborn);
+    void interaction_term(double t0, double t1, uint32_t first_newborn);
+    void wind_term(double t0, double t1, uint32_t first_newborn);
 
     Scene scene_;
     uint64_t seed_;
+    uint32_t effects_;
+    Term terms_[4];
+    int term_count_ = 0;
     VortexField field_;
-    Emitter emitter_;
+    std::vector<Emitter> emitters_;
     ParticleStore particles_;
     std::vector<VortexState> states_;  // scratch, room for every vortex
+    std::vector<Box> bounds_;          // scratch, room for every vortex
+    VortexGrid grid_;
+    int grid_mode_ = -1;               // -1 automatic, 0 never, 1 always
+    float world_from_flame_[16];
+    double flame_from_world_[9];
     double time_ = 0.0;
     uint64_t substeps_ = 0, emitted_ = 0, dropped_ = 0;
+    Counters counters_;
 };
 
 }  // namespace flame3d

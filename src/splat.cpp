@@ -36,9 +36,10 @@ uint32_t collect_splats(const Simulation &sim, const flame_camera &cam, const Fa
         sp.c[1] = static_cast<float>(particle_color(cg, e, e_s));
         sp.c[2] = static_cast<float>(particle_color(cb, e, e_s));
         if (!(sp.c[0] > 0.0f || sp.c[1] > 0.0f || sp.c[2] > 0.0f)) continue;
-        sp.p[0] = static_cast<float>(s.x[i]);
-        sp.p[1] = static_cast<float>(s.y[i]);
-        sp.p[2] = static_cast<float>(s.z[i]);
+        const Vec3 w = sim.to_world({s.x[i], s.y[i], s.z[i]});
+        sp.p[0] = static_cast<float>(w.x);
+        sp.p[1] = static_cast<float>(w.y);
+        sp.p[2] = static_cast<float>(w.z);
         // The fan lies in a plane of constant eye depth: the centre decides
         // the near and far planes (the rasteriser still clips exactly).
         const Vec4 e0 = transform(cam.view, sp.p[0], sp.p[1], sp.p[2]);

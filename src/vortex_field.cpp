@@ -1,5 +1,7 @@
 #include "vortex_field.hpp"
 
+#include <algorithm>
+
 #include "random.hpp"
 
 namespace flame3d {
@@ -82,10 +84,67 @@ void VortexField::advance_to(const Scene &scene, uint64_t seed, double t) {
     }
 }
 
-void VortexField::states_at(double t, VortexState *out) const {
+namespace {
+
+// The box of generation v's spheres over [a, b] within its life: the radius
+// grows, so R(b) bounds it; the drift moves the centre along y.
+void add_generation_box(const Vortex &v, double a, double b, const VortexField::Selection &sel,
+                        Box &box, bool &any) {
+    a = std::max(a, v.birth);
+    b = std::min(b, v.birth + v.lifetime);
+    if (!(a <= b)) return;
+    const double r = v.radius0 * (1.0 + (b - v.birth) / v.lifetime);
+    double y0 = v.centre.y, y1 = v.centre.y;
+    if (sel.drift) {
+        const double ya = v.centre.y + sel.drift_speed * (a - v.birth);
+        const double yb = v.centre.y + sel.drift_speed * (b - v.birth);
+        y0 = std::min(ya, yb);
+        y1 = std::max(ya, yb);
+    }
+    const Box g{{v.centre.x - r, y0 - r, v.centre.z - r}, {v.centre.x + r, y1 + r, v.centre.z + r}};
+    if (!any) {
+        box = g;
+        any = true;
+        return;
+    }
+    box.lo = {std::min(box.lo.x, g.lo.x), std::min(box.lo.y, g.lo.y), std::min(box.lo.z, g.lo.z)};
+    box.hi = {std::max(box.hi.x, g.hi.x), std::max(box.hi.y, g.hi.y), std::max(box.hi.z, g.hi.z)};
+}
+
+}  // namespace
+
+uint32_t VortexField::bounds_over(double t0, double t1, const Selection &sel, Box *out) const {
     uint32_t n = 0;
-    for (const Vortex &v : fixed_) out[n++] = {v.centre, v.axis, v.radius0, v.core, v.speed0};
-    for (const Slot &s : slots_) out[n++] = (t >= s.current.birth ? s.current : s.previous).at(t);
+    if (sel.fixed)
+        for (const Vortex &v : fixed_)
+            out[n++] = {{v.centre.x - v.radius0, v.centre.y - v.radius0, v.centre.z - v.radius0},
+                        {v.centre.x + v.radius0, v.centre.y + v.radius0, v.centre.z + v.radius0}};
+    if (sel.random)
+        for (const Slot &s : slots_) {
+            Box box{s.current.centre, s.current.centre};  // a point: moves nothing
+            bool any = false;
+            add_generation_box(s.current, t0, t1, sel, box, any);
+            if (s.current.birth > t0) add_generation_box(s.previous, t0, t1, sel, box, any);
+            out[n++] = box;
+        }
+    return n;
+}
+
+uint32_t VortexField::states_at(double t, const Selection &sel, VortexState *out) const {
+    uint32_t n = 0;
+    if (sel.fixed)
+        for (const Vortex &v : fixed_)
+            out[n++] = {v.centre, v.axis, v.radius0, v.core, v.speed0 * sel.fixed_scale};
+    if (sel.random)
+        for (const Slot &s : slots_) {
+            const Vortex &v = t >= s.current.birth ? s.current : s.previous;
+            VortexState st = v.at(t);
+            // Vortex drift (a rule of the 1993 method the paper leaves out):
+            // the centre rises with the updraft, c(t) = c(birth) + drift age U.
+            if (sel.drift) st.centre.y += sel.drift_speed * (t - v.birth);
+            out[n++] = st;
+        }
+    return n;
 }
 
 }  // namespace flame3d

@@ -73,9 +73,24 @@ public:
     // fresh draws from the current parameters). After this, states at any time
     // in [t_prev, t] are available when each vortex lives longer than t - t_prev.
     void advance_to(const Scene &scene, uint64_t seed, double t);
-    // The states of all vortices (fixed first, then slots in order) at time t.
-    // out must have room for size(). Allocates nothing.
-    void states_at(double t, VortexState *out) const;
+    // Which vortices states_at() gives and how (the effects of the scene).
+    struct Selection {
+        bool fixed = true;          // the fixed vortices, speeds times fixed_scale
+        bool random = true;         // the random vortices
+        double fixed_scale = 1.0;
+        bool drift = false;         // random centres carried up at drift units/s
+        double drift_speed = 0.0;
+    };
+    // The states at time t of the selected vortices, fixed first, then slots
+    // in order; returns how many. out must have room for size(). Allocates
+    // nothing.
+    uint32_t states_at(double t, const Selection &sel, VortexState *out) const;
+    // For each vortex states_at() gives, in the same order, a box holding its
+    // sphere at every time of [t0, t1]: growth, drift and a rebirth inside
+    // the interval included. Returns how many.
+    uint32_t bounds_over(double t0, double t1, const Selection &sel, Box *out) const;
+    // All vortices as they are, for tests.
+    uint32_t states_at(double t, VortexState *out) const { return states_at(t, Selection(), out); }
 
     uint32_t size() const { return static_cast<uint32_t>(fixed_.size() + slots_.size()); }
     uint32_t random_count() const { return static_cast<uint32_t>(slots_.size()); }

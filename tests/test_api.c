@@ -584,8 +584,9 @@ static void test_get_stats(void **state) {
     assert_int_equal(flame_get_stats(f, NULL), FLAME_ERR_INVALID_ARGUMENT);
     assert_contains(flame_last_error(f), "stats");
 
-    /* 0.1's flame_stats is 48 bytes: smaller or larger than this library's is refused. */
-    assert_int_equal(sizeof(flame_stats), 48);
+    /* 0.1's flame_stats is 48 bytes, the smallest accepted; larger than this
+       library's is refused. */
+    assert_int_equal(offsetof(flame_stats, effects), 48);
     struct {
         flame_stats s;
         unsigned char extra[64];
@@ -968,7 +969,14 @@ static void test_render_refusals(void **state) {
     assert_true(lit > 0);
     /* Bytes past the image are not the image's. */
     for (size_t i = IMG_W * IMG_H * 4; i < sizeof img; ++i) assert_int_equal(img[i], 0xAB);
-    assert_unchanged(f, &before);
+    /* A render is not a step: the same flame, only its cost counters moved. */
+    snapshot after = snap(f);
+    assert_true(after.stats.triangles_drawn > before.stats.triangles_drawn);
+    assert_true(after.stats.pixels_shaded > before.stats.pixels_shaded);
+    after.stats.triangles_drawn = before.stats.triangles_drawn;
+    after.stats.pixels_shaded = before.stats.pixels_shaded;
+    assert_snap_equal(&after, &before);
+    snap_free(&after);
     snap_free(&before);
     flame_destroy(f);
 }

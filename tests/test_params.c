@@ -52,6 +52,12 @@ static const doc_param doc[] = {
     {"render.radius", FLAME_PARAM_RENDER_RADIUS, 1e-6, 1e4, 0},
     {"render.triangles", FLAME_PARAM_RENDER_TRIANGLES, 3.0, 64.0, 1},
     {"particle.lifetime_jitter", FLAME_PARAM_PARTICLE_LIFETIME_JITTER, 0.0, 1.0, 0},
+    {"wind.x", FLAME_PARAM_WIND_X, -1e4, 1e4, 0},
+    {"wind.y", FLAME_PARAM_WIND_Y, -1e4, 1e4, 0},
+    {"wind.z", FLAME_PARAM_WIND_Z, -1e4, 1e4, 0},
+    {"vortex.drift", FLAME_PARAM_VORTEX_DRIFT, -1e4, 1e4, 0},
+    {"fixed.speed_scale", FLAME_PARAM_FIXED_SPEED_SCALE, 0.0, 1e3, 0},
+    {"render.accumulate", FLAME_PARAM_RENDER_ACCUMULATE, 0.0, 1.0, 1},
 };
 #define DOC_COUNT ((int32_t)(sizeof doc / sizeof doc[0]))
 
@@ -166,9 +172,9 @@ static void expect_refused(flame_t *f, int32_t p, double v, const char *also) {
 static void test_count_and_info(void **state) {
     (void)state;
     const int32_t n = flame_param_count();
-    assert_int_equal(n, 25);
+    assert_int_equal(n, 31);
     assert_int_equal(n, DOC_COUNT);
-    assert_int_equal(n, FLAME_PARAM_PARTICLE_LIFETIME_JITTER + 1);
+    assert_int_equal(n, FLAME_PARAM_RENDER_ACCUMULATE + 1);
     for (int32_t p = 0; p < n; ++p) {
         const info i = param_info(p);
         assert_true(i.name[0] != '\0');
@@ -416,10 +422,10 @@ static void test_integers(void **state) {
         }
         flame_destroy(f);
     }
-    /* The integer parameters are exactly the four the header marks. */
+    /* The integer parameters are exactly the five the header marks. */
     int n = 0;
     for (int32_t k = 0; k < DOC_COUNT; ++k) n += doc[k].integer;
-    assert_int_equal(n, 4);
+    assert_int_equal(n, 5);
 }
 
 static void test_roundtrip(void **state) {

@@ -36,7 +36,7 @@ static void test_grid_positions(void **) {
     p[FLAME_PARAM_EMIT_GRID] = 3;
     p[FLAME_PARAM_EMIT_SIZE] = 0.3;
     p[FLAME_PARAM_EMIT_JITTER] = 0;
-    s.emitter_centre = {1, 2, 3};
+    s.emitters[0].centre = {1, 2, 3};
     Simulation sim(s, 1, 1000);
     sim.step(0.5);
     const ParticleStore &ps = sim.particles();
@@ -50,7 +50,7 @@ static void test_grid_positions(void **) {
     // With jitter, each point stays inside its cell.
     p[FLAME_PARAM_EMIT_JITTER] = 1;
     for (uint64_t k = 0; k < 900; ++k) {
-        const Vec3 q = Emitter::birth(s, 5, k).position;
+        const Vec3 q = Emitter::birth(s, Emitter::spec(s, 0), 5, k, k).position;
         const uint64_t g = k % 9;
         const double cx = 1 + (static_cast<double>(g % 3) - 1) * 0.1;
         const double cz = 3 + (static_cast<double>(g / 3) - 1) * 0.1;

@@ -93,7 +93,7 @@ static void test_growth_and_decline(void **) {
 static void test_particle_turns_in_core(void **) {
     for (double h : {1e-3, 5e-4}) {
         Scene s = test::quiet_scene();
-        s.emitter_centre = {0.2, 0, 0};
+        s.emitters[0].centre = {0.2, 0, 0};
         s.fixed.push_back({{0, 0, 0}, {0, 1, 0}, 1.0, 0.5, 1.0});
         s.params[FLAME_PARAM_SIM_MAX_SUBSTEP] = h;
         Simulation sim(s, 1, 16);

@@ -1,0 +1,318 @@
+// Simulate only the effects a scene calls for (issue 5): the step is built
+// from the enabled effects, a disabled one does no work, and disabling equals
+// zero strength bit for bit; the vortex grid equals the brute-force sum bit
+// for bit; emitters of every shape; the flame's transform.
+#include <cmath>
+#include <cstring>
+#include <vector>
+extern "C" {
+#include "check.h"
+}
+#include "flame3d.h"
+#include "presets.hpp"
+#include "scenes.hpp"
+#include "camera.hpp"
+#include "render.hpp"
+#include "simulation.hpp"
+
+using namespace flame3d;
+
+// Every effect on, with non-zero strengths, in a candle-like scene.
+static Scene all_effects_scene() {
+    Scene s = *preset_find("candle");
+    Params &p = s.params;
+    p[FLAME_PARAM_WIND_X] = 0.3;
+    p[FLAME_PARAM_WIND_Z] = -0.1;
+    p[FLAME_PARAM_VORTEX_DRIFT] = 0.4;
+    s.effects = FLAME_EFFECT_ALL;
+    return s;
+}
+
+static bool same_positions(const Simulation &a, const Simulation &b) {
+    const ParticleStore &p = a.particles(), &q = b.particles();
+    if (p.count != q.count || p.count == 0) return false;
+    const size_t n = p.count * sizeof(double);
+    return std::memcmp(p.x.data(), q.x.data(), n) == 0 && std::memcmp(p.y.data(), q.y.data(), n) == 0 &&
+           std::memcmp(p.z.data(), q.z.data(), n) == 0;
+}
+
+static void run(Simulation &s) {
+    for (int i = 0; i < 36; ++i) s.step(1.0 / 24);
+}
+
+struct EffectCase {
+    uint32_t bit;
+    void (*zero)(Scene &);            // the effect's strength set to 0
+    uint64_t Counters::*counter;      // the work it does
+};
+
+static const EffectCase cases[] = {
+    {FLAME_EFFECT_RANDOM_VORTICES,
+     [](Scene &s) { s.params[FLAME_PARAM_VORTEX_SPEED_MIN] = s.params[FLAME_PARAM_VORTEX_SPEED_MAX] = 0; },
+     nullptr},
+    {FLAME_EFFECT_FIXED_VORTICES, [](Scene &s) { s.params[FLAME_PARAM_FIXED_SPEED_SCALE] = 0; }, nullptr},
+    {FLAME_EFFECT_INTERACTION, [](Scene &s) { s.params[FLAME_PARAM_INTERACTION_K] = 0; }, &Counters::pairs},
+    {FLAME_EFFECT_BUOYANCY, [](Scene &s) { s.params[FLAME_PARAM_BUOYANCY_K] = 0; }, &Counters::buoyancy},
+    {FLAME_EFFECT_WIND,
+     [](Scene &s) { s.params[FLAME_PARAM_WIND_X] = s.params[FLAME_PARAM_WIND_Z] = 0; }, &Counters::wind},
+    {FLAME_EFFECT_VORTEX_DRIFT, [](Scene &s) { s.params[FLAME_PARAM_VORTEX_DRIFT] = 0; }, &Counters::drift},
+};
+
+// Disabling an effect gives the same particles, bit for bit, as setting its
+// strength to 0, and the disabled effect's counter stays 0.
+static void test_disabled_equals_zero_strength(void **) {
+    for (const EffectCase &c : cases) {
+        Scene off = all_effects_scene();
+        off.effects &= ~c.bit;
+        Scene zero = all_effects_scene();
+        c.zero(zero);
+        Simulation a(off, 3, 4096), b(zero, 3, 4096);
+        run(a);
+        run(b);
+        if (!same_positions(a, b)) {
+            print_error("effect 0x%x: disabled and zero strength differ\n", c.bit);
+            fail();
+        }
+        if (c.counter) {
+            assert_int_equal(a.counters().*c.counter, 0);
+            assert_true(b.counters().*c.counter > 0);
+        }
+        // And turning it off changes the flame when the strength is not 0.
+        Simulation on(all_effects_scene(), 3, 4096);
+        run(on);
+        assert_false(same_positions(a, on));
+    }
+}
+
+// No effects: no work at all but the emission and the motion of nothing.
+static void test_nothing_enabled(void **) {
+    Scene s = all_effects_scene();
+    s.effects = 0;
+    s.params[FLAME_PARAM_TEMPERATURE_CURVE] = 0;
+    Simulation sim(s, 1, 4096);
+    run(sim);
+    const Counters &c = sim.counters();
+    assert_true(c.vortex == 0 && c.pairs == 0 && c.buoyancy == 0 && c.wind == 0 && c.drift == 0);
+    assert_true(c.force > 0);
+    // Every particle is still where it was born.
+    const ParticleStore &p = sim.particles();
+    for (uint32_t i = 0; i < p.count; ++i) assert_true(p.y[i] == 0.0);
+}
+
+// The fade effect and temperature.curve are one setting.
+static void test_fade_is_the_curve(void **) {
+    flame_t *f = nullptr;
+    assert_ok(flame_create(nullptr, &f));
+    uint32_t m = 0;
+    assert_ok(flame_get_effects(f, &m));
+    assert_true(m & FLAME_EFFECT_TEMPERATURE_FADE);  // the candle fades
+    assert_ok(flame_set_param(f, FLAME_PARAM_TEMPERATURE_CURVE, 0));
+    assert_ok(flame_get_effects(f, &m));
+    assert_false(m & FLAME_EFFECT_TEMPERATURE_FADE);
+    assert_ok(flame_set_effects(f, m | FLAME_EFFECT_TEMPERATURE_FADE));
+    double v = 0;
+    assert_ok(flame_get_param(f, FLAME_PARAM_TEMPERATURE_CURVE, &v));
+    assert_true(v == 1.0);
+    // Bits outside FLAME_EFFECT_ALL are refused, the flame unchanged.
+    uint64_t h0 = 0, h1 = 1;
+    assert_ok(flame_state_hash(f, &h0));
+    assert_int_equal(flame_set_effects(f, 0x80), FLAME_ERR_INVALID_ARGUMENT);
+    assert_non_null(std::strstr(flame_last_error(f), "mask"));
+    assert_int_equal(flame_set_effects(nullptr, 0), FLAME_ERR_INVALID_ARGUMENT);
+    assert_int_equal(flame_get_effects(f, nullptr), FLAME_ERR_INVALID_ARGUMENT);
+    assert_ok(flame_state_hash(f, &h1));
+    assert_true(h0 == h1);
+    // The counters say which effects did work.
+    assert_ok(flame_set_effects(f, FLAME_EFFECT_BUOYANCY));
+    for (int i = 0; i < 24; ++i) assert_ok(flame_step(f, 1.0 / 24));
+    flame_stats st;
+    st.struct_size = sizeof st;
+    assert_ok(flame_get_stats(f, &st));
+    assert_int_equal(st.effects, FLAME_EFFECT_BUOYANCY);
+    assert_true(st.buoyancy_evaluations > 0 && st.force_evaluations == st.buoyancy_evaluations);
+    assert_true(st.vortex_evaluations == 0 && st.pair_interactions == 0 && st.wind_evaluations == 0);
+    flame_destroy(f);
+}
+
+// 1,000 vortices: the grid visits only the vortices near each particle and
+// gives the brute-force velocities bit for bit.
+static void test_vortex_grid_exact(void **) {
+    Scene s = all_effects_scene();
+    s.params[FLAME_PARAM_VORTEX_COUNT] = 1000;
+    s.params[FLAME_PARAM_VORTEX_RADIUS_MIN] = 0.02;
+    s.params[FLAME_PARAM_VORTEX_RADIUS_MAX] = 0.08;
+    s.params[FLAME_PARAM_VORTEX_SPEED_MAX] = 2.0;
+    s.params[FLAME_PARAM_EMIT_SIZE] = 0.6;
+    s.vortex_region = {{-0.5, 0, -0.5}, {0.5, 1.5, 0.5}};
+    Simulation grid(s, 5, 4096), brute(s, 5, 4096);
+    grid.force_vortex_grid(1);
+    brute.force_vortex_grid(0);
+    run(grid);
+    run(brute);
+    assert_true(same_positions(grid, brute));
+    const double ratio = static_cast<double>(brute.counters().vortex) / static_cast<double>(grid.counters().vortex);
+    print_message("vortex evaluations: brute %llu, grid %llu (%.1fx fewer)\n",
+                  static_cast<unsigned long long>(brute.counters().vortex),
+                  static_cast<unsigned long long>(grid.counters().vortex), ratio);
+    assert_true(ratio > 20.0);
+}
+
+// Emitters of every shape, several in one scene: each particle's identity
+// names its emitter, positions lie in the shape, counts add up.
+static void test_emitters(void **) {
+    Scene s = test::quiet_scene();
+    s.params[FLAME_PARAM_EMIT_RATE] = 100;
+    s.params[FLAME_PARAM_EMIT_SIZE] = 0.2;
+    s.params[FLAME_PARAM_PARTICLE_LIFETIME] = 1.0;
+    s.emitters[0].centre = {0, 0, 0};
+    const EmitterShape shapes[] = {EmitterShape::point, EmitterShape::disk, EmitterShape::line,
+                                   EmitterShape::box};
+    for (int i = 0; i < 4; ++i) {
+        EmitterSpec e;
+        e.shape = shapes[i];
+        e.centre = {1.0 + i, 0, 0};
+        e.size = 0.4;
+        e.rate = 50;
+        e.grid = 4;
+        e.jitter = 1;
+        s.emitters.push_back(e);
+    }
+    Simulation sim(s, 2, 4096);
+    sim.step(0.5);
+    const ParticleStore &p = sim.particles();
+    assert_int_equal(p.count, 50 + 4 * 25);
+    uint32_t per[5] = {0, 0, 0, 0, 0};
+    for (uint32_t i = 0; i < p.count; ++i) {
+        const uint32_t e = static_cast<uint32_t>(p.id[i] >> 48);
+        assert_true(e < 5);
+        ++per[e];
+        const double dx = p.x[i] - (e == 0 ? 0.0 : e), dy = p.y[i], dz = p.z[i];
+        switch (e) {
+        case 0: assert_true(std::fabs(dx) <= 0.1 && std::fabs(dz) <= 0.1 && dy == 0); break;
+        case 1: assert_true(dx == 0 && dy == 0 && dz == 0); break;
+        case 2: assert_true(std::hypot(dx, dz) <= 0.2 && dy == 0); break;
+        case 3: assert_true(std::fabs(dx) <= 0.2 && dy == 0 && dz == 0); break;
+        case 4: assert_true(std::fabs(dx) <= 0.2 && std::fabs(dy) <= 0.2 && std::fabs(dz) <= 0.2); break;
+        }
+    }
+    assert_int_equal(per[0], 50);
+    for (int e = 1; e < 5; ++e) assert_int_equal(per[e], 25);
+}
+
+static void set_rotation_y90_translated(float m[16], float tx) {
+    // Column-major: flame x -> world -z, flame z -> world x, then + (tx, 0, 0).
+    const float r[16] = {0, 0, -1, 0, 0, 1, 0, 0, 1, 0, 0, 0, tx, 0, 0, 1};
+    std::memcpy(m, r, sizeof r);
+}
+
+// The transform places the flame: particles come out in world space, the wind
+// is world space, rendering with the camera moved along gives the same image.
+static void test_transform(void **) {
+    flame_t *f = nullptr;
+    assert_ok(flame_create(nullptr, &f));
+    assert_ok(flame_set_effects(f, FLAME_EFFECT_WIND));
+    assert_ok(flame_set_param(f, FLAME_PARAM_EMIT_SIZE, 0));
+    assert_ok(flame_set_param(f, FLAME_PARAM_PARTICLE_LIFETIME, 2.0));
+    assert_ok(flame_set_param(f, FLAME_PARAM_WIND_X, 1.0));
+    float m[16];
+    set_rotation_y90_translated(m, 5.0f);
+    assert_ok(flame_set_transform(f, m));
+    assert_ok(flame_step(f, 0.5));
+    std::vector<float> pos(3 * flame_particle_count(f));
+    uint32_t n = 0;
+    assert_ok(flame_get_particles(f, pos.data(), nullptr, flame_particle_count(f), &n));
+    assert_true(n > 0);
+    // Particle 0, born at t = 0 at the flame's origin = world (5, 0, 0), blown
+    // along world +x for 0.5 s.
+    assert_near(pos[0], 5.5, 1e-6);
+    assert_near(pos[1], 0.0, 1e-6);
+    assert_near(pos[2], 0.0, 1e-6);
+    // Bad matrices are refused and change nothing.
+    uint64_t h0 = 0, h1 = 1;
+    assert_ok(flame_state_hash(f, &h0));
+    float bad[16];
+    std::memcpy(bad, m, sizeof bad);
+    bad[3] = 0.5f;
+    assert_int_equal(flame_set_transform(f, bad), FLAME_ERR_INVALID_ARGUMENT);
+    std::memcpy(bad, m, sizeof bad);
+    bad[0] = bad[2] = 0; bad[8] = bad[10] = 0;  // singular
+    assert_int_equal(flame_set_transform(f, bad), FLAME_ERR_INVALID_ARGUMENT);
+    assert_non_null(std::strstr(flame_last_error(f), "singular"));
+    std::memcpy(bad, m, sizeof bad);
+    bad[5] = NAN;
+    assert_int_equal(flame_set_transform(f, bad), FLAME_ERR_INVALID_ARGUMENT);
+    assert_ok(flame_state_hash(f, &h1));
+    assert_true(h0 == h1);
+    flame_destroy(f);
+
+    // A candle moved by (5, 0, 0) and seen by the default camera (which moves
+    // with it) renders the same image as the candle at the origin.
+    flame_t *a = nullptr, *b = nullptr;
+    assert_ok(flame_create(nullptr, &a));
+    assert_ok(flame_create(nullptr, &b));
+    const float shift[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 5, 0, 0, 1};
+    assert_ok(flame_set_transform(b, shift));
+    for (int i = 0; i < 24; ++i) {
+        assert_ok(flame_step(a, 1.0 / 24));
+        assert_ok(flame_step(b, 1.0 / 24));
+    }
+    flame_camera ca, cb;
+    assert_ok(flame_default_camera(a, 1.0f, &ca));
+    assert_ok(flame_default_camera(b, 1.0f, &cb));
+    std::vector<uint8_t> ia(64 * 64 * 4), ib(64 * 64 * 4);
+    assert_ok(flame_render_rgba(a, &ca, ia.data(), 64, 64, 256));
+    assert_ok(flame_render_rgba(b, &cb, ib.data(), 64, 64, 256));
+    int lit = 0;
+    for (size_t i = 0; i < ia.size(); ++i) {
+        assert_true(std::abs(ia[i] - ib[i]) <= 1);
+        lit += ia[i] > 0;
+    }
+    assert_true(lit > 100);
+    flame_destroy(a);
+    flame_destroy(b);
+}
+
+// render.accumulate = 0: each triangle replaces what lies under it, so two
+// coincident identical particles look like one (paper Fig. 16).
+static void test_no_accumulation(void **) {
+    Scene s = test::quiet_scene();
+    s.params[FLAME_PARAM_EMIT_RATE] = 1e7;  // births 1e-7 s apart, all at the origin
+    s.params[FLAME_PARAM_COLOR_THRESHOLD] = 1e-9;
+    s.params[FLAME_PARAM_COLOR_R] = 0.3;
+    s.params[FLAME_PARAM_RENDER_RADIUS] = 0.5;
+    std::vector<uint8_t> img[3];
+    const int counts[3] = {1, 2, 2};
+    for (int run = 0; run < 3; ++run) {
+        Scene r = s;
+        r.params[FLAME_PARAM_RENDER_ACCUMULATE] = run == 2 ? 0 : 1;
+        // Build through the C API's preset path is not possible for a test
+        // scene: render through the internal renderer instead.
+        Simulation sim(r, 1, 16);
+        sim.step((counts[run] - 0.5) * 1e-7);
+        assert_int_equal(sim.particles().count, counts[run]);
+        flame_camera cam;
+        assert_true(camera_look_at(cam, {0, 0, 4}, {0, 0, 0}, {0, 1, 0}, 40, 1, 0.1, 100).empty());
+        RenderScratch scratch(16);
+        img[run].resize(64 * 64 * 4);
+        render_rgba(sim, cam, img[run].data(), 64, 64, 256, scratch);
+    }
+    int doubled = 0;
+    for (size_t i = 0; i < img[0].size(); ++i) {
+        assert_true(std::abs(img[2][i] - img[0][i]) <= 1);  // replace: like one
+        doubled += img[1][i] > img[0][i] + 1;                // add: brighter
+    }
+    assert_true(doubled > 100);
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_disabled_equals_zero_strength),
+        cmocka_unit_test(test_nothing_enabled),
+        cmocka_unit_test(test_fade_is_the_curve),
+        cmocka_unit_test(test_vortex_grid_exact),
+        cmocka_unit_test(test_emitters),
+        cmocka_unit_test(test_transform),
+        cmocka_unit_test(test_no_accumulation),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}

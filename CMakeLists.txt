@@ -26,6 +26,20 @@ find_package(PkgConfig REQUIRED)
 
 # Random123 is header-only (Debian librandom123-dev): a build-time dependency only.
 find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
+# toml++ (Debian libtomlplusplus-dev) reads scene files: header-only as well.
+find_path(TOMLPP_INCLUDE_DIR toml++/toml.h REQUIRED)
+
+# The presets are the scene files of scenes/, embedded as text at build time.
+set(FLAME_SCENES
+  ${CMAKE_CURRENT_SOURCE_DIR}/scenes/candle.toml
+  ${CMAKE_CURRENT_SOURCE_DIR}/scenes/bonfire.toml
+)
+set(FLAME_SCENES_CPP ${CMAKE_CURRENT_BINARY_DIR}/presets_embedded.cpp)
+add_custom_command(OUTPUT ${FLAME_SCENES_CPP}
+  COMMAND ${CMAKE_COMMAND} "-DSCENES=${FLAME_SCENES}" -DOUT=${FLAME_SCENES_CPP}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_scenes.cmake
+  DEPENDS ${FLAME_SCENES} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_scenes.cmake
+  COMMENT "Embedding the scene files of the presets" VERBATIM)
 
 # ---- the library -----------------------------------------------------------
 set(FLAME_SOURCES
@@ -38,6 +52,8 @@ set(FLAME_SOURCES
   src/presets.cpp
   src/rasterizer.cpp
   src/render.cpp
+  src/scene_file.cpp
+  ${FLAME_SCENES_CPP}
   src/simulation.cpp
   src/splat.cpp
   src/vortex_field.cpp
@@ -48,7 +64,7 @@ set(FLAME_SOURCES
 add_library(flame3d_objects OBJECT ${FLAME_SOURCES})
 target_include_directories(flame3d_objects
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${RANDOM123_INCLUDE_DIR})
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${RANDOM123_INCLUDE_DIR} ${TOMLPP_INCLUDE_DIR})
 target_compile_definitions(flame3d_objects PRIVATE FLAME_BUILDING)
 target_compile_options(flame3d_objects PRIVATE ${FLAME_WARNINGS})
 set_target_properties(flame3d_objects PROPERTIES

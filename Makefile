@@ -8,7 +8,7 @@ OUT        ?= out
 PRESET     ?= candle
 
 DEPS = cmake make g++ gcc pkg-config libosmesa6-dev libpng-dev libcmocka-dev \
-       librandom123-dev python3 binutils
+       librandom123-dev libtomlplusplus-dev python3 binutils
 DEPS_EMBED = luajit abigail-tools
 
 .PHONY: all deps build demo test install clean

@@ -4,7 +4,7 @@
  * additively into a float buffer, as an engine would with its own GPU) or with
  * the library's CPU renderer, flame_render_rgba().
  *
- *   flame_demo [--preset candle] [--renderer gl|cpu] [--frames 240]
+ *   flame_demo [--preset candle | --scene FILE] [--renderer gl|cpu] [--frames 240]
  *              [--size 512x512] [--fps 24] [--seed 1] [--out out]
  *
  * Exit status: 0 done, 1 a library, OSMesa or file error, 2 a bad option.
@@ -42,6 +42,7 @@ typedef enum renderer_kind { RENDERER_GL, RENDERER_CPU } renderer_kind;
 
 typedef struct options {
     const char *preset;
+    const char *scene;      /* a scene file (TOML), or NULL */
     renderer_kind renderer;
     int32_t frames;
     int32_t width, height;
@@ -60,6 +61,7 @@ static void usage(FILE *to)
             "Simulate a flame preset and write PNG frames DIR/frame_0000.png, ... and\n"
             "DIR/sheet.png, every %dth frame at half size, %d columns, on black.\n"
             "\n"
+            "  --scene FILE     a scene file (TOML, docs/scenes.md) instead of a preset\n"
             "  --preset NAME    preset to simulate (default candle):",
             SHEET_EVERY, SHEET_COLUMNS);
     for (i = 0; i < n; i++)
@@ -144,6 +146,7 @@ static int parse_options(int argc, char **argv, options *o)
 {
     int i;
     o->preset = "candle";
+    o->scene = NULL;
     o->renderer = RENDERER_GL;
     o->frames = 240;
     o->width = 512;
@@ -178,7 +181,8 @@ static int parse_options(int argc, char **argv, options *o)
             strcpy(name, arg);
         }
 
-        if (strcmp(name, "--preset") != 0 && strcmp(name, "--renderer") != 0 &&
+        if (strcmp(name, "--preset") != 0 && strcmp(name, "--scene") != 0 &&
+            strcmp(name, "--renderer") != 0 &&
             strcmp(name, "--frames") != 0 && strcmp(name, "--size") != 0 &&
             strcmp(name, "--fps") != 0 && strcmp(name, "--seed") != 0 &&
             strcmp(name, "--out") != 0)
@@ -189,7 +193,9 @@ static int parse_options(int argc, char **argv, options *o)
             value = argv[++i];
         }
 
-        if (strcmp(name, "--preset") == 0) {
+        if (strcmp(name, "--scene") == 0) {
+            o->scene = value;
+        } else if (strcmp(name, "--preset") == 0) {
             int32_t k, n = flame_preset_count();
             for (k = 0; k < n; k++)
                 if (strcmp(value, flame_preset_name(k)) == 0)
@@ -512,9 +518,43 @@ static int library_error(const flame_t *f, const char *call, flame_result r)
     return 1;
 }
 
+/* The whole file as a NUL-terminated string (malloc'd), or NULL with errno set. */
+static char *read_file(const char *name)
+{
+    FILE *in = fopen(name, "rb");
+    char *text = NULL;
+    size_t size = 0, used = 0, n;
+    if (in == NULL)
+        return NULL;
+    do {
+        if (used + 4096 + 1 > size) {
+            char *bigger = realloc(text, size = 2 * size + 4096 + 1);
+            if (bigger == NULL) {
+                free(text);
+                fclose(in);
+                errno = ENOMEM;
+                return NULL;
+            }
+            text = bigger;
+        }
+        n = fread(text + used, 1, 4096, in);
+        used += n;
+    } while (n == 4096);
+    if (ferror(in)) {
+        free(text);
+        fclose(in);
+        errno = EIO;
+        return NULL;
+    }
+    fclose(in);
+    text[used] = '\0';
+    return text;
+}
+
 int main(int argc, char **argv)
 {
     options o;
+    char *scene_text = NULL;
     flame_config cfg;
     flame_camera cam;
     flame_t *f = NULL;
@@ -557,6 +597,14 @@ int main(int argc, char **argv)
     flame_config_init(&cfg);
     cfg.preset = o.preset;
     cfg.seed = o.seed;
+    if (o.scene) {
+        scene_text = read_file(o.scene);
+        if (scene_text == NULL) {
+            fprintf(stderr, "flame_demo: --scene %s: cannot read it: %s\n", o.scene, strerror(errno));
+            goto done;
+        }
+        cfg.scene_text = scene_text;
+    }
     r = flame_create(&cfg, &f);
     if (r != FLAME_OK) {
         rc = library_error(NULL, "flame_create", r);
@@ -570,8 +618,9 @@ int main(int argc, char **argv)
     if (o.renderer == RENDERER_GL && gl_open(&gl, o.width, o.height) != 0)
         goto done;
 
-    printf("flame3d %s: preset %s, renderer %s, %d frames of %dx%d, %g steps/s, seed %llu\n",
-           flame_version_string(), o.preset, o.renderer == RENDERER_GL ? "gl" : "cpu",
+    printf("flame3d %s: %s %s, renderer %s, %d frames of %dx%d, %g steps/s, seed %llu\n",
+           flame_version_string(), o.scene ? "scene" : "preset", o.scene ? o.scene : o.preset,
+           o.renderer == RENDERER_GL ? "gl" : "cpu",
            o.frames, o.width, o.height, o.fps, (unsigned long long)o.seed);
 
     for (i = 0; i < o.frames; i++) {
@@ -631,5 +680,6 @@ done:
     free(sh.pixels);
     free(image);
     free(path);
+    free(scene_text);
     return rc;
 }

@@ -12,6 +12,7 @@
 #include "message.hpp"
 #include "params.hpp"
 #include "presets.hpp"
+#include "scene_file.hpp"
 #include "render.hpp"
 #include "simulation.hpp"
 
@@ -124,6 +125,14 @@ flame_result flame_create(const flame_config *cfg, flame_t **out) {
         FLAME_REQUIRE(nullptr, c.max_particles >= 1 && c.max_particles <= max_capacity,
                       "flame_create: cfg->max_particles = %u is out of range [1, %u]",
                       c.max_particles, max_capacity);
+        if (c.scene_text) {
+            flame3d::Scene parsed;
+            std::string error;
+            if (!flame3d::parse_scene(c.scene_text, parsed, error))
+                return fail(nullptr, FLAME_ERR_PARSE, "flame_create: cfg->scene_text: " + error);
+            *out = new flame(parsed, c.seed, c.max_particles);
+            return FLAME_OK;
+        }
         const char *name = c.preset ? c.preset : "candle";
         const flame3d::Scene *scene = flame3d::preset_find(name);
         if (!scene) {

@@ -1,5 +1,4 @@
-// The virtual temperature and the buoyancy it drives (paper 2.2 (2), Fig. 6),
-// and the colour it gives a particle (paper 3 (1), Fig. 10).
+// The virtual temperature and the buoyancy it drives (paper 2.2 (2), Fig. 6).
 #pragma once
 #include <algorithm>
 #include <cmath>
@@ -25,10 +24,5 @@ inline double temperature(int curve, double e_max, double age, double T) {
 
 // F_a = k_a e(t) U: the vertical velocity buoyancy gives (U = +y).
 inline double buoyancy_velocity(double k_a, double e) { return k_a * e; }
-
-// C_n = C_max min(e / e_s, 1), one channel.
-inline double particle_color(double c_max, double e, double e_s) {
-    return c_max * std::min(e / e_s, 1.0);
-}
 
 }  // namespace flame3d

@@ -64,7 +64,7 @@ Params::Params() {
     for (int i = 0; i < param_count; ++i) v[i] = table[i].default_value;
 }
 
-std::string param_check(const Params &p, int id, double value) {
+std::string param_check_value(int id, double value) {
     const ParamInfo &info = table[id];
     if (!std::isfinite(value))
         return strf("%s must be finite, got %g; allowed range [%g, %g]", info.name, value,
@@ -75,6 +75,12 @@ std::string param_check(const Params &p, int id, double value) {
     if (info.integer && value != std::floor(value))
         return strf("%s must be an integer, got %.17g; allowed range [%g, %g]", info.name, value,
                     info.min_value, info.max_value);
+    return "";
+}
+
+std::string param_check(const Params &p, int id, double value) {
+    std::string bad = param_check_value(id, value);
+    if (!bad.empty()) return bad;
     for (const auto &pair : ordered_pairs) {
         const char *lo = table[pair[0]].name, *hi = table[pair[1]].name;
         if (id == pair[0] && value > p.v[pair[1]])
@@ -84,6 +90,14 @@ std::string param_check(const Params &p, int id, double value) {
             return strf("%s = %.17g is below %s = %.17g; lower %s first", hi, value, lo,
                         p.v[pair[0]], lo);
     }
+    return "";
+}
+
+std::string param_check_order(const Params &p) {
+    for (const auto &pair : ordered_pairs)
+        if (p.v[pair[0]] > p.v[pair[1]])
+            return strf("%s = %.17g exceeds %s = %.17g", table[pair[0]].name, p.v[pair[0]],
+                        table[pair[1]].name, p.v[pair[1]]);
     return "";
 }
 

@@ -34,5 +34,9 @@ struct Params {
 // (bounds, integrality and min <= max pairs). Returns "" when it may, else the
 // message for the caller.
 std::string param_check(const Params &p, int id, double value);
+// The same without the pairs: bounds and integrality alone.
+std::string param_check_value(int id, double value);
+// The min <= max pairs of a whole set of values: "" or the first violated.
+std::string param_check_order(const Params &p);
 
 }  // namespace flame3d

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "color.hpp"
 #include "params.hpp"
 #include "vec3.hpp"
 
@@ -52,8 +53,8 @@ struct Box {
 };
 
 struct CameraSpec {
-    Vec3 eye, target, up;
-    double fov_y_degrees, z_near, z_far;
+    Vec3 eye{0.0, 0.5, 3.0}, target{0.0, 0.5, 0.0}, up{0.0, 1.0, 0.0};
+    double fov_y_degrees = 30.0, z_near = 0.1, z_far = 100.0;
 };
 
 struct Scene {
@@ -62,10 +63,11 @@ struct Scene {
     uint32_t effects = FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES |
                        FLAME_EFFECT_INTERACTION | FLAME_EFFECT_BUOYANCY;
     std::vector<EmitterSpec> emitters = std::vector<EmitterSpec>(1);  // at least one
-    Box vortex_region;          // random vortex centres are uniform in this box
+    Box vortex_region{{-0.25, 0.1, -0.25}, {0.25, 1.2, 0.25}};  // random vortex centres, uniform
     AxisMode vortex_axes = AxisMode::sphere;
     std::vector<FixedVortex> fixed;
     CameraSpec camera;
+    ColorRamp ramp;
     double length_scale = 1.0;  // the flame's size: sets the coincidence distance
 };
 

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "buoyancy.hpp"
+#include "color.hpp"
 #include "camera.hpp"
 #include "simulation.hpp"
 
@@ -32,9 +32,10 @@ uint32_t collect_splats(const Simulation &sim, const flame_camera &cam, const Fa
     for (uint32_t i = 0; i < s.count; ++i) {
         const double e = sim.temperature_of(i);
         Splat sp;
-        sp.c[0] = static_cast<float>(particle_color(cr, e, e_s));
-        sp.c[1] = static_cast<float>(particle_color(cg, e, e_s));
-        sp.c[2] = static_cast<float>(particle_color(cb, e, e_s));
+        const ColorRamp &ramp = sim.scene().ramp;
+        sp.c[0] = static_cast<float>(particle_color(ramp, 0, cr, e, e_s));
+        sp.c[1] = static_cast<float>(particle_color(ramp, 1, cg, e, e_s));
+        sp.c[2] = static_cast<float>(particle_color(ramp, 2, cb, e, e_s));
         if (!(sp.c[0] > 0.0f || sp.c[1] > 0.0f || sp.c[2] > 0.0f)) continue;
         const Vec3 w = sim.to_world({s.x[i], s.y[i], s.z[i]});
         sp.p[0] = static_cast<float>(w.x);

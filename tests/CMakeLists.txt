@@ -8,6 +8,12 @@ foreach(t api params render presets)
   add_test(NAME ${t} COMMAND test_${t})
 endforeach()
 
+# Scene files, and the example of docs/scenes.md.
+add_executable(test_scene test_scene.c)
+target_link_libraries(test_scene PRIVATE flame3d PkgConfig::CMOCKA m)
+target_compile_options(test_scene PRIVATE ${FLAME_WARNINGS})
+add_test(NAME scene COMMAND test_scene ${CMAKE_SOURCE_DIR}/docs/scenes.md)
+
 # The CPU renderer against OSMesa (an independent rasteriser) on the same mesh.
 pkg_check_modules(OSMESA_T REQUIRED IMPORTED_TARGET osmesa)
 add_executable(test_oracle test_oracle.c)

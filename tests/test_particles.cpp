@@ -8,6 +8,7 @@ extern "C" {
 #include "check.h"
 }
 #include "buoyancy.hpp"
+#include "color.hpp"
 #include "emitter.hpp"
 #include "scenes.hpp"
 #include "simulation.hpp"
@@ -94,8 +95,18 @@ static void test_temperature_curves(void **) {
     assert_near(temperature(temperature_fade, 2.0, 0.0, 1.0), 2.0 / M_E, 1e-15);
     assert_near(temperature(temperature_fade, 2.0, 1.0, 1.0), 0.0, 1e-15);
     assert_near(temperature(temperature_fade, 2.0, 0.999, 1.0), 0.0, 0.01);
-    assert_near(particle_color(0.8, 0.5, 1.0), 0.4, 1e-15);
-    assert_near(particle_color(0.8, 3.0, 1.0), 0.8, 0);
+    const ColorRamp identity;
+    assert_near(particle_color(identity, 0, 0.8, 0.5, 1.0), 0.4, 1e-15);
+    assert_near(particle_color(identity, 1, 0.8, 3.0, 1.0), 0.8, 0);
+    // A ramp: blue when cool, white when hot, flat outside its stops.
+    ColorRamp r;
+    r.count = 3;
+    r.stops[0] = {0.2, {0.0, 0.0, 1.0}};
+    r.stops[1] = {0.6, {0.5, 0.5, 1.0}};
+    r.stops[2] = {1.0, {1.0, 1.0, 1.0}};
+    assert_near(particle_color(r, 2, 0.5, 0.0, 1.0), 0.5, 0);
+    assert_near(particle_color(r, 0, 0.5, 0.4, 1.0), 0.125, 1e-15);
+    assert_near(particle_color(r, 0, 0.5, 5.0, 1.0), 0.5, 0);
 }
 
 // A particle of lifetime T lives on (birth, birth + T) exactly, whatever the

@@ -33,6 +33,10 @@ find_path(TOMLPP_INCLUDE_DIR toml++/toml.h REQUIRED)
 set(FLAME_SCENES
   ${CMAKE_CURRENT_SOURCE_DIR}/scenes/candle.toml
   ${CMAKE_CURRENT_SOURCE_DIR}/scenes/bonfire.toml
+  ${CMAKE_CURRENT_SOURCE_DIR}/scenes/torch.toml
+  ${CMAKE_CURRENT_SOURCE_DIR}/scenes/gas_burner.toml
+  ${CMAKE_CURRENT_SOURCE_DIR}/scenes/wall.toml
+  ${CMAKE_CURRENT_SOURCE_DIR}/scenes/flat.toml
 )
 set(FLAME_SCENES_CPP ${CMAKE_CURRENT_BINARY_DIR}/presets_embedded.cpp)
 add_custom_command(OUTPUT ${FLAME_SCENES_CPP}
@@ -99,6 +103,15 @@ if(FLAME_BUILD_DEMO)
   # -lOSMesa alone: with -lGL first, GL calls go to glvnd and do nothing.
   target_link_libraries(flame_demo PRIVATE flame3d PkgConfig::OSMESA PkgConfig::PNG m)
   target_compile_options(flame_demo PRIVATE ${FLAME_WARNINGS})
+endif()
+
+# ---- benchmarks (make bench) ---------------------------------------------------
+option(FLAME_BUILD_BENCH "Build the benchmarks" ON)
+if(FLAME_BUILD_BENCH)
+  add_executable(bench_effects bench/bench_effects.cpp)
+  target_link_libraries(bench_effects PRIVATE flame3d_static)
+  target_include_directories(bench_effects PRIVATE src ${RANDOM123_INCLUDE_DIR})
+  target_compile_options(bench_effects PRIVATE ${FLAME_WARNINGS})
 endif()
 
 # ---- tests ------------------------------------------------------------------

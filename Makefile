@@ -11,7 +11,7 @@ DEPS = cmake make g++ gcc pkg-config libosmesa6-dev libpng-dev libcmocka-dev \
        librandom123-dev libtomlplusplus-dev python3 binutils
 DEPS_EMBED = luajit abigail-tools
 
-.PHONY: all deps build demo test install clean
+.PHONY: all deps build demo test bench install clean
 
 all: build
 
@@ -42,6 +42,11 @@ test: deps
 	cmake -S . -B $(TESTBUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFLAME_WERROR=ON
 	cmake --build $(TESTBUILD) -j $(JOBS)
 	cd $(TESTBUILD) && ctest --output-on-failure -j $(JOBS)
+
+# Benchmarks: timings live here, never in the tests (quote medians).
+bench: deps
+	$(MAKE) build
+	$(BUILD)/bench_effects
 
 install: deps
 	$(MAKE) build

@@ -405,6 +405,18 @@ static int gl_render(gl_renderer *g, flame_t *f, const flame_camera *cam, uint8_
         return -1;
     }
 
+    /* render.accumulate: 1 adds the triangles (the paper), 0 lets each replace
+       what lies under it in submission order (paper Fig. 16). */
+    {
+        double accumulate = 1.0;
+        *r = flame_get_param(f, FLAME_PARAM_RENDER_ACCUMULATE, &accumulate);
+        if (*r != FLAME_OK)
+            return 1;
+        if (accumulate != 0.0)
+            glEnable(GL_BLEND);
+        else
+            glDisable(GL_BLEND);
+    }
     glClear(GL_COLOR_BUFFER_BIT);
     glMatrixMode(GL_PROJECTION);
     glLoadMatrixf(cam->proj);

@@ -213,30 +213,34 @@ void Simulation::vortex_term(double t0, double t1, uint32_t first_newborn) {
     if (nv == 0) return;
     counters_.drift += drifted;
     const bool use_grid = grid_mode_ == 1 || (grid_mode_ == -1 && nv > grid_threshold);
-    // The velocity at x from states st: every vortex, or those the grid lists.
-    auto add = [&](uint32_t i) {
-        const Vec3 x{s.x[i], s.y[i], s.z[i]};
-        Vec3 w;
-        if (use_grid) {
-            uint32_t m;
-            const uint32_t *list = grid_.query(x, &m);
-            for (uint32_t j = 0; j < m; ++j) w += vortex_velocity(st[list[j]], x);
-            counters_.vortex += m;
-        } else {
-            w = field_velocity(st, nv, x);
-            counters_.vortex += nv;
+    auto add = [&s](uint32_t i, Vec3 w) { s.vx[i] += w.x; s.vy[i] += w.y; s.vz[i] += w.z; };
+    if (!use_grid) {
+        for (uint32_t i = 0; i < first_newborn; ++i) add(i, field_velocity(st, nv, {s.x[i], s.y[i], s.z[i]}));
+        for (uint32_t i = first_newborn; i < s.count; ++i) {
+            field_.states_at(s.birth[i], sel, st);
+            add(i, field_velocity(st, nv, {s.x[i], s.y[i], s.z[i]}));
+            counters_.drift += drifted;
         }
-        s.vx[i] += w.x; s.vy[i] += w.y; s.vz[i] += w.z;
-    };
-    if (use_grid) {
-        field_.bounds_over(t0, t1, sel, bounds_.data());
-        grid_.build(bounds_.data(), nv);
+        counters_.vortex += uint64_t{s.count} * nv;
+        return;
     }
-    for (uint32_t i = 0; i < first_newborn; ++i) add(i);
-    for (uint32_t i = first_newborn; i < s.count; ++i) {
-        field_.states_at(s.birth[i], sel, st);
-        add(i);
-        counters_.drift += drifted;
+    // Only the vortices the grid lists near x; for a newborn, only their states
+    // at its birth time.
+    field_.bounds_over(t0, t1, sel, bounds_.data());
+    grid_.build(bounds_.data(), nv);
+    for (uint32_t i = 0; i < s.count; ++i) {
+        const Vec3 x{s.x[i], s.y[i], s.z[i]};
+        uint32_t m;
+        const uint32_t *list = grid_.query(x, &m);
+        Vec3 w;
+        if (i < first_newborn) {
+            for (uint32_t j = 0; j < m; ++j) w += vortex_velocity(st[list[j]], x);
+        } else {
+            for (uint32_t j = 0; j < m; ++j) w += vortex_velocity(field_.state_at(list[j], s.birth[i], sel), x);
+            counters_.drift += sel.drift ? m : 0;
+        }
+        add(i, w);
+        counters_.vortex += m;
     }
 }
 

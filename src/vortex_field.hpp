@@ -85,6 +85,8 @@ public:
     // in order; returns how many. out must have room for size(). Allocates
     // nothing.
     uint32_t states_at(double t, const Selection &sel, VortexState *out) const;
+    // Element i of what states_at(t, sel, ...) gives, alone.
+    VortexState state_at(uint32_t i, double t, const Selection &sel) const;
     // For each vortex states_at() gives, in the same order, a box holding its
     // sphere at every time of [t0, t1]: growth, drift and a rebirth inside
     // the interval included. Returns how many.

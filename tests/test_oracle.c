@@ -75,6 +75,13 @@ static void gl_render(flame_t *f, const flame_camera *cam, int32_t w, int32_t h,
     assert_int_equal(count2, count);
 
     gl_setup(buffer, w, h);
+    {
+        /* render.accumulate = 0: each triangle replaces, i.e. no blending. */
+        double accumulate = 1.0;
+        assert_int_equal(flame_get_param(f, FLAME_PARAM_RENDER_ACCUMULATE, &accumulate), FLAME_OK);
+        if (accumulate == 0.0)
+            glDisable(GL_BLEND);
+    }
     glClear(GL_COLOR_BUFFER_BIT);
     glMatrixMode(GL_PROJECTION);
     glLoadMatrixf(cam->proj);
@@ -241,6 +248,19 @@ static void test_bonfire_256(void **state)
 }
 
 /* The centre of the live particles. */
+/* Without accumulation (paper Fig. 16): the last triangle over a pixel wins,
+ * in submission order, in both renderers. */
+static void test_candle_no_accumulation(void **state)
+{
+    flame_t *f = make_flame("candle", 60, 1.0 / 24);
+    flame_camera cam;
+    (void)state;
+    assert_int_equal(flame_set_param(f, FLAME_PARAM_RENDER_ACCUMULATE, 0.0), FLAME_OK);
+    assert_int_equal(flame_default_camera(f, 1.0f, &cam), FLAME_OK);
+    compare("candle_no_accumulation", f, &cam, 256, 256, 100);
+    flame_destroy(f);
+}
+
 static void particle_centre(const flame_t *f, float c[3])
 {
     uint32_t n = flame_particle_count(f), count = 0, i;
@@ -365,6 +385,7 @@ int main(void)
         cmocka_unit_test(test_single_particle), cmocka_unit_test(test_candle_256),
         cmocka_unit_test(test_candle_512x384),  cmocka_unit_test(test_bonfire_256),
         cmocka_unit_test(test_candle_close),    cmocka_unit_test(test_bonfire_near_plane),
+        cmocka_unit_test(test_candle_no_accumulation),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

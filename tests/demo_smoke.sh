@@ -53,6 +53,20 @@ run bonfire --preset bonfire
 # --out makes missing parents, like mkdir -p.
 run nested/deeper --renderer cpu --fps 48 --seed 3
 
+# --scene FILE: a scene file instead of a preset; a bad one is refused with
+# the parser's line and column, exit 1; a missing file names it, exit 1.
+printf 'base = "candle"\neffects = ["buoyancy", "wind"]\n[params]\nwind.x = 0.5\n' >"$out/good.toml"
+run scene --scene "$out/good.toml"
+printf 'base = "candle"\n\nbogus = 1\n' >"$out/bad.toml"
+rc=0
+"$demo" --frames 2 --size 16x16 --scene "$out/bad.toml" --out "$out/badscene" >/dev/null 2>"$out/badscene.err" || rc=$?
+[ "$rc" -eq 1 ] || fail "--scene bad.toml: exit $rc, expected 1"
+grep -q "line 3, column 1" "$out/badscene.err" || fail "--scene bad.toml: no line and column in: $(cat "$out/badscene.err")"
+rc=0
+"$demo" --frames 2 --scene "$out/none.toml" --out "$out/nofile" >/dev/null 2>"$out/nofile.err" || rc=$?
+[ "$rc" -eq 1 ] || fail "--scene none.toml: exit $rc, expected 1"
+grep -q "none.toml" "$out/nofile.err" || fail "--scene none.toml: the message does not name the file"
+
 # --help: usage on stdout, exit 0.
 rc=0
 "$demo" --help >"$out/help.stdout" 2>"$out/help.stderr" || rc=$?

@@ -58,3 +58,12 @@ if(PYTHON3)
   set_tests_properties(python PROPERTIES ENVIRONMENT
     "FLAME3D_LIBRARY=$<TARGET_FILE:flame3d>;PYTHONPATH=${CMAKE_SOURCE_DIR}/bindings/python")
 endif()
+
+# ---- embedding (issue 6) ----------------------------------------------------
+# The C++ wrapper (include/flame3d.hpp) against the shared library, with the
+# project's warnings as a user's code would build it.
+add_executable(test_cxx test_cxx.cpp)
+target_link_libraries(test_cxx PRIVATE flame3d)
+target_compile_options(test_cxx PRIVATE ${FLAME_WARNINGS} -pedantic-errors)
+add_test(NAME cxx COMMAND test_cxx)
+

@@ -67,3 +67,72 @@ target_link_libraries(test_cxx PRIVATE flame3d)
 target_compile_options(test_cxx PRIVATE ${FLAME_WARNINGS} -pedantic-errors)
 add_test(NAME cxx COMMAND test_cxx)
 
+# A 0.1 binary (a copy of the 0.1 structs, no flame3d.h) against this library.
+add_executable(test_abi_0_1 test_abi_0_1.c)
+target_link_libraries(test_abi_0_1 PRIVATE flame3d PkgConfig::CMOCKA)
+target_compile_options(test_abi_0_1 PRIVATE ${FLAME_WARNINGS})
+add_test(NAME abi_0_1 COMMAND test_abi_0_1 --skip test_config_init_0_1)
+# flame_config_init on a 0.1 binary's 24-byte flame_config must not write past it.
+add_test(NAME abi_0_1_config_init COMMAND test_abi_0_1 --only test_config_init_0_1)
+
+# The exported symbols against the committed list abi/flame3d.symbols.
+add_test(NAME abi_symbols COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_abi.sh symbols
+         $<TARGET_FILE:flame3d> ${CMAKE_SOURCE_DIR}/abi/flame3d.symbols)
+
+# abidiff against the released 0.1 ABI (needs the debug info of RelWithDebInfo,
+# which make test builds; skipped, exit 77, without it). Its self-test feeds
+# the checker doctored baselines: an addition must pass, a removal and a
+# retyped parameter must fail.
+add_test(NAME abi_abidiff COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_abi.sh abidiff
+         $<TARGET_FILE:flame3d> ${CMAKE_SOURCE_DIR}/abi/flame3d-0.1.abi
+         ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/abi/flame3d.abignore)
+add_test(NAME abi_abidiff_selftest COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_abi_selftest.sh
+         $<TARGET_FILE:flame3d> ${CMAKE_SOURCE_DIR})
+set_tests_properties(abi_abidiff abi_abidiff_selftest PROPERTIES SKIP_RETURN_CODE 77)
+
+# Four handles on four threads equal the same work done serially.
+find_package(Threads REQUIRED)
+add_executable(test_threads test_threads.c)
+target_link_libraries(test_threads PRIVATE flame3d PkgConfig::CMOCKA Threads::Threads)
+target_compile_options(test_threads PRIVATE ${FLAME_WARNINGS})
+add_test(NAME threads COMMAND test_threads)
+
+# ... and under ThreadSanitizer: the library's sources and the test compiled
+# into one -fsanitize=thread executable (no sub-build, so no second configure).
+include(CheckCSourceCompiles)
+set(CMAKE_REQUIRED_FLAGS -fsanitize=thread)
+set(CMAKE_REQUIRED_LINK_OPTIONS -fsanitize=thread)
+check_c_source_compiles("int main(void) { return 0; }" FLAME_HAVE_TSAN)
+unset(CMAKE_REQUIRED_FLAGS)
+unset(CMAKE_REQUIRED_LINK_OPTIONS)
+option(FLAME_TSAN_TEST "Build and run test_threads under ThreadSanitizer" ${FLAME_HAVE_TSAN})
+if(FLAME_TSAN_TEST)
+  # The library's sources as its object library lists them (relative to the
+  # top directory, or absolute for generated ones, made by flame3d_objects).
+  get_target_property(_flame_srcs flame3d_objects SOURCES)
+  set(FLAME_TSAN_SOURCES)
+  foreach(_src IN LISTS _flame_srcs)
+    if(IS_ABSOLUTE "${_src}")
+      set_source_files_properties(${_src} PROPERTIES GENERATED TRUE)
+      list(APPEND FLAME_TSAN_SOURCES ${_src})
+    else()
+      list(APPEND FLAME_TSAN_SOURCES ${CMAKE_SOURCE_DIR}/${_src})
+    endif()
+  endforeach()
+  add_executable(test_threads_tsan test_threads.c ${FLAME_TSAN_SOURCES})
+  add_dependencies(test_threads_tsan flame3d_objects)
+  # The library's include directories and definitions, whatever they become.
+  target_include_directories(test_threads_tsan PRIVATE
+    $<TARGET_PROPERTY:flame3d_objects,INCLUDE_DIRECTORIES>)
+  target_compile_definitions(test_threads_tsan PRIVATE
+    $<TARGET_PROPERTY:flame3d_objects,COMPILE_DEFINITIONS>)
+  # -O1 keeps TSan's slowdown small; its reports need no more.
+  target_compile_options(test_threads_tsan PRIVATE -fsanitize=thread -g -O1)
+  target_link_options(test_threads_tsan PRIVATE -fsanitize=thread)
+  target_link_libraries(test_threads_tsan PRIVATE PkgConfig::CMOCKA Threads::Threads m)
+  set_target_properties(test_threads_tsan PROPERTIES LINKER_LANGUAGE CXX)
+  add_test(NAME threads_tsan COMMAND test_threads_tsan)
+  set_tests_properties(threads_tsan PROPERTIES ENVIRONMENT
+    "TSAN_OPTIONS=halt_on_error=1 exitcode=66 second_deadlock_stack=1")
+endif()
+

@@ -136,3 +136,18 @@ if(FLAME_TSAN_TEST)
     "TSAN_OPTIONS=halt_on_error=1 exitcode=66 second_deadlock_stack=1")
 endif()
 
+# The LuaJIT binding: its cdef against the header (text only), then its test
+# against this build's library. Skipped (77) when luajit is missing; make
+# installs it (DEPS_EMBED).
+find_program(LUAJIT luajit)
+if(LUAJIT)
+  set(FLAME_LUA ${LUAJIT})
+else()
+  set(FLAME_LUA sh -c "echo 'luajit not found: install the Debian package luajit'; exit 77")
+endif()
+add_test(NAME lua_cdef COMMAND ${FLAME_LUA} ${CMAKE_SOURCE_DIR}/bindings/lua/test_cdef.lua
+         ${CMAKE_SOURCE_DIR}/include/flame3d.h ${CMAKE_SOURCE_DIR}/bindings/lua/flame3d.lua)
+add_test(NAME lua COMMAND ${FLAME_LUA} ${CMAKE_SOURCE_DIR}/bindings/lua/test_flame3d.lua)
+set_tests_properties(lua PROPERTIES ENVIRONMENT "FLAME3D_LIBRARY=$<TARGET_FILE:flame3d>")
+set_tests_properties(lua_cdef lua PROPERTIES SKIP_RETURN_CODE 77)
+

@@ -119,3 +119,44 @@ if(FLAME_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# ---- embedding (issue 6) ----------------------------------------------------
+# Installed with the libraries: the C++ wrapper, a pkg-config file and a CMake
+# package (find_package(flame3d) -> flame3d::flame3d, flame3d::flame3d_static).
+install(FILES include/flame3d.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+# flame3d.pc, written at install time so that its prefix is the one given to
+# `cmake --install --prefix` (or `make install PREFIX=...`), not the one
+# configured. Step 1 (now) fills in everything but the prefix.
+foreach(_dir LIBDIR INCLUDEDIR)
+  if(IS_ABSOLUTE "${CMAKE_INSTALL_${_dir}}")
+    set(FLAME_PC_${_dir} "${CMAKE_INSTALL_${_dir}}")
+  else()
+    set(FLAME_PC_${_dir} "\${prefix}/${CMAKE_INSTALL_${_dir}}")
+  endif()
+endforeach()
+set(FLAME_PC_PREFIX "@FLAME_PC_PREFIX@")
+configure_file(cmake/flame3d.pc.in ${CMAKE_CURRENT_BINARY_DIR}/flame3d.pc.step1 @ONLY)
+install(CODE "
+  set(FLAME_PC_PREFIX \"\${CMAKE_INSTALL_PREFIX}\")
+  configure_file(\"${CMAKE_CURRENT_BINARY_DIR}/flame3d.pc.step1\"
+                 \"${CMAKE_CURRENT_BINARY_DIR}/flame3d.pc\" @ONLY)")
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/flame3d.pc
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+
+# The CMake package: a hand-written, relocatable config (paths relative to
+# itself; the library file names from generator expressions) and a version
+# file. SameMajorVersion: the ABI is kept within a major version (SOVERSION).
+include(CMakePackageConfigHelpers)
+set(FLAME_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/flame3d)
+configure_package_config_file(cmake/flame3d-config.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/flame3d-config.cmake.step1
+  INSTALL_DESTINATION ${FLAME_CMAKE_DIR}
+  PATH_VARS CMAKE_INSTALL_LIBDIR CMAKE_INSTALL_INCLUDEDIR)
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/flame3d-config.cmake
+     INPUT ${CMAKE_CURRENT_BINARY_DIR}/flame3d-config.cmake.step1)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/flame3d-config-version.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/flame3d-config.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/flame3d-config-version.cmake
+        DESTINATION ${FLAME_CMAKE_DIR})

@@ -151,3 +151,8 @@ add_test(NAME lua COMMAND ${FLAME_LUA} ${CMAKE_SOURCE_DIR}/bindings/lua/test_fla
 set_tests_properties(lua PROPERTIES ENVIRONMENT "FLAME3D_LIBRARY=$<TARGET_FILE:flame3d>")
 set_tests_properties(lua_cdef lua PROPERTIES SKIP_RETURN_CODE 77)
 
+# Install into a temporary prefix; build and run a C consumer (pkg-config) and
+# a C++ one (find_package) against it.
+add_test(NAME install COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh
+         ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} ${CMAKE_COMMAND}
+         ${CMAKE_C_COMPILER} ${CMAKE_CXX_COMPILER})

@@ -34,7 +34,7 @@ import threading
 import weakref
 from collections import namedtuple
 from collections.abc import MutableMapping
-from ctypes import POINTER, byref, c_char_p, c_double, c_float, c_int32, c_uint8, c_uint32, sizeof
+from ctypes import POINTER, byref, c_char_p, c_double, c_float, c_int32, c_uint8, c_uint32, c_uint64, sizeof
 from dataclasses import dataclass
 from typing import Any, Iterator, List, Optional, Sequence, Tuple, Union
 
@@ -626,6 +626,17 @@ class Flame:
             dropped=int(s.dropped),
             time=float(s.time),
         )
+
+    def state_hash(self) -> int:
+        """A 64-bit hash of everything that decides the flame's future
+        (flame_state_hash): equal hashes, the same flame. Use it to check
+        determinism or that a refused call changed nothing. Stable within one
+        library version and platform."""
+        h = c_uint64()
+        with self._lock:
+            handle = self._live()
+            _check(_L.flame_state_hash(handle, byref(h)), handle)
+        return int(h.value)
 
     def particles(self) -> Tuple[Any, Any]:
         """The live particles, oldest first: (positions, temperatures).

@@ -68,6 +68,9 @@ class FlameConfig(Structure):
         ("max_particles", c_uint32),
         ("seed", c_uint64),
         ("preset", c_char_p),
+        # 0.2: flame_config_init writes the whole struct, so this layout must
+        # be the header's in full (tests: test_config_struct_matches_library).
+        ("scene_text", c_char_p),
     ]
 
 
@@ -234,6 +237,7 @@ def _declare(lib: ctypes.CDLL) -> None:
         "flame_particle_count": (c_uint32, [FlameHandle]),
         "flame_get_particles": (result, [FlameHandle, P(c_float), P(c_float), c_uint32, P(c_uint32)]),
         "flame_get_stats": (result, [FlameHandle, P(FlameStats)]),
+        "flame_state_hash": (result, [FlameHandle, P(c_uint64)]),
     }
     missing = []
     for name, (restype, argtypes) in protos.items():

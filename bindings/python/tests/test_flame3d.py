@@ -127,6 +127,18 @@ class ModuleTest(unittest.TestCase):
         self.assertEqual(flame3d.HEADER_VERSION, (0, 1, 0))
         self.assertEqual(flame3d.__version__, "0.1.0")
 
+    def test_config_struct_matches_library(self) -> None:
+        # flame_config_init writes sizeof(flame_config) of the library: a
+        # shorter ctypes struct would be overrun.
+        import ctypes
+
+        from flame3d import _lib
+
+        buf = (ctypes.c_uint8 * 1024)(*([0xA5] * 1024))
+        _lib.LIB.flame_config_init(ctypes.cast(buf, ctypes.POINTER(_lib.FlameConfig)))
+        written = int.from_bytes(bytes(buf[:4]), sys.byteorder)
+        self.assertEqual(written, ctypes.sizeof(_lib.FlameConfig))
+
     def test_presets(self) -> None:
         names = flame3d.presets()
         self.assertIn("candle", names)
@@ -344,6 +356,32 @@ class FlameBehaviour:
         self.assertEqual((f.stats(), as_tuples(f.particles()[0])), before)
         with self.assertRaises(TypeError):
             f.step("0.1")  # type: ignore[arg-type]
+
+    def test_state_hash(self) -> None:
+        f = self.flame
+        fresh = f.state_hash()
+        self.assertIsInstance(fresh, int)
+        self.assertTrue(0 <= fresh < 1 << 64)
+        run_seconds(f, 0.5)
+        h = f.state_hash()
+        self.assertNotEqual(h, fresh)
+        self.assertEqual(f.state_hash(), h)  # reading it changes nothing
+        # The same seed and steps, the same hash; another seed, another.
+        with flame3d.Flame(preset="candle", seed=1) as g:
+            run_seconds(g, 0.5)
+            self.assertEqual(g.state_hash(), h)
+        with flame3d.Flame(preset="candle", seed=2) as g:
+            run_seconds(g, 0.5)
+            self.assertNotEqual(g.state_hash(), h)
+        # A refused call leaves the hash as it was; reset goes back to fresh.
+        with self.assertRaises(flame3d.InvalidArgumentError):
+            f.params["buoyancy.k"] = 1e9
+        self.assertEqual(f.state_hash(), h)
+        f.reset()
+        self.assertEqual(f.state_hash(), fresh)
+        f.close()
+        with self.assertRaises(flame3d.FlameClosedError):
+            f.state_hash()
 
     def test_reset(self) -> None:
         f = self.flame

@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-project(flame3d VERSION 0.1.0 LANGUAGES C CXX)
+project(flame3d VERSION 0.2.0 LANGUAGES C CXX)
 
 option(FLAME_WERROR "Treat warnings as errors" OFF)
 option(FLAME_BUILD_TESTS "Build the cmocka tests" ON)
@@ -48,6 +48,7 @@ add_custom_command(OUTPUT ${FLAME_SCENES_CPP}
 # ---- the library -----------------------------------------------------------
 set(FLAME_SOURCES
   src/api.cpp
+  src/barnes_hut.cpp
   src/camera.cpp
   src/emitter.cpp
   src/interaction.cpp

@@ -47,7 +47,7 @@ extern "C" {
 /* ---- Version ------------------------------------------------------------ */
 
 #define FLAME_VERSION_MAJOR 0
-#define FLAME_VERSION_MINOR 1
+#define FLAME_VERSION_MINOR 2
 #define FLAME_VERSION_PATCH 0
 /** The version this header belongs to: MAJOR*10000 + MINOR*100 + PATCH. */
 #define FLAME_VERSION_NUMBER \
@@ -244,6 +244,21 @@ typedef enum flame_param {
         triangle replaces what lies under it, in submission order (the flat
         look of paper Fig. 16). Integer {0, 1}, default 1. */
     FLAME_PARAM_RENDER_ACCUMULATE = 30,
+    /** "sim.integrator": 0 = explicit Euler (the paper), 1 = second-order
+        Runge-Kutta (midpoint), 2 = classic fourth-order Runge-Kutta. Stages
+        see the field at their own times; births and deaths keep theirs.
+        Integer [0, 2], default 0. */
+    FLAME_PARAM_SIM_INTEGRATOR = 31,
+    /** "interaction.theta": 0 = the exact all-pairs sum; > 0 = Barnes-Hut on an
+        octree, a cell of size s seen from distance d acting as its particle
+        count at its centroid when s / d < theta. Deterministic. [0, 2],
+        default 0. */
+    FLAME_PARAM_INTERACTION_THETA = 32,
+    /** "render.samples": samples per pixel on a fixed pattern, averaged:
+        1 = the pixel centre (as OpenGL), 4 = a rotated grid, 16 = a 4 x 4
+        grid, any other count = a fixed low-discrepancy (R2) pattern.
+        Integer [1, 16], default 1. */
+    FLAME_PARAM_RENDER_SAMPLES = 33,
     FLAME_PARAM_FORCE32 = 0x7fffffff
 } flame_param;
 
@@ -306,6 +321,16 @@ FLAME_API flame_result flame_default_camera(const flame_t *f, float aspect, flam
 FLAME_API flame_result flame_render_rgba(flame_t *f, const flame_camera *cam, uint8_t *rgba,
                                          int32_t width, int32_t height, int32_t stride_bytes);
 
+/**
+ * The same image as flame_render_rgba before its 8-bit conversion: R, G, B
+ * are the unclamped linear sums (for callers who tone-map), A = max(R, G, B).
+ * 4 floats a pixel, row 0 the top row, rows stride_bytes apart (>= 16 *
+ * width, a multiple of 4); rgba must be aligned for float. Same limits as
+ * flame_render_rgba.
+ */
+FLAME_API flame_result flame_render_float(flame_t *f, const flame_camera *cam, float *rgba,
+                                          int32_t width, int32_t height, int32_t stride_bytes);
+
 /** A vertex of the exported mesh: world position and linear RGB colour. */
 typedef struct flame_vertex {
     float position[3];
@@ -358,7 +383,8 @@ typedef struct flame_stats {
     uint64_t wind_evaluations;     /**< particles given wind */
     uint64_t drift_evaluations;    /**< vortex states moved by the drift */
     uint64_t triangles_drawn;      /**< triangles rasterised (all renders) */
-    uint64_t pixels_shaded;        /**< pixel writes of those triangles */
+    uint64_t pixels_shaded;        /**< pixel (or sample) writes of those triangles */
+    uint64_t tree_nodes_visited;   /**< Barnes-Hut cells looked at */
 } flame_stats;
 
 /**

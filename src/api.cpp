@@ -86,7 +86,10 @@ const char *flame_version_string(void) {
 }
 
 const char *flame_result_string(flame_result r) {
-    switch (r) {
+    // A C caller may pass any int: read it as one (an enum value out of range is UB in C++).
+    int32_t v;
+    std::memcpy(&v, &r, sizeof v);
+    switch (v) {
     case FLAME_OK: return "ok";
     case FLAME_ERR_INVALID_ARGUMENT: return "invalid argument";
     case FLAME_ERR_OUT_OF_MEMORY: return "out of memory";
@@ -99,21 +102,41 @@ const char *flame_result_string(flame_result r) {
 
 const char *flame_last_error(const flame_t *f) { return f ? f->error.c_str() : create_error.c_str(); }
 
-void flame_config_init(flame_config *cfg) {
-    if (!cfg) return;
-    std::memset(cfg, 0, sizeof *cfg);
-    cfg->struct_size = sizeof *cfg;
-    cfg->max_particles = default_capacity;
-    cfg->seed = 1;
-    cfg->preset = nullptr;
+// flame_config grows at the end, and flame_config_init cannot ask its caller
+// how large the caller's struct is. So the symbol is versioned (ELF symbol
+// versions, src/flame3d.map): a binary built against 0.1 (its reference is
+// unversioned, or FLAME_0.1) gets the 0.1 function, which writes the 24 bytes
+// of 0.1's struct; binaries built since, and dlsym, get the current one.
+namespace {
+void config_init(flame_config *cfg, uint32_t size) {
+    flame_config c;
+    std::memset(&c, 0, sizeof c);
+    c.struct_size = size;
+    c.max_particles = default_capacity;
+    c.seed = 1;
+    c.preset = nullptr;
+    c.scene_text = nullptr;
+    std::memcpy(cfg, &c, size);
 }
+}  // namespace
+
+FLAME_API void flame3d_config_init_0_1(flame_config *cfg) {
+    if (cfg) config_init(cfg, config_size_0_1);
+}
+
+FLAME_API void flame3d_config_init_0_2(flame_config *cfg) {
+    if (cfg) config_init(cfg, sizeof *cfg);
+}
+
+__asm__(".symver flame3d_config_init_0_1,flame_config_init@FLAME_0.1");
+__asm__(".symver flame3d_config_init_0_2,flame_config_init@@FLAME_0.2");
 
 flame_result flame_create(const flame_config *cfg, flame_t **out) {
     return guarded(nullptr, "flame_create", [&]() -> flame_result {
         FLAME_REQUIRE(nullptr, out, "flame_create: out must not be NULL");
         *out = nullptr;
         flame_config c;
-        flame_config_init(&c);
+        config_init(&c, sizeof c);
         if (cfg) {
             FLAME_REQUIRE(nullptr, cfg->struct_size >= config_size_0_1 && cfg->struct_size <= sizeof c,
                           "flame_create: cfg->struct_size = %u is not a flame_config size this "
@@ -273,6 +296,25 @@ flame_result flame_render_rgba(flame_t *f, const flame_camera *cam, uint8_t *rgb
     });
 }
 
+flame_result flame_render_float(flame_t *f, const flame_camera *cam, float *rgba, int32_t width,
+                                int32_t height, int32_t stride_bytes) {
+    if (!f) return fail(f, FLAME_ERR_INVALID_ARGUMENT, "flame_render_float: f must not be NULL");
+    return guarded(f, "flame_render_float", [&]() -> flame_result {
+        FLAME_REQUIRE(f, cam && rgba, "flame_render_float: cam and rgba must not be NULL");
+        FLAME_REQUIRE(f, reinterpret_cast<uintptr_t>(rgba) % alignof(float) == 0,
+                      "flame_render_float: rgba must be aligned for float");
+        const std::string bad_cam = flame3d::camera_check(*cam);
+        FLAME_REQUIRE(f, bad_cam.empty(), "flame_render_float: %s", bad_cam.c_str());
+        const std::string bad = image_check(width, height);
+        FLAME_REQUIRE(f, bad.empty(), "flame_render_float: %s", bad.c_str());
+        FLAME_REQUIRE(f, static_cast<int64_t>(stride_bytes) >= int64_t{16} * width && stride_bytes % 4 == 0,
+                      "flame_render_float: stride_bytes = %d must be >= 16 * width = %lld and a "
+                      "multiple of 4", stride_bytes, static_cast<long long>(width) * 16);
+        flame3d::render_float(f->sim, *cam, rgba, width, height, stride_bytes, f->scratch);
+        return FLAME_OK;
+    });
+}
+
 flame_result flame_build_mesh(flame_t *f, const flame_camera *cam, flame_vertex *vertices,
                               uint32_t capacity, uint32_t *count) {
     if (!f) return fail(f, FLAME_ERR_INVALID_ARGUMENT, "flame_build_mesh: f must not be NULL");
@@ -341,6 +383,7 @@ flame_result flame_get_stats(const flame_t *f, flame_stats *stats) {
     s.drift_evaluations = c.drift;
     s.triangles_drawn = f->scratch.triangles;
     s.pixels_shaded = f->scratch.pixels;
+    s.tree_nodes_visited = c.nodes;
     std::memcpy(stats, &s, stats->struct_size);
     return FLAME_OK;
 }

@@ -12,8 +12,10 @@ enum TemperatureCurve { temperature_paper = 0, temperature_fade = 1 };
 //          paper notes (4.1) that particles vanishing this hot look unnatural.
 //   fade:  the paper's curve times (1 - (t/T)^4): the same rise through most
 //          of the life, then continuously down to 0 at death.
+// The temperature is defined over the life only: an RK stage past a death
+// inside the substep sees the temperature at death.
 inline double temperature(int curve, double e_max, double age, double T) {
-    const double u = age / T;
+    const double u = std::min(age / T, 1.0);
     const double e = e_max * std::exp(u - 1.0);
     if (curve == temperature_fade) {
         const double u2 = u * u;

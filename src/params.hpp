@@ -7,7 +7,7 @@
 
 namespace flame3d {
 
-constexpr int param_count = FLAME_PARAM_RENDER_ACCUMULATE + 1;
+constexpr int param_count = FLAME_PARAM_RENDER_SAMPLES + 1;
 
 struct ParamInfo {
     const char *name;

@@ -14,12 +14,14 @@ struct ParticleStore {
     std::vector<double> lifetime;   // T_p at birth
     std::vector<uint64_t> id;       // k: the draws of particle k are keyed by k
     // Scratch of a substep, per particle.
-    std::vector<double> vx, vy, vz; // dP/dt
+    std::vector<double> vx, vy, vz; // dP/dt at the current stage
+    std::vector<double> sx, sy, sz; // positions at a Runge-Kutta stage
+    std::vector<double> ax, ay, az; // RK4's weighted sum of stage velocities
     uint32_t count = 0;
     uint32_t capacity = 0;
 
     void reserve(uint32_t cap) {
-        for (auto *v : {&x, &y, &z, &birth, &lifetime, &vx, &vy, &vz}) v->assign(cap, 0.0);
+        for (auto *v : {&x, &y, &z, &birth, &lifetime, &vx, &vy, &vz, &sx, &sy, &sz, &ax, &ay, &az}) v->assign(cap, 0.0);
         id.assign(cap, 0);
         capacity = cap;
         count = 0;

@@ -68,6 +68,67 @@ bool top_left(const Snapped &a, const Snapped &b) {
     return dy < 0 || (dy == 0 && dx < 0);
 }
 
+// Sample places, in 1/256 pixel from the pixel centre: 4 on a rotated grid
+// (as Direct3D's 4x MSAA), 16 on a 4 x 4 grid, any other count the first
+// points of the R2 sequence (Roberts 2018), a fixed low-discrepancy set.
+constexpr int64_t pattern4[4][2] = {{-32, -96}, {96, -32}, {-96, 32}, {32, 96}};
+constexpr int64_t grid4[4] = {-96, -32, 32, 96};
+
+
+// The pixels [ix0, ix1] x [iy0, iy1] of a counter-clockwise triangle, with
+// t.samples samples each: coverage and colour per sample, the mean per pixel.
+void raster_samples(const Snapped &v0, const Snapped &v1, const Snapped &v2, int64_t area,
+                    Tile &t, int64_t ix0, int64_t ix1, int64_t iy0, int64_t iy1) {
+    const int n = t.samples;
+    int64_t off[16][2];
+    for (int s = 0; s < n; ++s) {
+        if (n == 4) {
+            off[s][0] = pattern4[s][0];
+            off[s][1] = pattern4[s][1];
+        } else if (n == 16) {
+            off[s][0] = grid4[s % 4];
+            off[s][1] = grid4[s / 4];
+        } else {
+            const double g = 1.32471795724474602596, a1 = 1.0 / g, a2 = 1.0 / (g * g);
+            const double u = std::fmod(0.5 + a1 * s, 1.0), v = std::fmod(0.5 + a2 * s, 1.0);
+            off[s][0] = std::llround(u * 256.0) - 128;
+            off[s][1] = std::llround(v * 256.0) - 128;
+        }
+    }
+    const Snapped *v[3] = {&v0, &v1, &v2};
+    int64_t bias[3];
+    for (int i = 0; i < 3; ++i) bias[i] = top_left(*v[(i + 1) % 3], *v[(i + 2) % 3]) ? 0 : -1;
+    const float inv_area = 1.0f / static_cast<float>(area), weight = 1.0f / static_cast<float>(n);
+    uint64_t written = 0;
+    for (int64_t iy = iy0; iy <= iy1; ++iy) {
+        float *dst = t.accum + ((iy - t.y0) * t.w + (ix0 - t.x0)) * 3;
+        for (int64_t ix = ix0; ix <= ix1; ++ix, dst += 3) {
+            float sum[3] = {0, 0, 0};
+            int hits = 0;
+            for (int s = 0; s < n; ++s) {
+                const int64_t px = ix * 256 + 128 + off[s][0], py = iy * 256 + 128 + off[s][1];
+                int64_t e[3];
+                for (int i = 0; i < 3; ++i) e[i] = edge(*v[(i + 1) % 3], *v[(i + 2) % 3], px, py);
+                if (((e[0] + bias[0]) | (e[1] + bias[1]) | (e[2] + bias[2])) < 0) continue;
+                const float l0 = static_cast<float>(e[0]) * inv_area * v0.inv_w;
+                const float l1 = static_cast<float>(e[1]) * inv_area * v1.inv_w;
+                const float l2 = static_cast<float>(e[2]) * inv_area * v2.inv_w;
+                const float norm = 1.0f / (l0 + l1 + l2);
+                for (int c = 0; c < 3; ++c) sum[c] += (l0 * v0.c[c] + l1 * v1.c[c] + l2 * v2.c[c]) * norm;
+                ++hits;
+            }
+            if (hits == 0) continue;
+            // Without accumulation a triangle replaces what it covers of the
+            // pixel: its share of the samples.
+            const float cover = static_cast<float>(hits) * weight;
+            for (int c = 0; c < 3; ++c)
+                dst[c] = t.replace ? dst[c] * (1.0f - cover) + sum[c] * weight : dst[c] + sum[c] * weight;
+            written += static_cast<uint64_t>(hits);
+        }
+    }
+    t.pixels += written;
+}
+
 int64_t floor_div(int64_t a, int64_t b) { return a / b - ((a % b != 0) && (a < 0)); }
 int64_t ceil_div(int64_t a, int64_t b) { return -floor_div(-a, b); }
 
@@ -102,6 +163,10 @@ void raster(Snapped v0, Snapped v1, Snapped v2, Tile &t) {
     const float inv_area = 1.0f / static_cast<float>(area);
     ++t.triangles;
     uint64_t written = 0;
+    if (t.samples > 1) {
+        raster_samples(v0, v1, v2, area, t, ix0, ix1, iy0, iy1);
+        return;
+    }
     for (int64_t iy = iy0; iy <= iy1; ++iy) {
         int64_t e0 = row[0], e1 = row[1], e2 = row[2];
         float *dst = t.accum + ((iy - t.y0) * t.w + (ix0 - t.x0)) * 3;

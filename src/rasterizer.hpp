@@ -3,7 +3,9 @@
 // (paper 3 (4), Fig. 12). It follows OpenGL's rules: a pixel is covered when
 // its centre is; vertices snap to 1/256 pixel and edges are exact integer
 // functions, so a centre on an edge shared by two triangles is counted once
-// (the top-left rule): a fan has no bright spokes.
+// (the top-left rule): a fan has no bright spokes. With several samples a
+// pixel (render.samples), each is tested and shaded the same way at its own
+// place and the pixel gets their mean.
 #pragma once
 #include <cstdint>
 
@@ -22,6 +24,7 @@ struct Tile {
     int32_t x0, y0, w, h;
     int32_t image_width, image_height;
     bool replace = false;       // write instead of add (render.accumulate = 0)
+    int samples = 1;            // per pixel: 1 (the centre), 4 or 16 (render.samples)
     uint64_t triangles = 0;     // triangles rasterised, after clipping
     uint64_t pixels = 0;        // pixel writes
 };

@@ -27,19 +27,23 @@ uint8_t to_byte(float v) {
     return static_cast<uint8_t>(c * 255.0f + 0.5f);
 }
 
-}  // namespace
 
-void render_rgba(const Simulation &sim, const flame_camera &cam, uint8_t *rgba, int32_t width,
-                 int32_t height, int32_t stride_bytes, RenderScratch &scratch) {
+// Rasterise every tile and hand each finished tile to write(tile): the one
+// driver of both outputs.
+template <class Write>
+void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width, int32_t height,
+                  RenderScratch &scratch, Write write) {
     const Fan fan = make_fan(sim, cam);
     const uint32_t n = collect_splats(sim, cam, fan, width, height, scratch.splats.data());
+    const Params &p = sim.scene().params;
     const float black[3] = {0, 0, 0};
     const int32_t ts = RenderScratch::tile_size;
     for (int32_t ty = 0; ty < height; ty += ts) {
         for (int32_t tx = 0; tx < width; tx += ts) {
             Tile t{scratch.tile.data(), tx, ty, std::min(ts, width - tx), std::min(ts, height - ty),
                    width, height};
-            t.replace = sim.scene().params[FLAME_PARAM_RENDER_ACCUMULATE] == 0.0;
+            t.replace = p[FLAME_PARAM_RENDER_ACCUMULATE] == 0.0;
+            t.samples = static_cast<int>(p[FLAME_PARAM_RENDER_SAMPLES]);
             std::fill_n(t.accum, static_cast<size_t>(t.w) * t.h * 3, 0.0f);
             for (uint32_t i = 0; i < n; ++i) {
                 const Splat &s = scratch.splats[i];
@@ -61,20 +65,47 @@ void render_rgba(const Simulation &sim, const flame_camera &cam, uint8_t *rgba, 
             }
             scratch.triangles += t.triangles;
             scratch.pixels += t.pixels;
-            // Window row y (bottom up) is image row height - 1 - y.
-            for (int32_t y = 0; y < t.h; ++y) {
-                uint8_t *dst = rgba + static_cast<size_t>(height - 1 - (t.y0 + y)) * stride_bytes +
-                               static_cast<size_t>(t.x0) * 4;
-                const float *src = t.accum + static_cast<size_t>(y) * t.w * 3;
-                for (int32_t x = 0; x < t.w; ++x, src += 3, dst += 4) {
-                    dst[0] = to_byte(src[0]);
-                    dst[1] = to_byte(src[1]);
-                    dst[2] = to_byte(src[2]);
-                    dst[3] = std::max({dst[0], dst[1], dst[2]});
-                }
-            }
+            write(t);
         }
     }
+}
+
+}  // namespace
+
+void render_rgba(const Simulation &sim, const flame_camera &cam, uint8_t *rgba, int32_t width,
+                 int32_t height, int32_t stride_bytes, RenderScratch &scratch) {
+    render_tiles(sim, cam, width, height, scratch, [&](const Tile &t) {
+        // Window row y (bottom up) is image row height - 1 - y.
+        for (int32_t y = 0; y < t.h; ++y) {
+            uint8_t *dst = rgba + static_cast<size_t>(height - 1 - (t.y0 + y)) * stride_bytes +
+                           static_cast<size_t>(t.x0) * 4;
+            const float *src = t.accum + static_cast<size_t>(y) * t.w * 3;
+            for (int32_t x = 0; x < t.w; ++x, src += 3, dst += 4) {
+                dst[0] = to_byte(src[0]);
+                dst[1] = to_byte(src[1]);
+                dst[2] = to_byte(src[2]);
+                dst[3] = std::max({dst[0], dst[1], dst[2]});
+            }
+        }
+    });
+}
+
+void render_float(const Simulation &sim, const flame_camera &cam, float *rgba, int32_t width,
+                  int32_t height, int32_t stride_bytes, RenderScratch &scratch) {
+    render_tiles(sim, cam, width, height, scratch, [&](const Tile &t) {
+        for (int32_t y = 0; y < t.h; ++y) {
+            float *dst = reinterpret_cast<float *>(reinterpret_cast<unsigned char *>(rgba) +
+                                                   static_cast<size_t>(height - 1 - (t.y0 + y)) * stride_bytes) +
+                         static_cast<size_t>(t.x0) * 4;
+            const float *src = t.accum + static_cast<size_t>(y) * t.w * 3;
+            for (int32_t x = 0; x < t.w; ++x, src += 3, dst += 4) {
+                dst[0] = src[0];
+                dst[1] = src[1];
+                dst[2] = src[2];
+                dst[3] = std::max({src[0], src[1], src[2]});
+            }
+        }
+    });
 }
 
 uint64_t build_mesh(const Simulation &sim, const flame_camera &cam, flame_vertex *out,

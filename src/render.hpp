@@ -24,6 +24,11 @@ struct RenderScratch {
 void render_rgba(const Simulation &sim, const flame_camera &cam, uint8_t *rgba, int32_t width,
                  int32_t height, int32_t stride_bytes, RenderScratch &scratch);
 
+// The same image before the 8-bit conversion: the unclamped float sums, for
+// callers who tone-map (flame_render_float).
+void render_float(const Simulation &sim, const flame_camera &cam, float *rgba, int32_t width,
+                  int32_t height, int32_t stride_bytes, RenderScratch &scratch);
+
 // The triangles render_rgba draws, as world-space vertices (flame_build_mesh).
 // Writes at most capacity vertices when out is not NULL; returns the number
 // the whole mesh has.

@@ -23,6 +23,7 @@ Simulation::Simulation(const Scene &scene, uint64_t seed, uint32_t capacity)
     states_.reserve(max_vortices);
     bounds_.resize(max_vortices);
     grid_.reserve(max_vortices);
+    tree_.reserve(capacity);
     emitters_.resize(scene_.emitters.size());
     set_transform(nullptr, nullptr);
     set_effects(effects_ | (scene_.params[FLAME_PARAM_TEMPERATURE_CURVE] == 1.0
@@ -202,41 +203,46 @@ VortexField::Selection Simulation::vortex_selection() const {
     return sel;
 }
 
-// F_s: particles already alive feel the field at t0; a newborn (from
-// first_newborn on) feels it at its own birth time.
-void Simulation::vortex_term(double t0, double t1, uint32_t first_newborn) {
+// F_s: the sum of w over the selected vortices, each at the particle's stage
+// time. Visits every vortex, or only those the grid lists near the particle.
+void Simulation::vortex_term(const Stage &g) {
     ParticleStore &s = particles_;
     const VortexField::Selection sel = vortex_selection();
     VortexState *st = states_.data();
-    const uint32_t nv = field_.states_at(t0, sel, st);
+    const uint32_t nv = field_.states_at(g.common_time(), sel, st);
     const uint64_t drifted = sel.drift ? field_.random_count() : 0;
     if (nv == 0) return;
     counters_.drift += drifted;
-    const bool use_grid = grid_mode_ == 1 || (grid_mode_ == -1 && nv > grid_threshold);
     auto add = [&s](uint32_t i, Vec3 w) { s.vx[i] += w.x; s.vy[i] += w.y; s.vz[i] += w.z; };
+    const bool use_grid = grid_mode_ == 1 || (grid_mode_ == -1 && nv > grid_threshold);
     if (!use_grid) {
-        for (uint32_t i = 0; i < first_newborn; ++i) add(i, field_velocity(st, nv, {s.x[i], s.y[i], s.z[i]}));
-        for (uint32_t i = first_newborn; i < s.count; ++i) {
-            field_.states_at(s.birth[i], sel, st);
-            add(i, field_velocity(st, nv, {s.x[i], s.y[i], s.z[i]}));
+        for (uint32_t i = 0; i < g.first_newborn; ++i) add(i, field_velocity(st, nv, {g.x[i], g.y[i], g.z[i]}));
+        for (uint32_t i = g.first_newborn; i < s.count; ++i) {
+            field_.states_at(g.newborn_time(s.birth[i]), sel, st);
+            add(i, field_velocity(st, nv, {g.x[i], g.y[i], g.z[i]}));
             counters_.drift += drifted;
         }
         counters_.vortex += uint64_t{s.count} * nv;
         return;
     }
-    // Only the vortices the grid lists near x; for a newborn, only their states
-    // at its birth time.
-    field_.bounds_over(t0, t1, sel, bounds_.data());
-    grid_.build(bounds_.data(), nv);
+    // The grid holds each vortex's sphere over the whole substep: built once,
+    // it serves every stage. For a newborn only the listed vortices' states at
+    // its own time are computed.
+    if (!grid_built_) {
+        field_.bounds_over(g.t0, g.t1, sel, bounds_.data());
+        grid_.build(bounds_.data(), nv);
+        grid_built_ = true;
+    }
     for (uint32_t i = 0; i < s.count; ++i) {
-        const Vec3 x{s.x[i], s.y[i], s.z[i]};
+        const Vec3 x{g.x[i], g.y[i], g.z[i]};
         uint32_t m;
         const uint32_t *list = grid_.query(x, &m);
         Vec3 w;
-        if (i < first_newborn) {
+        if (i < g.first_newborn) {
             for (uint32_t j = 0; j < m; ++j) w += vortex_velocity(st[list[j]], x);
         } else {
-            for (uint32_t j = 0; j < m; ++j) w += vortex_velocity(field_.state_at(list[j], s.birth[i], sel), x);
+            const double t = g.newborn_time(s.birth[i]);
+            for (uint32_t j = 0; j < m; ++j) w += vortex_velocity(field_.state_at(list[j], t, sel), x);
             counters_.drift += sel.drift ? m : 0;
         }
         add(i, w);
@@ -244,29 +250,39 @@ void Simulation::vortex_term(double t0, double t1, uint32_t first_newborn) {
     }
 }
 
-// F_a = k_a e(t) U, e at the start of each particle's update.
-void Simulation::buoyancy_term(double t0, double, uint32_t) {
+// F_a = k_a e(t) U, e at each particle's stage time.
+void Simulation::buoyancy_term(const Stage &g) {
     ParticleStore &s = particles_;
     const Params &p = scene_.params;
     const int curve = static_cast<int>(p[FLAME_PARAM_TEMPERATURE_CURVE]);
     const double e_max = p[FLAME_PARAM_TEMPERATURE_MAX], k_a = p[FLAME_PARAM_BUOYANCY_K];
-    for (uint32_t i = 0; i < s.count; ++i)
+    const double tc = g.common_time();
+    for (uint32_t i = 0; i < g.first_newborn; ++i)
+        s.vy[i] += buoyancy_velocity(k_a, temperature(curve, e_max, tc - s.birth[i], s.lifetime[i]));
+    for (uint32_t i = g.first_newborn; i < s.count; ++i)
         s.vy[i] += buoyancy_velocity(
-            k_a, temperature(curve, e_max, std::max(t0, s.birth[i]) - s.birth[i], s.lifetime[i]));
+            k_a, temperature(curve, e_max, g.newborn_time(s.birth[i]) - s.birth[i], s.lifetime[i]));
     counters_.buoyancy += s.count;
 }
 
-// F_r, the exact all-pairs sum.
-void Simulation::interaction_term(double, double, uint32_t) {
+// F_r at the stage's positions: the exact all-pairs sum, or Barnes-Hut.
+void Simulation::interaction_term(const Stage &g) {
     ParticleStore &s = particles_;
-    add_interaction_exact(s.x.data(), s.y.data(), s.z.data(), s.count,
-                          scene_.params[FLAME_PARAM_INTERACTION_K], coincidence_distance(),
-                          s.vx.data(), s.vy.data(), s.vz.data());
+    const double k = scene_.params[FLAME_PARAM_INTERACTION_K];
+    const double theta = scene_.params[FLAME_PARAM_INTERACTION_THETA];
+    if (theta > 0.0) {
+        tree_.build(g.x, g.y, g.z, s.count, coincidence_distance());
+        counters_.nodes += tree_.add_forces(g.x, g.y, g.z, k, theta, coincidence_distance(),
+                                            s.vx.data(), s.vy.data(), s.vz.data(), &counters_.pairs);
+        return;
+    }
+    add_interaction_exact(g.x, g.y, g.z, s.count, k, coincidence_distance(), s.vx.data(),
+                          s.vy.data(), s.vz.data());
     counters_.pairs += s.count > 0 ? uint64_t{s.count} * (s.count - 1) : 0;
 }
 
 // A constant wind, given in world space, in the flame's frame.
-void Simulation::wind_term(double, double, uint32_t) {
+void Simulation::wind_term(const Stage &) {
     ParticleStore &s = particles_;
     const Params &p = scene_.params;
     const double wx = p[FLAME_PARAM_WIND_X], wy = p[FLAME_PARAM_WIND_Y], wz = p[FLAME_PARAM_WIND_Z];
@@ -280,26 +296,75 @@ void Simulation::wind_term(double, double, uint32_t) {
     counters_.wind += s.count;
 }
 
-// One explicit Euler step of the paper over [t0, t1]: dP/dt = F(P, t), the
-// force acting as a velocity (MODEL.md section 3, "Motion"). Each particle's
-// update starts at max(t0, its birth): t0 for those alive before the substep
-// (all born before t0), the birth time for the newborns.
+void Simulation::evaluate(const Stage &g) {
+    ParticleStore &s = particles_;
+    std::fill_n(s.vx.data(), s.count, 0.0);
+    std::fill_n(s.vy.data(), s.count, 0.0);
+    std::fill_n(s.vz.data(), s.count, 0.0);
+    for (int k = 0; k < term_count_; ++k) (this->*terms_[k])(g);
+    counters_.force += s.count;
+}
+
+// One substep over [t0, t1]: dP/dt = F(P, t), the force acting as a velocity
+// (MODEL.md section 3, "Motion"), integrated by explicit Euler (the paper),
+// the midpoint rule or classic RK4 (sim.integrator). Each particle's update
+// runs from max(t0, its birth) to t1.
 void Simulation::substep(double t0, double t1) {
     field_.advance_to(scene_, seed_, t1);
+    grid_built_ = false;
     ParticleStore &s = particles_;
-    const uint32_t first_newborn = s.count;
+    const uint32_t first = s.count;
     emit(t1);
     const uint32_t n = s.count;
-    std::fill_n(s.vx.data(), n, 0.0);
-    std::fill_n(s.vy.data(), n, 0.0);
-    std::fill_n(s.vz.data(), n, 0.0);
-    for (int k = 0; k < term_count_; ++k) (this->*terms_[k])(t0, t1, first_newborn);
-    counters_.force += n;
+    auto h = [&](uint32_t i) { return t1 - std::max(t0, s.birth[i]); };
+    // Stage positions X + a h_i k, with k the last stage's velocity.
+    auto offset = [&](double a) {
+        for (uint32_t i = 0; i < n; ++i) {
+            const double d = a * h(i);
+            s.sx[i] = s.x[i] + d * s.vx[i];
+            s.sy[i] = s.y[i] + d * s.vy[i];
+            s.sz[i] = s.z[i] + d * s.vz[i];
+        }
+    };
+    const Stage at_start{s.x.data(), s.y.data(), s.z.data(), 0.0, t0, t1, first};
+    const Stage staged_half{s.sx.data(), s.sy.data(), s.sz.data(), 0.5, t0, t1, first};
+    const Stage staged_end{s.sx.data(), s.sy.data(), s.sz.data(), 1.0, t0, t1, first};
+    evaluate(at_start);
+    switch (static_cast<int>(scene_.params[FLAME_PARAM_SIM_INTEGRATOR])) {
+    case 0:  // explicit Euler: X += h k1
+        break;
+    case 1:  // midpoint: X += h F(X + h/2 k1, t + h/2)
+        offset(0.5);
+        evaluate(staged_half);
+        break;
+    default: {  // RK4: X += h/6 (k1 + 2 k2 + 2 k3 + k4)
+        const double w[3] = {2.0, 2.0, 1.0};
+        const double a[3] = {0.5, 0.5, 1.0};
+        std::copy_n(s.vx.data(), n, s.ax.data());
+        std::copy_n(s.vy.data(), n, s.ay.data());
+        std::copy_n(s.vz.data(), n, s.az.data());
+        for (int k = 0; k < 3; ++k) {
+            offset(a[k]);
+            evaluate(k < 2 ? staged_half : staged_end);
+            for (uint32_t i = 0; i < n; ++i) {
+                s.ax[i] += w[k] * s.vx[i];
+                s.ay[i] += w[k] * s.vy[i];
+                s.az[i] += w[k] * s.vz[i];
+            }
+        }
+        for (uint32_t i = 0; i < n; ++i) {
+            s.vx[i] = s.ax[i] / 6.0;
+            s.vy[i] = s.ay[i] / 6.0;
+            s.vz[i] = s.az[i] / 6.0;
+        }
+        break;
+    }
+    }
     for (uint32_t i = 0; i < n; ++i) {
-        const double h = t1 - std::max(t0, s.birth[i]);
-        s.x[i] += s.vx[i] * h;
-        s.y[i] += s.vy[i] * h;
-        s.z[i] += s.vz[i] * h;
+        const double hi = h(i);
+        s.x[i] += s.vx[i] * hi;
+        s.y[i] += s.vy[i] * hi;
+        s.z[i] += s.vz[i] * hi;
     }
     s.remove_dead(t1);
     ++substeps_;

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "barnes_hut.hpp"
 #include "emitter.hpp"
 #include "particles.hpp"
 #include "scene.hpp"
@@ -16,7 +17,19 @@ namespace flame3d {
 
 // What the work cost (flame_stats).
 struct Counters {
-    uint64_t force = 0, vortex = 0, pairs = 0, buoyancy = 0, wind = 0, drift = 0;
+    uint64_t force = 0, vortex = 0, pairs = 0, buoyancy = 0, wind = 0, drift = 0, nodes = 0;
+};
+
+// One evaluation of F for every particle: where the particles are and when.
+// Particle i's update runs over [max(t0, birth_i), t1]; a stage at fraction c
+// of it is at time t0 + c (t1 - t0) for those alive before the substep and at
+// birth_i + c (t1 - birth_i) for the newborns (from first_newborn on).
+struct Stage {
+    const double *x, *y, *z;
+    double c, t0, t1;
+    uint32_t first_newborn;
+    double common_time() const { return t0 + c * (t1 - t0); }
+    double newborn_time(double birth) const { return birth + c * (t1 - birth); }
 };
 
 class Simulation {
@@ -66,16 +79,18 @@ public:
     double coincidence_distance() const { return 1e-9 * scene_.length_scale; }
 
 private:
-    using Term = void (Simulation::*)(double t0, double t1, uint32_t first_newborn);
+    using Term = void (Simulation::*)(const Stage &st);
     void rebuild_pipeline();
     void substep(double t0, double t1);
     void emit(double t1);
     VortexField::Selection vortex_selection() const;
+    // F at a stage into (vx, vy, vz): the sum of the enabled terms.
+    void evaluate(const Stage &st);
     // The terms of F; each adds its velocity to (vx, vy, vz).
-    void vortex_term(double t0, double t1, uint32_t first_newborn);
-    void buoyancy_term(double t0, double t1, uint32_t first_newborn);
-    void interaction_term(double t0, double t1, uint32_t first_newborn);
-    void wind_term(double t0, double t1, uint32_t first_newborn);
+    void vortex_term(const Stage &st);
+    void buoyancy_term(const Stage &st);
+    void interaction_term(const Stage &st);
+    void wind_term(const Stage &st);
 
     Scene scene_;
     uint64_t seed_;
@@ -88,7 +103,9 @@ private:
     std::vector<VortexState> states_;  // scratch, room for every vortex
     std::vector<Box> bounds_;          // scratch, room for every vortex
     VortexGrid grid_;
+    InteractionTree tree_;
     int grid_mode_ = -1;               // -1 automatic, 0 never, 1 always
+    bool grid_built_ = false;          // the grid indexes this substep's vortices
     float world_from_flame_[16];
     double flame_from_world_[9];
     double time_ = 0.0;

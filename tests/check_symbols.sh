@@ -8,10 +8,10 @@
 #
 # What nm -D --defined-only shows, and why nothing else is allowed: with GCC
 # and GNU ld on Linux, the linker's own _init/_fini are not dynamic symbols
-# (they are reached through DT_INIT/DT_FINI), and src/flame3d.map is an
-# anonymous version script ({ global: flame_*; local: *; }), so there is no
-# version-node symbol (a named node FOO would show up as an absolute "A FOO"
-# symbol). Any such symbol appearing would be a change of the ABI, to be
+# (they are reached through DT_INIT/DT_FINI). src/flame3d.map names a version
+# node per release (FLAME_0.1, FLAME_0.2, ...), and each node shows up as an
+# absolute symbol "A FLAME_x.y": those, and only those, are allowed besides
+# flame_*. Any other symbol appearing would be a change of the ABI, to be
 # looked at, not ignored: it fails here. What is stripped is only nm's
 # display of a symbol's version, "name@VER" or "name@@VER", which is part of
 # how nm prints the one symbol, not another symbol.
@@ -50,7 +50,9 @@ if ! nm -D --defined-only "$lib" >"$tmp/nm.out" 2>"$tmp/nm.err"; then
     cat "$tmp/nm.err" >&2
     exit 1
 fi
-awk 'NF >= 2 { name = $NF; sub(/@.*/, "", name); print name }' "$tmp/nm.out" |
+awk 'NF >= 2 { name = $NF; sub(/@.*/, "", name);
+              if ($(NF-1) == "A" && name ~ /^FLAME_[0-9]+\.[0-9]+$/) next;  # version nodes
+              print name }' "$tmp/nm.out" |
     sort -u >"$tmp/exported"
 
 # The API: the function name on each line that starts with FLAME_API (the

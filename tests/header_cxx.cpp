@@ -19,7 +19,7 @@ static_assert(offsetof(flame_stats, time) == 40, "flame_stats.time at 40");
 static_assert(offsetof(flame_config, preset) == 16, "0.1's flame_config prefix is kept");
 static_assert(sizeof(flame_config) == 32, "flame_config is 32 bytes on LP64 since 0.2");
 static_assert(offsetof(flame_stats, effects) == 48, "0.1's flame_stats prefix is kept");
-static_assert(sizeof(flame_stats) == 120, "flame_stats is 120 bytes on LP64 since 0.2");
+static_assert(sizeof(flame_stats) == 128, "flame_stats is 128 bytes on LP64 since 0.2");
 #endif
 
 extern "C" int header_cxx_check(void) {

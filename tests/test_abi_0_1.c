@@ -62,6 +62,18 @@ uint32_t flame_version_number(void);
 const char *flame_result_string(flame_result r);
 const char *flame_last_error(const flame_t *f);
 void flame_config_init(flame_config *cfg);
+/* A binary linked against 0.1 holds an unversioned reference to
+   flame_config_init, which the dynamic linker binds to the symbol's oldest
+   version, FLAME_0.1 (src/flame3d.map). Linked today, this file names that
+   version to be such a binary. */
+#if defined(__ELF__)
+__asm__(".symver flame_config_init,flame_config_init@FLAME_0.1");
+/* Today's flame_config_init, to learn the size it gives now. */
+void flame_config_init_today(flame_config *cfg);
+__asm__(".symver flame_config_init_today,flame_config_init@FLAME_0.2");
+#else
+#define flame_config_init_today flame_config_init
+#endif
 flame_result flame_create(const flame_config *cfg, flame_t **out);
 void flame_destroy(flame_t *f);
 flame_result flame_step(flame_t *f, double dt);
@@ -115,7 +127,7 @@ static uint64_t hash_after(const flame_config *cfg, int steps) {
 static uint32_t current_config_size(void) {
     union { flame_config cfg; unsigned char bytes[BIG]; } u;
     memset(u.bytes, SENTINEL, sizeof u.bytes);
-    flame_config_init(&u.cfg);
+    flame_config_init_today(&u.cfg);
     return u.cfg.struct_size;
 }
 

@@ -112,7 +112,7 @@ static void assert_same_after(flame_t *f, flame_t *g, int n) {
 static void test_version(void **state) {
     (void)state;
     assert_int_equal(flame_version_number(), FLAME_VERSION_NUMBER);
-    assert_int_equal(FLAME_VERSION_NUMBER, 100);
+    assert_int_equal(FLAME_VERSION_NUMBER, 200); /* 0.2.0 */
     char expect[64];
     snprintf(expect, sizeof expect, "%d.%d.%d", FLAME_VERSION_MAJOR, FLAME_VERSION_MINOR,
              FLAME_VERSION_PATCH);

@@ -58,6 +58,9 @@ static const doc_param doc[] = {
     {"vortex.drift", FLAME_PARAM_VORTEX_DRIFT, -1e4, 1e4, 0},
     {"fixed.speed_scale", FLAME_PARAM_FIXED_SPEED_SCALE, 0.0, 1e3, 0},
     {"render.accumulate", FLAME_PARAM_RENDER_ACCUMULATE, 0.0, 1.0, 1},
+    {"sim.integrator", FLAME_PARAM_SIM_INTEGRATOR, 0.0, 2.0, 1},
+    {"interaction.theta", FLAME_PARAM_INTERACTION_THETA, 0.0, 2.0, 0},
+    {"render.samples", FLAME_PARAM_RENDER_SAMPLES, 1.0, 16.0, 1},
 };
 #define DOC_COUNT ((int32_t)(sizeof doc / sizeof doc[0]))
 
@@ -172,9 +175,9 @@ static void expect_refused(flame_t *f, int32_t p, double v, const char *also) {
 static void test_count_and_info(void **state) {
     (void)state;
     const int32_t n = flame_param_count();
-    assert_int_equal(n, 31);
+    assert_int_equal(n, 34);
     assert_int_equal(n, DOC_COUNT);
-    assert_int_equal(n, FLAME_PARAM_RENDER_ACCUMULATE + 1);
+    assert_int_equal(n, FLAME_PARAM_RENDER_SAMPLES + 1);
     for (int32_t p = 0; p < n; ++p) {
         const info i = param_info(p);
         assert_true(i.name[0] != '\0');
@@ -422,10 +425,10 @@ static void test_integers(void **state) {
         }
         flame_destroy(f);
     }
-    /* The integer parameters are exactly the five the header marks. */
+    /* The integer parameters are exactly the seven the header marks. */
     int n = 0;
     for (int32_t k = 0; k < DOC_COUNT; ++k) n += doc[k].integer;
-    assert_int_equal(n, 5);
+    assert_int_equal(n, 7);
 }
 
 static void test_roundtrip(void **state) {

@@ -100,6 +100,9 @@ typedef enum flame_param {
     FLAME_PARAM_VORTEX_DRIFT = 28,
     FLAME_PARAM_FIXED_SPEED_SCALE = 29,
     FLAME_PARAM_RENDER_ACCUMULATE = 30,
+    FLAME_PARAM_SIM_INTEGRATOR = 31,
+    FLAME_PARAM_INTERACTION_THETA = 32,
+    FLAME_PARAM_RENDER_SAMPLES = 33,
     FLAME_PARAM_FORCE32 = 0x7fffffff
 } flame_param;
 
@@ -128,6 +131,9 @@ flame_result flame_default_camera(const flame_t *f, float aspect, flame_camera *
 
 flame_result flame_render_rgba(flame_t *f, const flame_camera *cam, uint8_t *rgba,
                                          int32_t width, int32_t height, int32_t stride_bytes);
+
+flame_result flame_render_float(flame_t *f, const flame_camera *cam, float *rgba,
+                                          int32_t width, int32_t height, int32_t stride_bytes);
 
 typedef struct flame_vertex {
     float position[3];
@@ -163,6 +169,7 @@ typedef struct flame_stats {
     uint64_t drift_evaluations;
     uint64_t triangles_drawn;
     uint64_t pixels_shaded;
+    uint64_t tree_nodes_visited;
 } flame_stats;
 
 flame_result flame_get_stats(const flame_t *f, flame_stats *stats);
@@ -189,7 +196,7 @@ flame_result flame_state_hash(const flame_t *f, uint64_t *hash);
 ]]
 
 -- The binding's own version: the header it was written from.
-M.HEADER_VERSION = {0, 1, 0}
+M.HEADER_VERSION = {0, 2, 0}
 M.cdef = CDEF
 
 ffi.cdef(CDEF)

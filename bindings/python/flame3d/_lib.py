@@ -41,7 +41,7 @@ __all__ = [
 ]
 
 #: The header version this binding was written against (FLAME_VERSION_*).
-HEADER_VERSION: Tuple[int, int, int] = (0, 1, 0)
+HEADER_VERSION: Tuple[int, int, int] = (0, 2, 0)
 #: FLAME_VERSION_NUMBER of that header: MAJOR*10000 + MINOR*100 + PATCH.
 HEADER_VERSION_NUMBER: int = HEADER_VERSION[0] * 10000 + HEADER_VERSION[1] * 100 + HEADER_VERSION[2]
 

@@ -122,10 +122,16 @@ class ModuleTest(unittest.TestCase):
     """Module-level functions, errors and the library lookup."""
 
     def test_version_matches_header(self) -> None:
-        self.assertEqual(flame3d.version(), "0.1.0")
-        self.assertEqual(flame3d.version_number(), 100)
-        self.assertEqual(flame3d.HEADER_VERSION, (0, 1, 0))
-        self.assertEqual(flame3d.__version__, "0.1.0")
+        header = HEADER.read_text() if HEADER.is_file() else ""
+        if header:
+            want = tuple(int(re.search(r"#define FLAME_VERSION_%s (\d+)" % part, header).group(1))
+                         for part in ("MAJOR", "MINOR", "PATCH"))
+        else:
+            want = (0, 2, 0)
+        self.assertEqual(flame3d.HEADER_VERSION, want)
+        self.assertEqual(flame3d.version(), ".".join(map(str, want)))
+        self.assertEqual(flame3d.version_number(), want[0] * 10000 + want[1] * 100 + want[2])
+        self.assertEqual(flame3d.__version__, ".".join(map(str, want)))
 
     def test_config_struct_matches_library(self) -> None:
         # flame_config_init writes sizeof(flame_config) of the library: a

@@ -2,11 +2,13 @@
 # The ABI guard of libflame3d (issue 6). Three modes:
 #
 #   sh check_abi.sh symbols LIBFILE LISTFILE [--update]
-#       The dynamic symbols LIBFILE defines (nm -D --defined-only, names only,
-#       sorted in the C locale) must equal LISTFILE (abi/flame3d.symbols), line
-#       for line. Any difference fails: an added symbol is a decision to
-#       record, a removed one breaks every binary that uses it. --update
-#       rewrites LISTFILE from LIBFILE instead of checking.
+#       The dynamic symbols LIBFILE defines (nm -D --defined-only: each name
+#       with its symbol version, name@@DEFAULT or name@OLD, and the version
+#       nodes of src/flame3d.map; sorted in the C locale) must equal LISTFILE
+#       (abi/flame3d.symbols), line for line. Any difference fails: an added
+#       symbol is a decision to record, a removed one (or a removed old
+#       version) breaks every binary that uses it. --update rewrites LISTFILE
+#       from LIBFILE instead of checking.
 #
 #   sh check_abi.sh abidiff LIBFILE BASELINE HEADERS_DIR SUPPRESSIONS
 #       abidiff (libabigail) of BASELINE (abi/flame3d-0.1.abi, the released
@@ -15,7 +17,9 @@
 #       Types not defined in HEADERS_DIR (the library's internals behind the
 #       opaque flame_t) are private and ignored; SUPPRESSIONS
 #       (abi/flame3d.abignore) allows flame_config and flame_stats to grow at
-#       the end. Passes when nothing changed or when the only changes are
+#       the end. The library is read with abidw and compared as a binary
+#       linked against the baseline binds to it (each name's oldest symbol
+#       version). Passes when nothing changed or when the only changes are
 #       additions (printed: that is the record of what this build adds to the
 #       released ABI). Fails on abidiff's error bits (1, 2), on its
 #       ABI_INCOMPATIBLE_CHANGE bit (8: a removed function or variable) and
@@ -32,7 +36,7 @@
 set -u
 
 usage() {
-    sed -n '2,33p' "$0" | sed 's/^# \{0,1\}//' >&2
+    sed -n '2,/^# Exit:/p' "$0" | sed 's/^# \{0,1\}//' >&2
     exit 2
 }
 
@@ -41,6 +45,31 @@ need() {
         echo "check_abi: $1 not found; install the Debian package $2 (make deps does)" >&2
         exit 2
     fi
+}
+
+# unversion IN.abi OUT.abi: each symbol name's oldest version (sort -V)
+# renamed to the bare name, in the symbol table and in elf-symbol-id; the
+# other versions left as they are. A file without versions is copied as is.
+unversion() {
+    sed -n "s/.*<elf-symbol name='\([^']*\)' version='\([^']*\)'.*/\1 \2/p" "$1" |
+        sort -k1,1 -k2,2V | awk '!seen[$1]++' >"$2.oldest"
+    awk 'FILENAME == ARGV[1] { oldest[$1] = $2; next }
+         /<elf-symbol name=/ {
+             n = $0; sub(/.*<elf-symbol name=./, "", n); sub(/[^A-Za-z0-9_].*/, "", n)
+             v = $0
+             if (sub(/.* version=./, "", v)) {
+                 sub(/[^A-Za-z0-9_.].*/, "", v)
+                 if (oldest[n] == v) sub(/ version=.[^ ]* is-default-version=.[a-z]*./, "")
+             }
+         }
+         /elf-symbol-id=/ {
+             id = $0; sub(/.*elf-symbol-id=./, "", id); sub(/[^A-Za-z0-9_@.].*/, "", id)
+             n = id; sub(/@.*/, "", n); v = id; sub(/^[^@]*@+/, "", v)
+             if (n != id && oldest[n] == v)
+                 sub("elf-symbol-id=." id ".", "elf-symbol-id='"'"'" n "'"'"'")
+         }
+         { print }' "$2.oldest" "$1" >"$2"
+    rm -f "$2.oldest"
 }
 
 [ $# -ge 1 ] || usage
@@ -68,8 +97,11 @@ symbols)
         rm -f "$tmp.nm"
         exit 1
     fi
-    # "ADDRESS TYPE NAME[@VERSION]": keep NAME.
-    awk 'NF >= 2 { n = $NF; sub(/@.*/, "", n); print n }' "$tmp.nm" | LC_ALL=C sort -u >"$tmp"
+    # "ADDRESS TYPE NAME[@VERSION|@@VERSION]": keep NAME with its version, as
+    # the version is part of what a binary binds to (flame_config_init@FLAME_0.1
+    # and flame_config_init@@FLAME_0.2 are two symbols); the version nodes
+    # themselves ("A FLAME_0.1") are listed too.
+    awk 'NF >= 2 { print $NF }' "$tmp.nm" | LC_ALL=C sort -u >"$tmp"
     rm -f "$tmp.nm"
     if [ "$update" = "--update" ]; then
         cp "$tmp" "$list" || exit 1
@@ -92,7 +124,7 @@ symbols)
 If this change of the ABI is on purpose (a new FLAME_API function, say), record
 it by updating the committed list and commit that with the change:
     sh $0 symbols $lib $list --update
-(or: nm -D --defined-only LIB | awk '{print \$NF}' | LC_ALL=C sort -u > $list).
+(or: nm -D --defined-only LIB | awk 'NF >= 2 {print \$NF}' | LC_ALL=C sort -u > $list).
 Removing or renaming an exported function needs a new major version (SOVERSION).
 EOF
     exit 1
@@ -112,11 +144,29 @@ abidiff)
             "build with -DCMAKE_BUILD_TYPE=RelWithDebInfo (make test does)" >&2
         exit 77
     fi
+    need abidw abigail-tools
     tmp=$(mktemp "${TMPDIR:-/tmp}/check_abi.XXXXXX") || exit 2
-    trap 'rm -f "$tmp"' EXIT HUP INT TERM
-    abidiff --fail-no-debug-info --no-default-suppression --suppressions "$suppr" \
+    trap 'rm -f "$tmp" "$tmp.abi" "$tmp.seen.abi" "$tmp.base.abi"' EXIT HUP INT TERM
+    # The library's ABI as abidw writes it (the baseline's options). Both it
+    # and the baseline are then put in the terms of a binary linked before
+    # symbol versioning: such a binary's references carry no version and the
+    # dynamic linker binds each to the name's oldest version (src/flame3d.map:
+    # FLAME_0.1, so that flame_config_init is 0.1's). abidiff matches
+    # functions by symbol id, and an unversioned 'flame_step' (0.1's baseline)
+    # against 'flame_step@@FLAME_0.1' is neither reported removed nor its
+    # types compared; so in both files the oldest version of each name
+    # becomes the bare name, and newer versions keep theirs (additions).
+    # shellcheck disable=SC2086
+    if ! abidw $ABIDW_OPTS --headers-dir "$headers" "$lib" >"$tmp.abi" 2>"$tmp"; then
+        echo "check_abi: abidw $lib failed:" >&2
+        cat "$tmp" >&2
+        exit 1
+    fi
+    unversion "$tmp.abi" "$tmp.seen.abi"
+    unversion "$baseline" "$tmp.base.abi"
+    abidiff --no-default-suppression --suppressions "$suppr" \
         --headers-dir1 "$headers" --headers-dir2 "$headers" \
-        "$baseline" "$lib" >"$tmp" 2>&1
+        "$tmp.base.abi" "$tmp.seen.abi" >"$tmp" 2>&1
     rc=$?
     base=$(basename "$baseline")
     if [ $rc -eq 0 ]; then

@@ -10,6 +10,9 @@
 #   removal    the baseline has a function the library lacks:             FAIL
 #   retype     the baseline's flame_step takes float dt, the library's
 #              double (abidiff only flags this "4", a change):            FAIL
+# The cases hold whether or not the library versions its symbols
+# (src/flame3d.map): check_abi.sh compares both sides as an unversioned 0.1
+# binary binds, which is what makes 'retype' fail against a versioned library.
 # Exit 0 when all four are decided as above, 1 otherwise, 77 when the library
 # has no debug info (as check_abi.sh), 2 on bad usage.
 set -u

@@ -266,14 +266,7 @@ public:
     void render(const flame_camera &cam, std::vector<std::uint8_t> &rgba, std::int32_t width,
                 std::int32_t height) {
         live();
-        // The sizes flame_render_rgba accepts, checked before resizing so that
-        // a bad size cannot become a huge allocation.
-        if (width < 1 || height < 1 || width > 65536 || height > 65536 ||
-            static_cast<std::int64_t>(width) * height > (std::int64_t{1} << 28))
-            throw Error(FLAME_ERR_INVALID_ARGUMENT,
-                        "flame3d::Flame::render: width = " + std::to_string(width) +
-                            " and height = " + std::to_string(height) +
-                            " must be in [1, 65536] with width * height <= 2^28");
+        check_image_size("render", width, height);
         const std::size_t stride = 4u * static_cast<std::size_t>(width);
         rgba.resize(stride * static_cast<std::size_t>(height));
         render(cam, rgba.data(), rgba.size(), width, height, static_cast<std::int32_t>(stride));
@@ -283,6 +276,47 @@ public:
                                      std::int32_t height) {
         std::vector<std::uint8_t> rgba;
         render(cam, rgba, width, height);
+        return rgba;
+    }
+
+    /**
+     * The image before its 8-bit conversion (see flame_render_float): 4 floats
+     * a pixel, unclamped linear R, G, B and A = max(R, G, B), top row first,
+     * rows stride_bytes apart, into the caller's buffer of size_bytes bytes
+     * (checked first, as for render()).
+     */
+    void render_float(const flame_camera &cam, float *rgba, std::size_t size_bytes,
+                      std::int32_t width, std::int32_t height, std::int32_t stride_bytes) {
+        flame_t *f = live();
+        if (width > 0 && height > 0 && stride_bytes > 0) {
+            const std::size_t need = static_cast<std::size_t>(stride_bytes) *
+                                         static_cast<std::size_t>(height - 1) +
+                                     16u * static_cast<std::size_t>(width);
+            if (size_bytes < need)
+                throw Error(FLAME_ERR_INVALID_ARGUMENT,
+                            "flame3d::Flame::render_float: the buffer has " +
+                                std::to_string(size_bytes) + " bytes; " +
+                                std::to_string(width) + " x " + std::to_string(height) +
+                                " pixels with a stride of " + std::to_string(stride_bytes) +
+                                " bytes need " + std::to_string(need));
+        }
+        check(flame_render_float(f, &cam, rgba, width, height, stride_bytes));
+    }
+    /** render_float into rgba, resized to width * height * 4 floats. */
+    void render_float(const flame_camera &cam, std::vector<float> &rgba, std::int32_t width,
+                      std::int32_t height) {
+        live();
+        check_image_size("render_float", width, height);
+        const std::size_t stride = 16u * static_cast<std::size_t>(width);
+        rgba.resize(4u * static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
+        render_float(cam, rgba.data(), rgba.size() * sizeof(float), width, height,
+                     static_cast<std::int32_t>(stride));
+    }
+    /** render_float into a new width * height * 4 vector. */
+    std::vector<float> render_float(const flame_camera &cam, std::int32_t width,
+                                    std::int32_t height) {
+        std::vector<float> rgba;
+        render_float(cam, rgba, width, height);
         return rgba;
     }
 
@@ -352,6 +386,17 @@ private:
     }
 
     void check(flame_result r) const { detail::check(r, f_); }
+
+    // The sizes the render calls accept, checked before a vector is resized
+    // so that a bad size cannot become a huge allocation.
+    static void check_image_size(const char *fn, std::int32_t width, std::int32_t height) {
+        if (width < 1 || height < 1 || width > 65536 || height > 65536 ||
+            static_cast<std::int64_t>(width) * height > (std::int64_t{1} << 28))
+            throw Error(FLAME_ERR_INVALID_ARGUMENT,
+                        std::string("flame3d::Flame::") + fn + ": width = " +
+                            std::to_string(width) + " and height = " + std::to_string(height) +
+                            " must be in [1, 65536] with width * height <= 2^28");
+    }
 
     flame_t *f_ = nullptr;
 };

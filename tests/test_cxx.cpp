@@ -116,6 +116,23 @@ void test_same_as_c() {
     CHECK(rows_ok);
     CHECK(pad_ok);
 
+    // The float image: the 8-bit one is its clamped, rounded copy.
+    const std::vector<float> fimg = f.render_float(cam, w, h);
+    CHECK(fimg.size() == static_cast<std::size_t>(w * h * 4));
+    std::vector<float> cfimg(fimg.size(), -1.0f);
+    CHECK(flame_render_float(c, &ccam, cfimg.data(), w, h, 16 * w) == FLAME_OK);
+    CHECK(fimg == cfimg);
+    bool rounds = true;
+    for (std::size_t i = 0; i < fimg.size(); ++i) {
+        const float v = fimg[i] < 0.0f ? 0.0f : (fimg[i] > 1.0f ? 1.0f : fimg[i]);
+        rounds = rounds && std::fabs(v * 255.0f - static_cast<float>(img[i])) <= 0.5001f;
+    }
+    CHECK(rounds);
+    std::vector<float> fsmall(15);
+    std::string fmsg = expect_error("render_float buffer too small", FLAME_ERR_INVALID_ARGUMENT,
+                                    [&] { f.render_float(cam, fsmall.data(), 60, 2, 2, 32); });
+    CHECK(contains(fmsg, "need 64"));
+
     // The mesh and the particles.
     const std::vector<flame_vertex> mesh = f.mesh(cam);
     std::uint32_t count = 0;

@@ -398,6 +398,23 @@ function Flame:render(width, height, cam, out)
     return out, size
 end
 
+--- The image before its 8-bit conversion: float[width * height * 4],
+--- unclamped linear R, G, B and A = max(R, G, B), top row first; and its
+--- length in floats.
+function Flame:render_float(width, height, cam)
+    local h = self:live()
+    cam = cam or self:default_camera(width / height)
+    local n = width * height * 4
+    local out
+    if width >= 1 and height >= 1 and width <= 65536 and height <= 65536 and n <= 2 ^ 28 then
+        out = ffi.new("float[?]", n)
+    else
+        out = ffi.new("float[4]")  -- the library refuses the size with its message
+    end
+    check(C.flame_render_float(h, cam, out, width, height, width * 16), h)
+    return out, n
+end
+
 --- The triangles render draws for cam: flame_vertex[n] (3 per triangle), n.
 function Flame:mesh(cam)
     local h = self:live()

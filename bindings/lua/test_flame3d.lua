@@ -99,6 +99,19 @@ local other = flame3d.new{preset = "candle", seed = 2}
 for _ = 1, 24 do other:step(STEP) end
 check(other:state_hash() ~= f:state_hash(), "another seed, another state hash")
 
+-- The float image: the 8-bit one is its clamped, rounded copy.
+do
+    local fimg, fn = f:render_float(W, H)
+    check(fn == W * H * 4, "render_float returns w * h * 4 floats")
+    local rounds = true
+    for i = 0, fn - 1 do
+        local v = math.min(math.max(fimg[i], 0), 1)
+        rounds = rounds and math.abs(v * 255 - img[i]) <= 0.5001
+    end
+    check(rounds, "render_float rounds to render's bytes")
+    expect_error(flame3d.ERR_INVALID_ARGUMENT, "render_float bad size", f.render_float, f, -1, 4)
+end
+
 -- The mesh: 3 vertices a triangle, render.triangles per particle.
 local verts, vn = f:mesh(f:default_camera(1.0))
 check(vn > 0 and vn % 3 == 0, "mesh vertex count " .. vn)

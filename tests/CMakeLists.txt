@@ -156,3 +156,72 @@ set_tests_properties(lua_cdef lua PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME install COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh
          ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR} ${CMAKE_COMMAND}
          ${CMAKE_C_COMPILER} ${CMAKE_CXX_COMPILER})
+
+# ---- hard cases (issue 4) ----
+# docs/hard-cases.md: each case of the catalogue and the test that shows it.
+foreach(t hard_cases property)
+  add_executable(test_${t} test_${t}.c)
+  target_link_libraries(test_${t} PRIVATE flame3d PkgConfig::CMOCKA m)
+  target_compile_options(test_${t} PRIVATE ${FLAME_WARNINGS})
+  add_test(NAME ${t} COMMAND test_${t})
+endforeach()
+add_executable(test_hard_internals test_hard_internals.cpp)
+target_link_libraries(test_hard_internals PRIVATE flame3d_static PkgConfig::CMOCKA)
+target_include_directories(test_hard_internals PRIVATE ${CMAKE_SOURCE_DIR}/src ${RANDOM123_INCLUDE_DIR})
+target_compile_options(test_hard_internals PRIVATE ${FLAME_WARNINGS})
+add_test(NAME hard_internals COMMAND test_hard_internals)
+
+# Each fuzz target's seed corpus and every input the fuzzer found a bug with,
+# replayed through fuzz/*.cpp without libFuzzer (make fuzz runs the fuzzers).
+foreach(t fuzz_api fuzz_scene)
+  add_executable(${t}_replay ${CMAKE_SOURCE_DIR}/fuzz/${t}.cpp ${CMAKE_SOURCE_DIR}/fuzz/replay.cpp)
+  target_link_libraries(${t}_replay PRIVATE flame3d)
+  target_compile_options(${t}_replay PRIVATE ${FLAME_WARNINGS})
+  add_test(NAME ${t}_corpus COMMAND ${t}_replay ${CMAKE_SOURCE_DIR}/fuzz/corpus/${t})
+endforeach()
+
+# FLAME_HARD_SANITIZE: this build is instrumented (make test's build-asan).
+option(FLAME_HARD_SANITIZE "This build is instrumented with ASan/UBSan" OFF)
+if(FLAME_HARD_SANITIZE)
+  # 2,500 random scenes here (10,000 in the other builds): a flame's creation
+  # costs ASan far more than its short run.
+  set_tests_properties(property PROPERTIES ENVIRONMENT "FLAME_PROPERTY_SCENES=2500")
+  # The install test builds consumers with plain cc against the installed
+  # (instrumented) libraries: they cannot link without the sanitizer flags,
+  # so it is left to the other builds.
+  if(TEST install)
+    set_tests_properties(install PROPERTIES DISABLED TRUE)
+  endif()
+  # An uninstrumented program loading the instrumented library (python,
+  # luajit) needs the sanitizer runtime loaded first; their own leaks at exit
+  # are not ours: no leak check there.
+  if(CMAKE_C_COMPILER_ID STREQUAL "Clang")
+    set(FLAME_ASAN_RUNTIME libclang_rt.asan-${CMAKE_SYSTEM_PROCESSOR}.so)  # -shared-libasan
+  else()
+    set(FLAME_ASAN_RUNTIME libasan.so)
+  endif()
+  execute_process(COMMAND ${CMAKE_C_COMPILER} -print-file-name=${FLAME_ASAN_RUNTIME}
+                  OUTPUT_VARIABLE FLAME_LIBASAN OUTPUT_STRIP_TRAILING_WHITESPACE)
+  foreach(t python lua)
+    if(TEST ${t} AND CMAKE_VERSION VERSION_GREATER_EQUAL 3.22)
+      set_property(TEST ${t} APPEND PROPERTY ENVIRONMENT_MODIFICATION
+                   "LD_PRELOAD=set:${FLAME_LIBASAN}" "ASAN_OPTIONS=string_append::detect_leaks=0")
+    elseif(TEST ${t})
+      set_tests_properties(${t} PROPERTIES DISABLED TRUE)  # no ENVIRONMENT_MODIFICATION
+    endif()
+  endforeach()
+else()
+  # The demo under valgrind memcheck, a few frames of each renderer: any error
+  # or definite leak fails (tests/valgrind.supp: Mesa's own leaks only). Not in
+  # the sanitizer build: valgrind cannot run ASan binaries.
+  find_program(VALGRIND valgrind)
+  if(VALGRIND AND FLAME_BUILD_DEMO)
+    foreach(r cpu gl)
+      add_test(NAME valgrind_demo_${r} COMMAND ${VALGRIND} -q --error-exitcode=1
+               --leak-check=full --errors-for-leak-kinds=definite,indirect
+               --suppressions=${CMAKE_CURRENT_SOURCE_DIR}/valgrind.supp
+               $<TARGET_FILE:flame_demo> --renderer ${r} --frames 3 --size 64x48
+               --out ${CMAKE_CURRENT_BINARY_DIR}/valgrind_demo_${r})
+    endforeach()
+  endif()
+endif()

@@ -28,7 +28,7 @@ for pt in $pids; do
     pid=${pt%%:*}
     t=${pt#*:}
     if wait "$pid"; then
-        echo "$t: $(grep -E '^stat::number_of_executed_units|^stat::average_exec_per_sec|^stat::new_units_added' "$build/$t.log" | tr '\n' ' ')"
+        echo "$t: $(grep -aE '^stat::number_of_executed_units|^stat::average_exec_per_sec|^stat::new_units_added' "$build/$t.log" | tr '\n' ' ')"
     else
         echo "$t: FAILED, see $build/$t.log and $build/artifacts/" >&2
         tail -40 "$build/$t.log" >&2

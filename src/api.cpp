@@ -138,9 +138,11 @@ flame_result flame_create(const flame_config *cfg, flame_t **out) {
         flame_config c;
         config_init(&c, sizeof c);
         if (cfg) {
-            FLAME_REQUIRE(nullptr, cfg->struct_size >= config_size_0_1 && cfg->struct_size <= sizeof c,
+            // Only the sizes of released versions: a size between them would
+            // cut a field (a pointer) in two.
+            FLAME_REQUIRE(nullptr, cfg->struct_size == config_size_0_1 || cfg->struct_size == sizeof c,
                           "flame_create: cfg->struct_size = %u is not a flame_config size this "
-                          "library knows ([%u, %u]); call flame_config_init(&cfg) first",
+                          "library knows (%u for 0.1, %u since 0.2); call flame_config_init(&cfg) first",
                           cfg->struct_size, config_size_0_1, static_cast<unsigned>(sizeof c));
             // An older caller's smaller struct: the fields it lacks keep their defaults.
             std::memcpy(&c, cfg, cfg->struct_size);

@@ -187,7 +187,9 @@ static void test_config_bad_sizes(void **state) {
     memset(&old, 0, sizeof old);
     old.max_particles = 16384;
     old.seed = 1;
-    const uint32_t bad[] = {0, 4, CONFIG_0_1_SIZE - 1, current_config_size() + 1, 0xffffffffu};
+    /* Between two released sizes a field (scene_text, a pointer) would be cut. */
+    const uint32_t bad[] = {0, 4, CONFIG_0_1_SIZE - 1, CONFIG_0_1_SIZE + 1, CONFIG_0_1_SIZE + 4,
+                            current_config_size() - 1, current_config_size() + 1, 0xffffffffu};
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
         old.struct_size = bad[i];
         flame_t *f = (flame_t *)&old; /* must be set to NULL on failure */

@@ -57,6 +57,14 @@ _np: Any = _numpy_module
 
 __all__ = [
     "Flame",
+    "EFFECT_RANDOM_VORTICES",
+    "EFFECT_FIXED_VORTICES",
+    "EFFECT_INTERACTION",
+    "EFFECT_BUOYANCY",
+    "EFFECT_WIND",
+    "EFFECT_VORTEX_DRIFT",
+    "EFFECT_TEMPERATURE_FADE",
+    "EFFECT_ALL",
     "Camera",
     "Params",
     "ParamInfo",
@@ -121,6 +129,17 @@ def use_numpy(enabled: Optional[bool] = None) -> bool:
 
 
 # ---- errors -------------------------------------------------------------------
+
+
+# The effects a flame simulates (flame_effect; stable bits): Flame.effects.
+EFFECT_RANDOM_VORTICES = 1 << 0
+EFFECT_FIXED_VORTICES = 1 << 1
+EFFECT_INTERACTION = 1 << 2
+EFFECT_BUOYANCY = 1 << 3
+EFFECT_WIND = 1 << 4
+EFFECT_VORTEX_DRIFT = 1 << 5
+EFFECT_TEMPERATURE_FADE = 1 << 6
+EFFECT_ALL = 0x7F
 
 
 class Result(enum.IntEnum):
@@ -505,8 +524,18 @@ class Flame:
     """
 
     def __init__(
-        self, preset: Optional[str] = None, *, seed: Optional[int] = None, max_particles: Optional[int] = None
+        self,
+        preset: Optional[str] = None,
+        *,
+        seed: Optional[int] = None,
+        max_particles: Optional[int] = None,
+        scene: Optional[str] = None,
+        scene_file: Optional[Union[str, "os.PathLike[str]"]] = None,
     ) -> None:
+        """preset: a built-in preset's name (flame3d.presets()); scene: the
+        text of a scene file (TOML, docs/scenes.md), scene_file: its path.
+        A scene wins over preset; a bad one raises ParseError with the line
+        and column."""
         self._handle: Any = None  # so that __repr__/close work if creation fails
         self._lock = threading.RLock()
         cfg = _CConfig()
@@ -525,6 +554,17 @@ class Flame:
                 raise NotFoundError(Result.NOT_FOUND, f"unknown preset {preset!r}; see flame3d.presets()")
             self._preset_bytes = preset.encode("utf-8")
             cfg.preset = self._preset_bytes
+        if scene is not None and scene_file is not None:
+            raise TypeError("give scene or scene_file, not both")
+        if scene_file is not None:
+            with open(scene_file, "r", encoding="utf-8") as f:
+                scene = f.read()
+        self._scene_bytes: Optional[bytes] = None
+        if scene is not None:
+            if not isinstance(scene, str):
+                raise TypeError(f"scene must be a str, not {type(scene).__name__}")
+            self._scene_bytes = scene.encode("utf-8")
+            cfg.scene_text = self._scene_bytes
         handle = _CHandle()
         rc = _L.flame_create(byref(cfg), byref(handle))
         if rc != 0:
@@ -697,6 +737,57 @@ class Flame:
         return camera
 
     # -- rendering
+
+    @property
+    def effects(self) -> int:
+        """The enabled effects, a mask of the EFFECT_* bits (flame_get_effects);
+        assign a mask to change them (flame_set_effects)."""
+        m = c_uint32()
+        with self._lock:
+            handle = self._live()
+            _check(_L.flame_get_effects(handle, byref(m)), handle)
+        return int(m.value)
+
+    @effects.setter
+    def effects(self, mask: int) -> None:
+        m = _integer(mask, "effects", 0, (1 << 32) - 1)
+        with self._lock:
+            handle = self._live()
+            _check(_L.flame_set_effects(handle, m), handle)
+
+    def set_transform(self, matrix: Optional[Sequence[float]]) -> None:
+        """Place the flame in the world (flame_set_transform): 16 floats,
+        column-major affine flame-to-world; None for the identity."""
+        with self._lock:
+            handle = self._live()
+            if matrix is None:
+                _check(_L.flame_set_transform(handle, None), handle)
+                return
+            values = [float(v) for v in matrix]
+            if len(values) != 16:
+                raise InvalidArgumentError(Result.INVALID_ARGUMENT, f"a transform has 16 values, got {len(values)}")
+            arr = (c_float * 16)(*values)
+            _check(_L.flame_set_transform(handle, arr), handle)
+
+    def render_float(self, width: int, height: int, camera: Optional[Camera] = None) -> Any:
+        """The image before its 8-bit conversion (flame_render_float): the
+        unclamped linear sums, RGBA float32, row 0 at the top. A numpy array of
+        shape (height, width, 4), or an array.array('f') without numpy."""
+        w, h = _check_image_size(width, height)
+        np = _np
+        with self._lock:
+            handle = self._live()
+            cam = self._camera(camera, w / h)
+            if np is not None:
+                buf = np.empty((h, w, 4), dtype=np.float32)
+                ptr = buf.ctypes.data_as(POINTER(c_float))
+            else:
+                import array
+
+                buf = array.array("f", bytes(4 * 4 * w * h))
+                ptr = (c_float * len(buf)).from_buffer(buf)
+            _check(_L.flame_render_float(handle, byref(cam._c), ptr, w, h, 16 * w), handle)
+        return buf
 
     def render(self, width: int, height: int, camera: Optional[Camera] = None, *, out: Any = None) -> Any:
         """Render an RGBA8 image, row 0 at the top (flame_render_rgba).

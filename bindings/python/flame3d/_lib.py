@@ -238,6 +238,10 @@ def _declare(lib: ctypes.CDLL) -> None:
         "flame_get_particles": (result, [FlameHandle, P(c_float), P(c_float), c_uint32, P(c_uint32)]),
         "flame_get_stats": (result, [FlameHandle, P(FlameStats)]),
         "flame_state_hash": (result, [FlameHandle, P(c_uint64)]),
+        "flame_set_effects": (result, [FlameHandle, c_uint32]),
+        "flame_get_effects": (result, [FlameHandle, P(c_uint32)]),
+        "flame_set_transform": (result, [FlameHandle, P(c_float)]),
+        "flame_render_float": (result, [FlameHandle, P(FlameCamera), P(c_float), c_int32, c_int32, c_int32]),
     }
     missing = []
     for name, (restype, argtypes) in protos.items():

@@ -678,5 +678,73 @@ class PngTest(unittest.TestCase):
             flame3d.encode_png(pixels, 16, 13)
 
 
+
+class SceneEffectsTest(unittest.TestCase):
+    """Scene text and files, effects, the transform, the float image (0.2)."""
+
+    def test_scene_text_and_file(self) -> None:
+        text = 'base = "candle"\neffects = ["buoyancy"]\n[params]\nbuoyancy.k = 2.5\n'
+        with flame3d.Flame(scene=text, seed=3) as f:
+            self.assertEqual(f.params["buoyancy.k"], 2.5)
+            self.assertEqual(f.effects, flame3d.EFFECT_BUOYANCY)
+            f.step(DT)
+            h = f.state_hash()
+        with tempfile.TemporaryDirectory() as d:
+            path = os.path.join(d, "s.toml")
+            with open(path, "w", encoding="utf-8") as out:
+                out.write(text)
+            with flame3d.Flame(scene_file=path, seed=3) as f:
+                f.step(DT)
+                self.assertEqual(f.state_hash(), h)
+
+    def test_bad_scene(self) -> None:
+        with self.assertRaises(flame3d.FlameError) as e:
+            flame3d.Flame(scene='name = "x"\nbogus = 1\n')
+        self.assertEqual(e.exception.code, flame3d.Result.PARSE)
+        self.assertIn("line 2, column 1", str(e.exception))
+        with self.assertRaises(TypeError):
+            flame3d.Flame(scene="", scene_file="x.toml")
+
+    def test_effects(self) -> None:
+        with flame3d.Flame(seed=1) as f:
+            f.effects = flame3d.EFFECT_BUOYANCY
+            f.step(1.0)
+            st = f.stats()
+            self.assertEqual(f.effects, flame3d.EFFECT_BUOYANCY)
+            with self.assertRaises(flame3d.FlameError):
+                f.effects = 0x80
+            self.assertEqual(f.effects, flame3d.EFFECT_BUOYANCY)
+            self.assertGreater(st.particles, 0)
+
+    def test_transform_moves_particles(self) -> None:
+        with flame3d.Flame(seed=2) as a, flame3d.Flame(seed=2) as b:
+            b.set_transform([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 5, 0, 0, 1])
+            a.step(0.5)
+            b.step(0.5)
+            pa, _ = a.particles()
+            pb, _ = b.particles()
+            xa = [float(p[0]) for p in as_tuples(pa)]
+            xb = [float(p[0]) for p in as_tuples(pb)]
+            self.assertEqual(len(xa), len(xb))
+            for u, v in zip(xa, xb):
+                self.assertAlmostEqual(v, u + 5.0, places=4)
+            with self.assertRaises(flame3d.FlameError):
+                b.set_transform([0.0] * 16)
+            b.set_transform(None)
+
+    def test_render_float(self) -> None:
+        with flame3d.Flame(seed=1) as f:
+            for _ in range(24):
+                f.step(DT)
+            img8 = f.render(32, 32)
+            imgf = f.render_float(32, 32)
+            flat8 = bytes(img8.tobytes() if hasattr(img8, "tobytes") else img8)
+            flatf = list(imgf.reshape(-1) if hasattr(imgf, "reshape") else imgf)
+            self.assertEqual(len(flatf), 32 * 32 * 4)
+            for b8, v in zip(flat8, flatf):
+                self.assertEqual(b8, int(min(max(float(v), 0.0), 1.0) * 255.0 + 0.5))
+            self.assertGreater(max(float(v) for v in flatf), 1.0)
+
+
 if __name__ == "__main__":
     unittest.main()

@@ -130,10 +130,7 @@ bool make_camera(Reader &r, const flame_t *f, flame_camera &cam) {
     switch (r.u8() % 4) {
     case 0:
     case 1: {
-        // TODO(rasterizer): back to r.value(1e-3, 1e3) once the snapped-vertex
-        // overflow of fuzz/known-bugs/fuzz_api/raster-edge-overflow is fixed.
-        float aspect = static_cast<float>(r.value(1e-3, 1e3));
-        if (!(aspect >= 0.1f && aspect <= 10.0f)) aspect = 1.0f;
+        const float aspect = static_cast<float>(r.value(1e-3, 1e3));
         const flame_result res = flame_default_camera(f, aspect, &cam);
         if (res != FLAME_OK) return flame_default_camera(f, 1.0f, &cam) == FLAME_OK;
         return true;

@@ -214,8 +214,14 @@ void draw_triangle(const ClipVertex tri[3], Tile &tile) {
     Snapped s[max_poly];
     const double W = tile.image_width, H = tile.image_height;
     for (int i = 0; i < n; ++i) {
+        // The clip planes leave w >= 0, and w = 0 only where the triangle
+        // touches the eye point itself (z = w = 0 satisfies every plane):
+        // such a polygon has no finite image and draws nothing. The guard
+        // band bounds |x / w| and |y / w| by 8 otherwise.
+        if (!(a[i].w > 0.0)) return;
         const double iw = 1.0 / a[i].w;
         const double X = (a[i].x * iw + 1.0) * 0.5 * W, Y = (a[i].y * iw + 1.0) * 0.5 * H;
+        if (!(std::fabs(X) <= 1e9 && std::fabs(Y) <= 1e9)) return;  // NaN or an overflow
         s[i].x = std::llround(X * 256.0);
         s[i].y = std::llround(Y * 256.0);
         s[i].inv_w = static_cast<float>(iw);

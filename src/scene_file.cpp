@@ -329,6 +329,20 @@ void parse_into(const toml::table &root, Scene &s, const std::vector<Scene> *bas
 
 bool parse_scene(std::string_view text, Scene &out, std::string &error,
                  const std::vector<Scene> *bases) {
+    // Scene text is ASCII: toml++ 3.3 (Debian 12) reaches
+    // __builtin_unreachable(), undefined behaviour, for many non-ASCII code
+    // points where it looks for whitespace (fuzz/corpus/fuzz_scene/toml-*).
+    unsigned line = 1, column = 1;
+    for (const char ch : text) {
+        const auto b = static_cast<unsigned char>(ch);
+        if (b >= 0x80 || (b < 0x20 && b != '\n' && b != '\r' && b != '\t')) {
+            error = strf("line %u, column %u: byte 0x%02x; expected ASCII text (tabs and line "
+                         "breaks allowed): scene files are plain ASCII",
+                         line, column, static_cast<unsigned>(b));
+            return false;
+        }
+        if (b == '\n') { ++line; column = 1; } else { ++column; }
+    }
     try {
         toml::table root = toml::parse(text);
         Scene s;

@@ -110,6 +110,8 @@ static const bad_scene bad[] = {
     {"[camera]\nfov_y = 180\n", "line 2, column", "fov_y"},
     {"base = \"volcano\"\n", "line 1, column", "no preset named 'volcano'"},
     {"length_scale = 0\n", "line 1, column", "length_scale"},
+    {"name = \"caf\xc3\xa9\"\n", "line 1, column 12", "ASCII"},
+    {"# \xef\xb7\xbf\n", "line 1, column 3", "ASCII"},
 };
 
 /* Every bad scene: FLAME_ERR_PARSE, *out NULL, a message with the place and

@@ -12,7 +12,9 @@
 extern "C" {
 #include "check.h"
 }
+#include "barnes_hut.hpp"
 #include "flame3d.h"
+#include "presets.hpp"
 #include "scenes.hpp"
 #include "simulation.hpp"
 #include "vortex_field.hpp"
@@ -293,6 +295,60 @@ static void test_no_allocation_after_create(void **) {
     flame_destroy(f);
 }
 
+// Every integrator: a step split into calls at the substep boundaries is bit
+// for bit the single call, when the boundary times are the same numbers (here
+// dyadic steps, whose sums are exact: (t + 1/48) + 1/48 and t + 1/24 may
+// differ in the last bit, and then so do the births they bracket); dt = 0
+// changes nothing.
+static void test_integrators_split_calls(void **) {
+    const Scene &candle = *preset_find("candle");
+    for (int integrator = 0; integrator < 3; ++integrator) {
+        Scene s = candle;
+        s.params[FLAME_PARAM_SIM_INTEGRATOR] = integrator;
+        s.params[FLAME_PARAM_SIM_MAX_SUBSTEP] = 1.0 / 64;
+        s.params[FLAME_PARAM_INTERACTION_THETA] = integrator == 2 ? 0.5 : 0.0;
+        Simulation one(s, 9, 4096), split(s, 9, 4096);
+        for (int i = 0; i < 32; ++i) {
+            one.step(1.0 / 32);
+            split.step(1.0 / 64);
+            const uint64_t before = split.state_hash();
+            split.step(0.0);
+            assert_true(split.state_hash() == before);
+            split.step(1.0 / 64);
+        }
+        assert_true(one.state_hash() == split.state_hash());
+        assert_int_equal(one.substeps(), 64);
+        assert_true(one.particles().count > 0);
+    }
+}
+
+// Barnes-Hut keeps the model's bound on the interaction: each far cell adds
+// its count times a unit vector, so |F_r| <= |k| (N - 1) still holds; and
+// coincident particles (a point source) give a finite zero force in one cell.
+static void test_barnes_hut_bounded(void **) {
+    const uint32_t n = 2000;
+    std::vector<double> x(n), y(n), z(n);
+    for (uint32_t i = 0; i < n; ++i) {
+        const double t = static_cast<double>(i);
+        x[i] = std::sin(t * 1.7) * 0.3;
+        y[i] = std::fmod(t * 0.618034, 1.0);
+        z[i] = std::cos(t * 2.3) * 0.3;
+    }
+    for (uint32_t i = 0; i < 200; ++i) x[i] = y[i] = z[i] = 0.25;  // a coincident clump
+    for (double theta : {0.3, 1.0, 2.0}) {
+        InteractionTree tree;
+        tree.reserve(n);
+        tree.build(x.data(), y.data(), z.data(), n, 1e-9);
+        std::vector<double> vx(n), vy(n), vz(n);
+        uint64_t pairs = 0;
+        tree.add_forces(x.data(), y.data(), z.data(), -3.0, theta, 1e-9, vx.data(), vy.data(), vz.data(), &pairs);
+        for (uint32_t i = 0; i < n; ++i) {
+            const double m = std::sqrt(vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
+            assert_true(std::isfinite(m) && m <= 3.0 * (n - 1) * (1 + 1e-12));
+        }
+    }
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_at_centre),
@@ -302,6 +358,8 @@ int main(void) {
         cmocka_unit_test(test_tiny_fast_vortex),
         cmocka_unit_test(test_many_vortices_one_point),
         cmocka_unit_test(test_no_allocation_after_create),
+        cmocka_unit_test(test_integrators_split_calls),
+        cmocka_unit_test(test_barnes_hut_bounded),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -113,6 +113,12 @@ if(FLAME_BUILD_BENCH)
   target_link_libraries(bench_effects PRIVATE flame3d_static)
   target_include_directories(bench_effects PRIVATE src ${RANDOM123_INCLUDE_DIR})
   target_compile_options(bench_effects PRIVATE ${FLAME_WARNINGS})
+  # make bench-accuracy: what accuracy costs (docs/accuracy.md)
+  find_package(Threads REQUIRED)
+  add_executable(bench_accuracy bench/accuracy.cpp)
+  target_link_libraries(bench_accuracy PRIVATE flame3d_static Threads::Threads)
+  target_include_directories(bench_accuracy PRIVATE src ${RANDOM123_INCLUDE_DIR})
+  target_compile_options(bench_accuracy PRIVATE ${FLAME_WARNINGS})
 endif()
 
 # ---- tests ------------------------------------------------------------------

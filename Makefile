@@ -11,6 +11,7 @@ DEPS = cmake make g++ gcc pkg-config libosmesa6-dev libpng-dev libcmocka-dev \
        librandom123-dev libtomlplusplus-dev python3 binutils
 DEPS_EMBED = luajit abigail-tools
 DEPS_HARD = valgrind clang-14 libclang-rt-14-dev
+DEPS_BENCH = gnuplot-nox
 
 .PHONY: all deps build demo test bench install clean fuzz soak
 
@@ -18,7 +19,7 @@ all: build
 
 # Install only what is missing: `apt-get update` once, then install.
 deps:
-	@missing=""; for p in $(DEPS) $(DEPS_EMBED) $(DEPS_HARD); do \
+	@missing=""; for p in $(DEPS) $(DEPS_EMBED) $(DEPS_HARD) $(DEPS_BENCH); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \
 	done; \
 	if [ -n "$$missing" ]; then \
@@ -90,6 +91,15 @@ soak: deps
 bench: deps
 	$(MAKE) build
 	$(BUILD)/bench_effects
+	$(MAKE) bench-accuracy
+
+# What accuracy costs (issue 3): every knob against a reference run, then the
+# plot; writes docs/accuracy.csv, docs/accuracy.md and docs/accuracy.png.
+.PHONY: bench-accuracy
+bench-accuracy: deps
+	$(MAKE) build
+	$(BUILD)/bench_accuracy --csv docs/accuracy.csv --md docs/accuracy.md
+	gnuplot bench/accuracy.gp
 
 install: deps
 	$(MAKE) build

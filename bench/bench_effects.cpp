@@ -25,6 +25,10 @@ Scene big_scene() {
     p[FLAME_PARAM_EMIT_GRID] = 100;
     p[FLAME_PARAM_EMIT_SIZE] = 0.6;
     p[FLAME_PARAM_PARTICLE_LIFETIME_JITTER] = 0;
+    // One force evaluation a substep (Euler) and the exact interaction: the
+    // cost of each effect itself, whatever the preset's accuracy settings.
+    p[FLAME_PARAM_SIM_INTEGRATOR] = 0;
+    p[FLAME_PARAM_INTERACTION_THETA] = 0;
     p[FLAME_PARAM_INTERACTION_K] = 1e-5;
     p[FLAME_PARAM_WIND_X] = 0.2;
     p[FLAME_PARAM_VORTEX_DRIFT] = 0.3;

@@ -247,7 +247,9 @@ typedef enum flame_param {
     /** "sim.integrator": 0 = explicit Euler (the paper), 1 = second-order
         Runge-Kutta (midpoint), 2 = classic fourth-order Runge-Kutta. Stages
         see the field at their own times; births and deaths keep theirs.
-        Integer [0, 2], default 0. */
+        Integer [0, 2], default 1: the accuracy study (docs/accuracy.md)
+        found RK2 at the paper's 1/24 s the cheapest way under 1/255 image
+        error; 0 is the paper's own scheme. */
     FLAME_PARAM_SIM_INTEGRATOR = 31,
     /** "interaction.theta": 0 = the exact all-pairs sum; > 0 = Barnes-Hut on an
         octree, a cell of size s seen from distance d acting as its particle

@@ -41,7 +41,7 @@ const ParamInfo table[param_count] = {
     {"vortex.drift", -1e4, 1e4, 0.0, false},
     {"fixed.speed_scale", 0.0, 1e3, 1.0, false},
     {"render.accumulate", 0.0, 1.0, 1.0, true},
-    {"sim.integrator", 0.0, 2.0, 0.0, true},
+    {"sim.integrator", 0.0, 2.0, 1.0, true},
     {"interaction.theta", 0.0, 2.0, 0.0, false},
     {"render.samples", 1.0, 16.0, 1.0, true},
 };

@@ -18,6 +18,7 @@ inline Scene quiet_scene() {
     p[FLAME_PARAM_PARTICLE_LIFETIME] = 100;
     p[FLAME_PARAM_PARTICLE_LIFETIME_JITTER] = 0;
     p[FLAME_PARAM_TEMPERATURE_CURVE] = 0;
+    p[FLAME_PARAM_SIM_INTEGRATOR] = 0;  // the paper's Euler: the closed forms are its
     s.emitters[0].centre = {0, 0, 0};
     s.vortex_region = {{-1, -1, -1}, {1, 1, 1}};
     s.camera = {{0, 0, 5}, {0, 0, 0}, {0, 1, 0}, 40, 0.1, 100};

@@ -213,6 +213,8 @@ static void test_point_emitter_coincident(void **state) {
             set(f, FLAME_PARAM_EMIT_SIZE, 0);
             set(f, FLAME_PARAM_INTERACTION_K, ks[i]);
             set(f, FLAME_PARAM_BUOYANCY_K, buoyant ? 1.4 : 0.0);
+            /* The case as written: explicit Euler (the paper's scheme). */
+            set(f, FLAME_PARAM_SIM_INTEGRATOR, 0);
             /* The presets' fixed updraft ring turns the flow only off its axis:
                on the axis x = z = 0 its velocity is vertical. */
             assert_ok(flame_reset(f));

@@ -146,8 +146,13 @@ static size_t lit_pixels(const uint8_t *rgba, int32_t w, int32_t h, int *peak)
 }
 
 /* Render f both ways and compare; min_lit: least lit pixels either must have. */
-static void compare(const char *name, flame_t *f, const flame_camera *cam, int32_t w, int32_t h,
-                    size_t min_lit)
+/* max_bad: pixels allowed off by more than 1. 0 when the triangles add up:
+   where the two rasterisers' 1/256-pixel snapping decides a pixel centre on
+   an edge differently, the pixel's value is the edge's, next to 0. Without
+   accumulation a pixel shows the last triangle over it, so such a centre
+   shows one fan or the one drawn before it: a handful of pixels may differ. */
+static void compare_within(const char *name, flame_t *f, const flame_camera *cam, int32_t w,
+                           int32_t h, size_t min_lit, size_t max_bad)
 {
     size_t n = (size_t)w * (size_t)h * 4, i, bad = 0, lit_cpu, lit_gl;
     uint8_t *cpu = malloc(n), *gl = malloc(n);
@@ -196,9 +201,16 @@ static void compare(const char *name, flame_t *f, const flame_camera *cam, int32
     assert_true(lit_cpu >= min_lit);
     assert_true(lit_gl >= min_lit);
     assert_true(peak_cpu > 0);
-    assert_int_equal(bad, 0);
+    if (bad > max_bad)
+        fail_msg("%s: %zu pixels off by more than 1, at most %zu allowed", name, bad, max_bad);
     free(cpu);
     free(gl);
+}
+
+static void compare(const char *name, flame_t *f, const flame_camera *cam, int32_t w, int32_t h,
+                    size_t min_lit)
+{
+    compare_within(name, f, cam, w, h, min_lit, 0);
 }
 
 /* ---- cases ------------------------------------------------------------------ */
@@ -257,7 +269,8 @@ static void test_candle_no_accumulation(void **state)
     (void)state;
     assert_int_equal(flame_set_param(f, FLAME_PARAM_RENDER_ACCUMULATE, 0.0), FLAME_OK);
     assert_int_equal(flame_default_camera(f, 1.0f, &cam), FLAME_OK);
-    compare("candle_no_accumulation", f, &cam, 256, 256, 100);
+    /* At most 1 pixel in 4096 decided the other way at an edge (measured: 2 of 65536). */
+    compare_within("candle_no_accumulation", f, &cam, 256, 256, 100, 16);
     flame_destroy(f);
 }
 

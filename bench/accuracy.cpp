@@ -1218,6 +1218,8 @@ void write_md(const std::string &path, const std::vector<FlameResult> &res, cons
       "interaction only at stage times when it is alive, and splitting substeps at rebirths, would give the "
       "higher orders back; until then RK2 is the integrator that pays, and RK4 buys little over it.\n\n");
 
+    // What the project did with the choice (scenes/*.toml, src/params.cpp).
+    d("## Applied to the presets\n\nThe presets now take the study's integrator and theta: RK2 at the paper's 1/24 s is the library's\ndefault (`sim.integrator` = 1, so every preset uses it), exact interaction for the candle and Barnes-Hut at theta = 1.2 for the\nbonfire. They keep the paper's K = 10 triangles a particle (the paper's table: 800 and 2,000\npolygons, which `tests/test_presets.c` asserts) instead of the study's cheapest K = 8: in every K\nsweep above K = 10 has the lower image error (total and render-only), so RK2 with K = 10 is\nexpected under the 1/255 budget too, at a slightly higher render cost; that exact combination was\nnot among the runs of the search, so it is an inference from the sweeps, not a measurement. The large flame is no preset; the study's choice for it (RK2, theta\n1.2, K = 16) is what a scene of that size should set.\n\n");
     d("## Chosen defaults: the cheapest settings below 1/255\n\n");
     d("The defaults are the cheapest combination of the knobs whose image MAE over the whole horizon, "
       "against the reference, is below 1/255. Simulation options: the integrator x substep settings on "

@@ -112,14 +112,15 @@ static double bh_error(const Cloud &c, double theta, uint64_t *visited = nullptr
     return std::sqrt(sum / n);
 }
 
-// theta -> 0 is the exact sum to rounding; the error falls with theta; at
-// theta = 0.5 the RMS relative force error on this 3,000-particle flame-like
-// cloud is 0.0067 (measured), asserted below 0.0075.
+// theta -> 0 is the exact sum to rounding; the error falls with theta. On
+// this 3,000-particle flame-like cloud the RMS relative force error is 0.0067
+// at theta = 0.5 (asserted below 0.0075) and 0.031 at 1.2, the bonfire's
+// setting (asserted below 0.035), measured.
 static void test_barnes_hut(void **) {
     const Cloud c = cloud(3000);
     assert_true(bh_error(c, 1e-6) < 1e-12);
     double last = 1.0;
-    for (double theta : {1.5, 1.0, 0.7, 0.5, 0.3, 0.2}) {
+    for (double theta : {1.5, 1.2, 1.0, 0.7, 0.5, 0.3, 0.2}) {
         uint64_t visited = 0;
         const double e = bh_error(c, theta, &visited);
         print_message("theta %.2f: RMS relative force error %.3g, cells visited %llu\n", theta, e,
@@ -128,6 +129,7 @@ static void test_barnes_hut(void **) {
         last = e;
     }
     assert_true(bh_error(c, 0.5) < 0.0075);
+    assert_true(bh_error(c, 1.2) < 0.035);
     // Deterministic: the same positions give the same forces bit for bit.
     std::vector<double> a(3000), b(3000), zero(3000);
     InteractionTree t;

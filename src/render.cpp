@@ -16,9 +16,9 @@ Fan make_fan(const Simulation &sim, const flame_camera &cam) {
                static_cast<float>(p[FLAME_PARAM_RENDER_RADIUS]));
 }
 
-ClipVertex to_clip(const flame_camera &cam, const float p[3], const float c[3]) {
-    const Vec4 e = transform(cam.view, p[0], p[1], p[2]);
-    const Vec4 q = transform(cam.proj, e.x, e.y, e.z, e.w);
+// An eye-space point to clip space.
+ClipVertex to_clip(const flame_camera &cam, const double e[3], const float c[3]) {
+    const Vec4 q = transform(cam.proj, e[0], e[1], e[2], 1.0);
     return {q.x, q.y, q.z, q.w, {c[0], c[1], c[2]}};
 }
 
@@ -48,14 +48,14 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
             for (uint32_t i = 0; i < n; ++i) {
                 const Splat &s = scratch.splats[i];
                 if (s.x1 < t.x0 || s.x0 >= t.x0 + t.w || s.y1 < t.y0 || s.y0 >= t.y0 + t.h) continue;
-                const ClipVertex centre = to_clip(cam, s.p, s.c);
-                float r[3];
-                fan.rim(s.p, 0, r);
+                const ClipVertex centre = to_clip(cam, s.e, s.c);
+                double r[3];
+                fan.rim_eye(s.e, 0, r);
                 ClipVertex first = to_clip(cam, r, black), prev = first;
                 for (int k = 0; k < fan.triangles; ++k) {
                     ClipVertex next = first;
                     if (k + 1 < fan.triangles) {
-                        fan.rim(s.p, k + 1, r);
+                        fan.rim_eye(s.e, k + 1, r);
                         next = to_clip(cam, r, black);
                     }
                     const ClipVertex tri[3] = {centre, prev, next};

@@ -15,6 +15,15 @@ Fan::Fan(const flame_camera &cam, int K, float radius) : triangles(K) {
         right[j] = cam.view[j * 4 + 0];
         up[j] = cam.view[j * 4 + 1];
     }
+    // The view's linear part applied to the world axes: the fan's plane in eye
+    // space, exactly as the world-space mesh maps there.
+    for (int r = 0; r < 3; ++r) {
+        eye_right[r] = eye_up[r] = 0.0;
+        for (int j = 0; j < 3; ++j) {
+            eye_right[r] += static_cast<double>(cam.view[j * 4 + r]) * right[j];
+            eye_up[r] += static_cast<double>(cam.view[j * 4 + r]) * up[j];
+        }
+    }
     for (int i = 0; i < K; ++i) {
         const double a = 2.0 * M_PI * i / K;
         rim_x[i] = static_cast<float>(radius * std::cos(a));
@@ -41,19 +50,22 @@ uint32_t collect_splats(const Simulation &sim, const flame_camera &cam, const Fa
         sp.p[0] = static_cast<float>(w.x);
         sp.p[1] = static_cast<float>(w.y);
         sp.p[2] = static_cast<float>(w.z);
+        // The eye position in double straight from the flame's frame: the
+        // float camera's own error is then a shift of the whole flame, never
+        // a loss of its shape, however far it stands from the origin.
+        const Vec4 e0 = transform(cam.view, w.x, w.y, w.z);
+        sp.e[0] = e0.x; sp.e[1] = e0.y; sp.e[2] = e0.z;
         // The fan lies in a plane of constant eye depth: the centre decides
         // the near and far planes (the rasteriser still clips exactly).
-        const Vec4 e0 = transform(cam.view, sp.p[0], sp.p[1], sp.p[2]);
-        const Vec4 c0 = transform(cam.proj, e0.x, e0.y, e0.z, e0.w);
+        const Vec4 c0 = transform(cam.proj, e0.x, e0.y, e0.z, 1.0);
         if (!(c0.w > 0.0) || c0.z < -c0.w || c0.z > c0.w) continue;
         // Bounds in normalised device coordinates from the rim.
         double lo_x = INFINITY, lo_y = INFINITY, hi_x = -INFINITY, hi_y = -INFINITY;
         bool behind = false;
         for (int k = 0; k < fan.triangles; ++k) {
-            float r[3];
-            fan.rim(sp.p, k, r);
-            const Vec4 e1 = transform(cam.view, r[0], r[1], r[2]);
-            const Vec4 c1 = transform(cam.proj, e1.x, e1.y, e1.z, e1.w);
+            double r[3];
+            fan.rim_eye(sp.e, k, r);
+            const Vec4 c1 = transform(cam.proj, r[0], r[1], r[2], 1.0);
             if (!(c1.w > 0.0)) { behind = true; break; }
             lo_x = std::min(lo_x, c1.x / c1.w); hi_x = std::max(hi_x, c1.x / c1.w);
             lo_y = std::min(lo_y, c1.y / c1.w); hi_y = std::max(hi_y, c1.y / c1.w);

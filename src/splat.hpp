@@ -17,6 +17,7 @@ constexpr int max_fan_triangles = 64;
 // The fan's plane and rim, shared by every particle of one render.
 struct Fan {
     float right[3], up[3];  // world-space camera axes
+    double eye_right[3], eye_up[3];  // the same axes in eye space (view's linear part)
     float rim_x[max_fan_triangles], rim_y[max_fan_triangles];  // r cos, r sin of each rim angle
     int triangles;
 
@@ -26,12 +27,18 @@ struct Fan {
     void rim(const float p[3], int i, float out[3]) const {
         for (int j = 0; j < 3; ++j) out[j] = p[j] + rim_x[i] * right[j] + rim_y[i] * up[j];
     }
+    // The same vertex in eye space, for a particle at eye position e.
+    void rim_eye(const double e[3], int i, double out[3]) const {
+        for (int j = 0; j < 3; ++j) out[j] = e[j] + rim_x[i] * eye_right[j] + rim_y[i] * eye_up[j];
+    }
 };
 
 // A particle as the renderer sees it: position, colour, and its pixel bounds
 // (window coordinates, y up, inclusive) once a viewport is known.
 struct Splat {
-    float p[3];
+    float p[3];    // world position (the exported mesh's)
+    double e[3];   // eye position, from the flame's frame in double: a flame
+                   // far from the origin keeps its shape in the CPU renderer
     float c[3];
     int32_t x0, y0, x1, y1;
 };

@@ -245,12 +245,16 @@ static void test_transform(void **) {
     assert_true(h0 == h1);
     flame_destroy(f);
 
-    // A candle moved by (5, 0, 0) and seen by the default camera (which moves
-    // with it) renders the same image as the candle at the origin.
+    // A candle moved by (5, 0, 0), or by (1e6, 0, 0) where a float's step is
+    // 0.0625 units (wider than the candle), and seen by the default camera
+    // (which moves with it) renders the same image as the candle at the
+    // origin: the renderer takes eye positions in double from the flame's
+    // frame, so the flame keeps its shape.
+    for (float far : {5.0f, 1e6f}) {
     flame_t *a = nullptr, *b = nullptr;
     assert_ok(flame_create(nullptr, &a));
     assert_ok(flame_create(nullptr, &b));
-    const float shift[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 5, 0, 0, 1};
+    const float shift[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, far, 0, 0, 1};
     assert_ok(flame_set_transform(b, shift));
     for (int i = 0; i < 24; ++i) {
         assert_ok(flame_step(a, 1.0 / 24));
@@ -270,6 +274,7 @@ static void test_transform(void **) {
     assert_true(lit > 100);
     flame_destroy(a);
     flame_destroy(b);
+    }
 }
 
 // render.accumulate = 0: each triangle replaces what lies under it, so two

@@ -61,6 +61,7 @@ set(FLAME_SOURCES
   ${FLAME_SCENES_CPP}
   src/simulation.cpp
   src/splat.cpp
+  src/tasks.cpp
   src/vortex_field.cpp
   src/vortex_grid.cpp
 )
@@ -76,6 +77,9 @@ set_target_properties(flame3d_objects PROPERTIES
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
 add_library(flame3d SHARED $<TARGET_OBJECTS:flame3d_objects>)
+# The built-in task pool (src/tasks.cpp) runs on std::thread.
+find_package(Threads REQUIRED)
+target_link_libraries(flame3d PRIVATE Threads::Threads)
 target_include_directories(flame3d PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
@@ -90,6 +94,7 @@ target_include_directories(flame3d_static PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 set_target_properties(flame3d_static PROPERTIES OUTPUT_NAME flame3d)
+target_link_libraries(flame3d_static PUBLIC Threads::Threads)
 
 install(TARGETS flame3d flame3d_static
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
@@ -114,7 +119,6 @@ if(FLAME_BUILD_BENCH)
   target_include_directories(bench_effects PRIVATE src ${RANDOM123_INCLUDE_DIR})
   target_compile_options(bench_effects PRIVATE ${FLAME_WARNINGS})
   # make bench-accuracy: what accuracy costs (docs/accuracy.md)
-  find_package(Threads REQUIRED)
   add_executable(bench_accuracy bench/accuracy.cpp)
   target_link_libraries(bench_accuracy PRIVATE flame3d_static Threads::Threads)
   target_include_directories(bench_accuracy PRIVATE src ${RANDOM123_INCLUDE_DIR})

@@ -437,6 +437,51 @@ FLAME_API flame_result flame_set_transform(flame_t *f, const float m[16]);
  */
 FLAME_API flame_result flame_state_hash(const flame_t *f, uint64_t *hash);
 
+/* ---- Threads ------------------------------------------------------------
+ *
+ * flame_step and the renders split their work into items (particles, image
+ * bands) and run them through a task system: by default the flame's own
+ * small pool, or the host's job system through two callbacks (the shape of
+ * Box2D v3's enqueue/finish). Every item's result is independent of which
+ * worker runs it and of how the items are split, so the particles, the state
+ * hash and the images are bit for bit the same for any thread count. A flame
+ * starts with 1 thread: nothing runs off the caller's thread until asked.
+ */
+
+/** Run items [begin, end) on worker `worker` (0 <= worker < worker_count). */
+typedef void flame_task_fn(uint32_t begin, uint32_t end, uint32_t worker, void *task_context);
+
+/**
+ * The host's enqueue: run task over [0, item_count) in ranges of at least
+ * min_range items (the last may be shorter), each exactly once, each with a
+ * worker number below the worker_count given to flame_set_task_callbacks and
+ * no two ranges at once on the same worker number. Return a handle for
+ * finish, or NULL when everything already ran (finish is then not called).
+ */
+typedef void *flame_enqueue_task_fn(flame_task_fn *task, uint32_t item_count, uint32_t min_range,
+                                    void *task_context, void *user_context);
+/** The host's finish: return when every range of the enqueued task ran. */
+typedef void flame_finish_task_fn(void *user_task, void *user_context);
+
+/**
+ * Use the built-in pool with `threads` workers, 1 .. 64 (the calling thread
+ * is one of them; 1 runs everything on it). Starts or stops threads; on
+ * failure (FLAME_ERR_OUT_OF_MEMORY) the previous setting stays.
+ */
+FLAME_API flame_result flame_set_threads(flame_t *f, uint32_t threads);
+
+/**
+ * Use the host's task system: worker_count worker numbers (1 .. 64), and both
+ * callbacks (not NULL). The callbacks are called only from inside flame_step,
+ * flame_render_rgba and flame_render_float, on the thread that called them.
+ */
+FLAME_API flame_result flame_set_task_callbacks(flame_t *f, uint32_t worker_count,
+                                                flame_enqueue_task_fn *enqueue,
+                                                flame_finish_task_fn *finish, void *user_context);
+
+/** The number of workers in use (the pool's threads or the host's workers). */
+FLAME_API flame_result flame_get_threads(const flame_t *f, uint32_t *workers);
+
 #ifdef __cplusplus
 }
 #endif

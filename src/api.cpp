@@ -15,14 +15,19 @@
 #include "scene_file.hpp"
 #include "render.hpp"
 #include "simulation.hpp"
+#include "tasks.hpp"
 
 struct flame {
+    flame3d::TaskSystem tasks;  // first: the others point at it
     flame3d::Simulation sim;
     flame3d::RenderScratch scratch;
     mutable std::string error;
 
     flame(const flame3d::Scene &scene, uint64_t seed, uint32_t capacity)
-        : sim(scene, seed, capacity), scratch(capacity) {}
+        : sim(scene, seed, capacity), scratch(capacity) {
+        sim.set_tasks(tasks);
+        scratch.tasks = &tasks;
+    }
 };
 
 namespace {
@@ -448,3 +453,42 @@ flame_result flame_state_hash(const flame_t *f, uint64_t *hash) {
 }
 
 }  // extern "C"
+
+flame_result flame_set_threads(flame_t *f, uint32_t threads) {
+    if (!f) return fail(f, FLAME_ERR_INVALID_ARGUMENT, "flame_set_threads: f must not be NULL");
+    FLAME_REQUIRE(f, threads >= 1 && threads <= flame3d::TaskSystem::max_workers,
+                  "flame_set_threads: threads = %u must be 1 .. %u", threads,
+                  flame3d::TaskSystem::max_workers);
+    return guarded(f, "flame_set_threads", [&]() -> flame_result {
+        // Scratch for the workers first (it only grows), then the pool, which
+        // keeps the old one if it cannot start.
+        f->scratch.reserve_workers(threads);
+        f->sim.reserve_workers(threads);
+        f->tasks.use_pool(threads);
+        return FLAME_OK;
+    });
+}
+
+flame_result flame_set_task_callbacks(flame_t *f, uint32_t worker_count,
+                                      flame_enqueue_task_fn *enqueue, flame_finish_task_fn *finish,
+                                      void *user_context) {
+    if (!f) return fail(f, FLAME_ERR_INVALID_ARGUMENT, "flame_set_task_callbacks: f must not be NULL");
+    FLAME_REQUIRE(f, worker_count >= 1 && worker_count <= flame3d::TaskSystem::max_workers,
+                  "flame_set_task_callbacks: worker_count = %u must be 1 .. %u", worker_count,
+                  flame3d::TaskSystem::max_workers);
+    FLAME_REQUIRE(f, enqueue && finish,
+                  "flame_set_task_callbacks: enqueue and finish must not be NULL");
+    return guarded(f, "flame_set_task_callbacks", [&]() -> flame_result {
+        f->scratch.reserve_workers(worker_count);
+        f->sim.reserve_workers(worker_count);
+        f->tasks.use_host(worker_count, enqueue, finish, user_context);
+        return FLAME_OK;
+    });
+}
+
+flame_result flame_get_threads(const flame_t *f, uint32_t *workers) {
+    if (!f) return fail(f, FLAME_ERR_INVALID_ARGUMENT, "flame_get_threads: f must not be NULL");
+    FLAME_REQUIRE(f, workers, "flame_get_threads: workers must not be NULL");
+    *workers = f->tasks.workers();
+    return FLAME_OK;
+}

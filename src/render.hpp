@@ -5,6 +5,7 @@
 
 #include "flame3d.h"
 #include "splat.hpp"
+#include "tasks.hpp"
 
 namespace flame3d {
 
@@ -16,6 +17,10 @@ struct RenderScratch {
     std::vector<Splat> splats;  // one per particle of capacity
     std::vector<float> tile;    // tile_size^2 RGB floats
     uint64_t triangles = 0, pixels = 0;  // the work of every render so far
+    const TaskSystem *tasks = &TaskSystem::serial();  // the workers a render runs on
+    // Per-worker scratch for `workers` workers; only grows; may throw
+    // std::bad_alloc and then changes nothing.
+    void reserve_workers(uint32_t workers) { (void)workers; }
     explicit RenderScratch(uint32_t capacity)
         : splats(capacity), tile(static_cast<size_t>(tile_size) * tile_size * 3) {}
 };

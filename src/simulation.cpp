@@ -58,6 +58,10 @@ void Simulation::set_param(int id, double value) {
                    (value == 1.0 ? uint32_t{FLAME_EFFECT_TEMPERATURE_FADE} : 0u);
 }
 
+void Simulation::reserve_workers(uint32_t workers) {
+    (void)workers;  // no per-worker scratch yet
+}
+
 void Simulation::set_effects(uint32_t mask) {
     effects_ = mask;
     // The fade is the temperature curve: one setting, two names.

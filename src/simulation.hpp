@@ -10,6 +10,7 @@
 #include "emitter.hpp"
 #include "particles.hpp"
 #include "scene.hpp"
+#include "tasks.hpp"
 #include "vortex_field.hpp"
 #include "vortex_grid.hpp"
 
@@ -58,6 +59,15 @@ public:
     Vec3 to_world(Vec3 p) const;
     Vec3 direction_to_world(Vec3 d) const;
 
+    // Run the step's parallel parts on these workers (TaskSystem::serial()
+    // until set); it must outlive the simulation or the next set_tasks, and
+    // reserve_workers(tasks.workers()) must have been called first.
+    void set_tasks(const TaskSystem &tasks) { tasks_ = &tasks; }
+    // Per-worker scratch for `workers` workers; only grows. May throw
+    // std::bad_alloc, leaving the simulation as it was.
+    void reserve_workers(uint32_t workers);
+    const TaskSystem &tasks() const { return *tasks_; }
+
     // Select vortices with the grid (true) or visit every vortex (false):
     // the same velocities bit for bit. Automatic by default.
     void force_vortex_grid(int mode) { grid_mode_ = mode; }
@@ -104,6 +114,7 @@ private:
     std::vector<Box> bounds_;          // scratch, room for every vortex
     VortexGrid grid_;
     InteractionTree tree_;
+    const TaskSystem *tasks_ = &TaskSystem::serial();
     int grid_mode_ = -1;               // -1 automatic, 0 never, 1 always
     bool grid_built_ = false;          // the grid indexes this substep's vortices
     float world_from_flame_[16];

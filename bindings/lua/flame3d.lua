@@ -193,6 +193,21 @@ flame_result flame_get_effects(const flame_t *f, uint32_t *mask);
 flame_result flame_set_transform(flame_t *f, const float m[16]);
 
 flame_result flame_state_hash(const flame_t *f, uint64_t *hash);
+
+typedef void flame_task_fn(uint32_t begin, uint32_t end, uint32_t worker, void *task_context);
+
+typedef void *flame_enqueue_task_fn(flame_task_fn *task, uint32_t item_count, uint32_t min_range,
+                                    void *task_context, void *user_context);
+
+typedef void flame_finish_task_fn(void *user_task, void *user_context);
+
+flame_result flame_set_threads(flame_t *f, uint32_t threads);
+
+flame_result flame_set_task_callbacks(flame_t *f, uint32_t worker_count,
+                                                flame_enqueue_task_fn *enqueue,
+                                                flame_finish_task_fn *finish, void *user_context);
+
+flame_result flame_get_threads(const flame_t *f, uint32_t *workers);
 ]]
 
 -- The binding's own version: the header it was written from.

@@ -1,0 +1,61 @@
+// Parallel work inside one step or render (DESIGN.md, "Threads"): a
+// parallel-for over items [0, count), run through the host's task callbacks
+// (Box2D v3's enqueue/finish) or the small built-in pool. Every caller makes
+// each item's result independent of which worker runs it and of how the items
+// are split into ranges, so results are bit for bit the same for any thread
+// count; per-worker scratch is indexed by the worker number (< workers()).
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <type_traits>
+
+#include "flame3d.h"
+
+namespace flame3d {
+
+using RangeFn = void (*)(uint32_t begin, uint32_t end, uint32_t worker, void *context);
+
+class TaskSystem {
+public:
+    static constexpr uint32_t max_workers = 64;
+
+    TaskSystem();  // one worker: everything runs on the calling thread
+    ~TaskSystem();
+    TaskSystem(const TaskSystem &) = delete;
+    TaskSystem &operator=(const TaskSystem &) = delete;
+
+    // The built-in pool with `threads` workers (1 .. max_workers), the
+    // calling thread being worker 0. Starts threads: throws std::bad_alloc or
+    // std::system_error, and then leaves the previous setting.
+    void use_pool(uint32_t threads);
+    // The host's callbacks, with workers (1 .. max_workers) worker numbers.
+    void use_host(uint32_t workers, flame_enqueue_task_fn *enqueue, flame_finish_task_fn *finish,
+                  void *user);
+    uint32_t workers() const { return workers_; }
+    bool host() const { return enqueue_ != nullptr; }
+
+    // fn(begin, end, worker, context) over ranges covering [0, count) once,
+    // each of at least min_range items (but the last); returns when all ran.
+    // Allocates nothing.
+    void run(RangeFn fn, void *context, uint32_t count, uint32_t min_range) const;
+
+    template <class F>
+    void parallel_for(uint32_t count, uint32_t min_range, F &&f) const {
+        using Fn = std::remove_reference_t<F>;
+        run([](uint32_t b, uint32_t e, uint32_t w, void *c) { (*static_cast<Fn *>(c))(b, e, w); },
+            const_cast<void *>(static_cast<const void *>(&f)), count, min_range);
+    }
+
+    // A one-worker system for code that has none of its own (tests).
+    static const TaskSystem &serial();
+
+private:
+    struct Pool;
+    uint32_t workers_ = 1;
+    std::unique_ptr<Pool> pool_;
+    flame_enqueue_task_fn *enqueue_ = nullptr;
+    flame_finish_task_fn *finish_ = nullptr;
+    void *user_ = nullptr;
+};
+
+}  // namespace flame3d

@@ -209,6 +209,9 @@ VortexField::Selection Simulation::vortex_selection() const {
 
 // F_s: the sum of w over the selected vortices, each at the particle's stage
 // time. Visits every vortex, or only those the grid lists near the particle.
+// Parallel over the particles alive before the substep; the newborns (few,
+// and each needing the field at its own time in shared scratch) follow on
+// the calling thread.
 void Simulation::vortex_term(const Stage &g) {
     ParticleStore &s = particles_;
     const VortexField::Selection sel = vortex_selection();
@@ -220,7 +223,9 @@ void Simulation::vortex_term(const Stage &g) {
     auto add = [&s](uint32_t i, Vec3 w) { s.vx[i] += w.x; s.vy[i] += w.y; s.vz[i] += w.z; };
     const bool use_grid = grid_mode_ == 1 || (grid_mode_ == -1 && nv > grid_threshold);
     if (!use_grid) {
-        for (uint32_t i = 0; i < g.first_newborn; ++i) add(i, field_velocity(st, nv, {g.x[i], g.y[i], g.z[i]}));
+        tasks_->parallel_for(g.first_newborn, min_range_heavy, [&](uint32_t b, uint32_t e, uint32_t) {
+            for (uint32_t i = b; i < e; ++i) add(i, field_velocity(st, nv, {g.x[i], g.y[i], g.z[i]}));
+        });
         for (uint32_t i = g.first_newborn; i < s.count; ++i) {
             field_.states_at(g.newborn_time(s.birth[i]), sel, st);
             add(i, field_velocity(st, nv, {g.x[i], g.y[i], g.z[i]}));
@@ -231,26 +236,37 @@ void Simulation::vortex_term(const Stage &g) {
     }
     // The grid holds each vortex's sphere over the whole substep: built once,
     // it serves every stage. For a newborn only the listed vortices' states at
-    // its own time are computed.
+    // its own time are computed (state_at writes no scratch: newborns run in
+    // parallel too). Visits are counted per worker and summed after, so the
+    // totals do not depend on the split.
     if (!grid_built_) {
         field_.bounds_over(g.t0, g.t1, sel, bounds_.data());
         grid_.build(bounds_.data(), nv);
         grid_built_ = true;
     }
-    for (uint32_t i = 0; i < s.count; ++i) {
-        const Vec3 x{g.x[i], g.y[i], g.z[i]};
-        uint32_t m;
-        const uint32_t *list = grid_.query(x, &m);
-        Vec3 w;
-        if (i < g.first_newborn) {
-            for (uint32_t j = 0; j < m; ++j) w += vortex_velocity(st[list[j]], x);
-        } else {
-            const double t = g.newborn_time(s.birth[i]);
-            for (uint32_t j = 0; j < m; ++j) w += vortex_velocity(field_.state_at(list[j], t, sel), x);
-            counters_.drift += sel.drift ? m : 0;
+    WorkerCounts *wc = worker_counts_;
+    for (uint32_t w = 0; w < tasks_->workers(); ++w) wc[w] = WorkerCounts();
+    tasks_->parallel_for(s.count, min_range_heavy, [&](uint32_t b, uint32_t e, uint32_t worker) {
+        WorkerCounts &c = wc[worker];
+        for (uint32_t i = b; i < e; ++i) {
+            const Vec3 x{g.x[i], g.y[i], g.z[i]};
+            uint32_t m;
+            const uint32_t *list = grid_.query(x, &m);
+            Vec3 w;
+            if (i < g.first_newborn) {
+                for (uint32_t j = 0; j < m; ++j) w += vortex_velocity(st[list[j]], x);
+            } else {
+                const double t = g.newborn_time(s.birth[i]);
+                for (uint32_t j = 0; j < m; ++j) w += vortex_velocity(field_.state_at(list[j], t, sel), x);
+                c.drift += sel.drift ? m : 0;
+            }
+            add(i, w);
+            c.vortex += m;
         }
-        add(i, w);
-        counters_.vortex += m;
+    });
+    for (uint32_t w = 0; w < tasks_->workers(); ++w) {
+        counters_.vortex += wc[w].vortex;
+        counters_.drift += wc[w].drift;
     }
 }
 
@@ -261,11 +277,12 @@ void Simulation::buoyancy_term(const Stage &g) {
     const int curve = static_cast<int>(p[FLAME_PARAM_TEMPERATURE_CURVE]);
     const double e_max = p[FLAME_PARAM_TEMPERATURE_MAX], k_a = p[FLAME_PARAM_BUOYANCY_K];
     const double tc = g.common_time();
-    for (uint32_t i = 0; i < g.first_newborn; ++i)
-        s.vy[i] += buoyancy_velocity(k_a, temperature(curve, e_max, tc - s.birth[i], s.lifetime[i]));
-    for (uint32_t i = g.first_newborn; i < s.count; ++i)
-        s.vy[i] += buoyancy_velocity(
-            k_a, temperature(curve, e_max, g.newborn_time(s.birth[i]) - s.birth[i], s.lifetime[i]));
+    tasks_->parallel_for(s.count, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) {
+        for (uint32_t i = b; i < e; ++i) {
+            const double t = i < g.first_newborn ? tc : g.newborn_time(s.birth[i]);
+            s.vy[i] += buoyancy_velocity(k_a, temperature(curve, e_max, t - s.birth[i], s.lifetime[i]));
+        }
+    });
     counters_.buoyancy += s.count;
 }
 
@@ -294,17 +311,21 @@ void Simulation::wind_term(const Stage &) {
     const double fx = m[0] * wx + m[1] * wy + m[2] * wz;
     const double fy = m[3] * wx + m[4] * wy + m[5] * wz;
     const double fz = m[6] * wx + m[7] * wy + m[8] * wz;
-    for (uint32_t i = 0; i < s.count; ++i) {
-        s.vx[i] += fx; s.vy[i] += fy; s.vz[i] += fz;
-    }
+    tasks_->parallel_for(s.count, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) {
+        for (uint32_t i = b; i < e; ++i) {
+            s.vx[i] += fx; s.vy[i] += fy; s.vz[i] += fz;
+        }
+    });
     counters_.wind += s.count;
 }
 
 void Simulation::evaluate(const Stage &g) {
     ParticleStore &s = particles_;
-    std::fill_n(s.vx.data(), s.count, 0.0);
-    std::fill_n(s.vy.data(), s.count, 0.0);
-    std::fill_n(s.vz.data(), s.count, 0.0);
+    tasks_->parallel_for(s.count, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) {
+        std::fill(s.vx.data() + b, s.vx.data() + e, 0.0);
+        std::fill(s.vy.data() + b, s.vy.data() + e, 0.0);
+        std::fill(s.vz.data() + b, s.vz.data() + e, 0.0);
+    });
     for (int k = 0; k < term_count_; ++k) (this->*terms_[k])(g);
     counters_.force += s.count;
 }
@@ -323,12 +344,12 @@ void Simulation::substep(double t0, double t1) {
     auto h = [&](uint32_t i) { return t1 - std::max(t0, s.birth[i]); };
     // Stage positions X + a h_i k, with k the last stage's velocity.
     auto offset = [&](double a) {
-        for (uint32_t i = 0; i < n; ++i) {
+        for_each_particle(n, [&](uint32_t i) {
             const double d = a * h(i);
             s.sx[i] = s.x[i] + d * s.vx[i];
             s.sy[i] = s.y[i] + d * s.vy[i];
             s.sz[i] = s.z[i] + d * s.vz[i];
-        }
+        });
     };
     const Stage at_start{s.x.data(), s.y.data(), s.z.data(), 0.0, t0, t1, first};
     const Stage staged_half{s.sx.data(), s.sy.data(), s.sz.data(), 0.5, t0, t1, first};
@@ -344,32 +365,32 @@ void Simulation::substep(double t0, double t1) {
     default: {  // RK4: X += h/6 (k1 + 2 k2 + 2 k3 + k4)
         const double w[3] = {2.0, 2.0, 1.0};
         const double a[3] = {0.5, 0.5, 1.0};
-        std::copy_n(s.vx.data(), n, s.ax.data());
-        std::copy_n(s.vy.data(), n, s.ay.data());
-        std::copy_n(s.vz.data(), n, s.az.data());
+        for_each_particle(n, [&](uint32_t i) {
+            s.ax[i] = s.vx[i]; s.ay[i] = s.vy[i]; s.az[i] = s.vz[i];
+        });
         for (int k = 0; k < 3; ++k) {
             offset(a[k]);
             evaluate(k < 2 ? staged_half : staged_end);
-            for (uint32_t i = 0; i < n; ++i) {
+            for_each_particle(n, [&](uint32_t i) {
                 s.ax[i] += w[k] * s.vx[i];
                 s.ay[i] += w[k] * s.vy[i];
                 s.az[i] += w[k] * s.vz[i];
-            }
+            });
         }
-        for (uint32_t i = 0; i < n; ++i) {
+        for_each_particle(n, [&](uint32_t i) {
             s.vx[i] = s.ax[i] / 6.0;
             s.vy[i] = s.ay[i] / 6.0;
             s.vz[i] = s.az[i] / 6.0;
-        }
+        });
         break;
     }
     }
-    for (uint32_t i = 0; i < n; ++i) {
+    for_each_particle(n, [&](uint32_t i) {
         const double hi = h(i);
         s.x[i] += s.vx[i] * hi;
         s.y[i] += s.vy[i] * hi;
         s.z[i] += s.vz[i] * hi;
-    }
+    });
     s.remove_dead(t1);
     ++substeps_;
 }

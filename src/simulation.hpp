@@ -101,6 +101,22 @@ private:
     void buoyancy_term(const Stage &st);
     void interaction_term(const Stage &st);
     void wind_term(const Stage &st);
+    // f(i) for i in [0, n), in parallel; each i independent of the others.
+    template <class F>
+    void for_each_particle(uint32_t n, F &&f) {
+        tasks_->parallel_for(n, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) {
+            for (uint32_t i = b; i < e; ++i) f(i);
+        });
+    }
+    // The least particles a task gets: below this the pool's wake-up costs
+    // more than the work (light: a few flops a particle; heavy: a vortex sum).
+    static constexpr uint32_t min_range_light = 8192, min_range_heavy = 256;
+    // What a worker counted, summed after the parallel part: integers, so the
+    // totals are the same for any split.
+    struct WorkerCounts {
+        uint64_t vortex = 0, drift = 0;
+    };
+    WorkerCounts worker_counts_[TaskSystem::max_workers];
 
     Scene scene_;
     uint64_t seed_;

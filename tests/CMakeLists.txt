@@ -97,6 +97,13 @@ target_link_libraries(test_threads PRIVATE flame3d PkgConfig::CMOCKA Threads::Th
 target_compile_options(test_threads PRIVATE ${FLAME_WARNINGS})
 add_test(NAME threads COMMAND test_threads)
 
+# One handle's work split over 1, 2, 3 pool threads and two host task systems
+# gives the same particles, images and counters bit for bit.
+add_executable(test_parallel test_parallel.c)
+target_link_libraries(test_parallel PRIVATE flame3d PkgConfig::CMOCKA Threads::Threads m)
+target_compile_options(test_parallel PRIVATE ${FLAME_WARNINGS})
+add_test(NAME parallel COMMAND test_parallel)
+
 # ... and under ThreadSanitizer: the library's sources and the test compiled
 # into one -fsanitize=thread executable (no sub-build, so no second configure).
 include(CheckCSourceCompiles)
@@ -119,21 +126,25 @@ if(FLAME_TSAN_TEST)
       list(APPEND FLAME_TSAN_SOURCES ${CMAKE_SOURCE_DIR}/${_src})
     endif()
   endforeach()
-  add_executable(test_threads_tsan test_threads.c ${FLAME_TSAN_SOURCES})
-  add_dependencies(test_threads_tsan flame3d_objects)
-  # The library's include directories and definitions, whatever they become.
-  target_include_directories(test_threads_tsan PRIVATE
-    $<TARGET_PROPERTY:flame3d_objects,INCLUDE_DIRECTORIES>)
-  target_compile_definitions(test_threads_tsan PRIVATE
-    $<TARGET_PROPERTY:flame3d_objects,COMPILE_DEFINITIONS>)
-  # -O1 keeps TSan's slowdown small; its reports need no more.
-  target_compile_options(test_threads_tsan PRIVATE -fsanitize=thread -g -O1)
-  target_link_options(test_threads_tsan PRIVATE -fsanitize=thread)
-  target_link_libraries(test_threads_tsan PRIVATE PkgConfig::CMOCKA Threads::Threads m)
-  set_target_properties(test_threads_tsan PROPERTIES LINKER_LANGUAGE CXX)
-  add_test(NAME threads_tsan COMMAND test_threads_tsan)
-  set_tests_properties(threads_tsan PROPERTIES ENVIRONMENT
-    "TSAN_OPTIONS=halt_on_error=1 exitcode=66 second_deadlock_stack=1")
+  # Both thread tests: handles on several threads, and one handle's work on
+  # the pool's and a host's threads.
+  foreach(t threads parallel)
+    add_executable(test_${t}_tsan test_${t}.c ${FLAME_TSAN_SOURCES})
+    add_dependencies(test_${t}_tsan flame3d_objects)
+    # The library's include directories and definitions, whatever they become.
+    target_include_directories(test_${t}_tsan PRIVATE
+      $<TARGET_PROPERTY:flame3d_objects,INCLUDE_DIRECTORIES>)
+    target_compile_definitions(test_${t}_tsan PRIVATE
+      $<TARGET_PROPERTY:flame3d_objects,COMPILE_DEFINITIONS>)
+    # -O1 keeps TSan's slowdown small; its reports need no more.
+    target_compile_options(test_${t}_tsan PRIVATE -fsanitize=thread -g -O1)
+    target_link_options(test_${t}_tsan PRIVATE -fsanitize=thread)
+    target_link_libraries(test_${t}_tsan PRIVATE PkgConfig::CMOCKA Threads::Threads m)
+    set_target_properties(test_${t}_tsan PROPERTIES LINKER_LANGUAGE CXX)
+    add_test(NAME ${t}_tsan COMMAND test_${t}_tsan)
+    set_tests_properties(${t}_tsan PROPERTIES ENVIRONMENT
+      "TSAN_OPTIONS=halt_on_error=1 exitcode=66 second_deadlock_stack=1")
+  endforeach()
 endif()
 
 # The LuaJIT binding: its cdef against the header (text only), then its test
@@ -211,6 +222,14 @@ if(FLAME_HARD_SANITIZE)
     endif()
   endforeach()
 else()
+  # Step and render allocate nothing: counted by replacing the global
+  # allocation functions, which the sanitizer runtime owns in that build.
+  add_executable(test_alloc test_alloc.cpp)
+  target_link_libraries(test_alloc PRIVATE flame3d_static PkgConfig::CMOCKA)
+  target_include_directories(test_alloc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_options(test_alloc PRIVATE ${FLAME_WARNINGS})
+  add_test(NAME alloc COMMAND test_alloc)
+
   # The demo under valgrind memcheck, a few frames of each renderer: any error
   # or definite leak fails (tests/valgrind.supp: Mesa's own leaks only). Not in
   # the sanitizer build: valgrind cannot run ASan binaries.

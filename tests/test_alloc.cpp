@@ -1,0 +1,189 @@
+// After creation, stepping and rendering allocate nothing (DESIGN.md,
+// "Allocation"; issue 7). This executable replaces the global allocation
+// functions with counting ones (the library is C++ and allocates only through
+// them) and counts every allocation, on any thread, while flames of every
+// kind step and render: the candle, the bonfire (Barnes-Hut), a flame of
+// 3,000 particles with the exact interaction, each on 1 and 2 pool threads
+// and on a host task system; with 4 and 16 samples a pixel and without
+// accumulation; and through flame_render_float and flame_build_mesh.
+// Not in the sanitizer build, whose runtime owns the allocation functions.
+#include <atomic>
+#include <cstdlib>
+#include <cstring>
+#include <new>
+#include <vector>
+
+extern "C" {
+#include "check.h"
+}
+#include "flame3d.h"
+
+namespace {
+std::atomic<bool> counting{false};
+std::atomic<long> allocations{0};
+
+void *counted(std::size_t n) {
+    if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1);
+    void *p = std::malloc(n ? n : 1);
+    if (!p) throw std::bad_alloc();
+    return p;
+}
+
+void *counted_aligned(std::size_t n, std::size_t align) {
+    if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1);
+    void *p = nullptr;
+    if (posix_memalign(&p, align < sizeof(void *) ? sizeof(void *) : align, n ? n : 1) != 0)
+        throw std::bad_alloc();
+    return p;
+}
+}  // namespace
+
+void *operator new(std::size_t n) { return counted(n); }
+void *operator new[](std::size_t n) { return counted(n); }
+void *operator new(std::size_t n, const std::nothrow_t &) noexcept {
+    try { return counted(n); } catch (...) { return nullptr; }
+}
+void *operator new[](std::size_t n, const std::nothrow_t &) noexcept {
+    try { return counted(n); } catch (...) { return nullptr; }
+}
+void *operator new(std::size_t n, std::align_val_t a) { return counted_aligned(n, static_cast<std::size_t>(a)); }
+void *operator new[](std::size_t n, std::align_val_t a) { return counted_aligned(n, static_cast<std::size_t>(a)); }
+void operator delete(void *p) noexcept { std::free(p); }
+void operator delete[](void *p) noexcept { std::free(p); }
+void operator delete(void *p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void *p, std::size_t) noexcept { std::free(p); }
+void operator delete(void *p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void *p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void *p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void *p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+namespace {
+
+const char *const exact_scene =
+    "name = \"exact\"\n"
+    "effects = [\"random_vortices\", \"fixed_vortices\", \"interaction\", \"buoyancy\", "
+    "\"wind\", \"vortex_drift\", \"temperature_fade\"]\n"
+    "[params]\n"
+    "emit.rate = 12000.0\n"
+    "particle.lifetime = 0.25\n"
+    "interaction.k = 0.00005\n"
+    "vortex.count = 40\n"
+    "vortex.drift = 0.3\n"
+    "wind.x = 0.2\n";
+
+// A host task system: every range on the caller, handed back through finish.
+struct Host {
+    flame_task_fn *task = nullptr;
+    uint32_t count = 0, min_range = 1;
+    void *context = nullptr;
+};
+
+void *host_enqueue(flame_task_fn *task, uint32_t count, uint32_t min_range, void *context,
+                   void *user) {
+    Host *h = static_cast<Host *>(user);
+    h->task = task; h->count = count; h->min_range = min_range; h->context = context;
+    return h;
+}
+
+void host_finish(void *, void *user) {
+    const Host *h = static_cast<const Host *>(user);
+    for (uint32_t b = 0, r = 0; b < h->count; b += h->min_range, ++r)
+        h->task(b, b + h->min_range < h->count ? b + h->min_range : h->count, r % 2, h->context);
+}
+
+enum class Threads { one, two, host };
+
+// Step and render a flame for a while, counting allocations after a warm-up
+// (the first frames of every kind are counted too: nothing is lazy).
+long allocations_of(const char *preset, const char *text, Threads threads, int samples,
+                    bool accumulate) {
+    flame_config cfg;
+    flame_config_init(&cfg);
+    cfg.preset = preset;
+    cfg.scene_text = text;
+    flame_t *f = nullptr;
+    assert_ok(flame_create(&cfg, &f));
+    Host host;
+    if (threads == Threads::two) assert_ok(flame_set_threads(f, 2));
+    if (threads == Threads::host) assert_ok(flame_set_task_callbacks(f, 2, host_enqueue, host_finish, &host));
+    assert_ok(flame_set_param(f, FLAME_PARAM_RENDER_SAMPLES, samples));
+    assert_ok(flame_set_param(f, FLAME_PARAM_RENDER_ACCUMULATE, accumulate ? 1.0 : 0.0));
+    const int32_t w = 160, h = 120;
+    std::vector<uint8_t> rgba(static_cast<size_t>(w) * h * 4);
+    std::vector<float> rgbf(static_cast<size_t>(w) * h * 4);
+    std::vector<flame_vertex> mesh(1u << 20);
+    std::vector<float> positions(3u << 16), temperatures(1u << 16);
+    flame_camera cam;
+    assert_ok(flame_default_camera(f, static_cast<float>(w) / h, &cam));
+    flame_stats stats;
+    stats.struct_size = sizeof stats;
+    uint64_t hash = 0;
+    uint32_t vertices = 0, got = 0;
+    allocations = 0;
+    counting = true;
+    for (int s = 0; s < 12; ++s) {
+        assert_ok(flame_step(f, 1.0 / 24.0));
+        assert_ok(flame_render_rgba(f, &cam, rgba.data(), w, h, w * 4));
+        assert_ok(flame_render_float(f, &cam, rgbf.data(), w, h, w * 16));
+        assert_ok(flame_build_mesh(f, &cam, mesh.data(), static_cast<uint32_t>(mesh.size()), &vertices));
+        assert_ok(flame_get_particles(f, positions.data(), temperatures.data(), 1u << 16, &got));
+        assert_ok(flame_get_stats(f, &stats));
+        assert_ok(flame_state_hash(f, &hash));
+    }
+    // A half frame and a zero step: other substep lengths, same rule.
+    assert_ok(flame_step(f, 1.0 / 48.0));
+    assert_ok(flame_step(f, 0.0));
+    counting = false;
+    assert_true(flame_particle_count(f) > 0);
+    flame_destroy(f);
+    return allocations.load();
+}
+
+void expect_none(const char *preset, const char *text, Threads threads, int samples, bool accumulate) {
+    const long n = allocations_of(preset, text, threads, samples, accumulate);
+    if (n != 0)
+        print_error("%s, %s, samples %d, accumulate %d: %ld allocations in step/render\n",
+                    preset ? preset : "scene text",
+                    threads == Threads::one ? "1 thread" : threads == Threads::two ? "2 threads" : "host",
+                    samples, accumulate, n);
+    assert_int_equal(n, 0);
+}
+
+void test_presets_allocate_nothing(void **) {
+    for (const char *p : {"candle", "bonfire", "torch", "gas_burner", "wall", "flat"})
+        for (Threads t : {Threads::one, Threads::two, Threads::host}) expect_none(p, nullptr, t, 1, true);
+}
+
+void test_exact_interaction_allocates_nothing(void **) {
+    for (Threads t : {Threads::one, Threads::two, Threads::host}) expect_none(nullptr, exact_scene, t, 1, true);
+}
+
+void test_render_modes_allocate_nothing(void **) {
+    for (int samples : {4, 16})
+        for (bool acc : {true, false}) expect_none("bonfire", nullptr, Threads::two, samples, acc);
+    expect_none("candle", nullptr, Threads::one, 1, false);
+}
+
+// The counter itself works: creation allocates, and is counted.
+void test_the_counter_counts(void **) {
+    allocations = 0;
+    counting = true;
+    flame_t *f = nullptr;
+    assert_ok(flame_create(nullptr, &f));
+    assert_ok(flame_set_threads(f, 2));
+    counting = false;
+    assert_true(allocations.load() > 0);
+    flame_destroy(f);
+}
+
+}  // namespace
+
+int main() {
+    const CMUnitTest tests[] = {
+        cmocka_unit_test(test_the_counter_counts),
+        cmocka_unit_test(test_presets_allocate_nothing),
+        cmocka_unit_test(test_exact_interaction_allocates_nothing),
+        cmocka_unit_test(test_render_modes_allocate_nothing),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}

@@ -5,7 +5,7 @@
  * the library's CPU renderer, flame_render_rgba().
  *
  *   flame_demo [--preset candle | --scene FILE] [--renderer gl|cpu] [--frames 240]
- *              [--size 512x512] [--fps 24] [--seed 1] [--out out]
+ *              [--size 512x512] [--fps 24] [--seed 1] [--threads 1] [--out out]
  *
  * Exit status: 0 done, 1 a library, OSMesa or file error, 2 a bad option.
  */
@@ -48,6 +48,7 @@ typedef struct options {
     int32_t width, height;
     double fps;
     uint64_t seed;
+    int32_t threads;
     const char *out;
 } options;
 
@@ -74,6 +75,8 @@ static void usage(FILE *to)
             "  --size WxH       image size in pixels, each side 1..%d (default 512x512)\n"
             "  --fps F          steps per second: each frame advances 1/F s (default 24)\n"
             "  --seed S         random seed, 0..18446744073709551615 (default 1)\n"
+            "  --threads N      threads of the step and the CPU renderer, 1..64 (default 1;\n"
+            "                   the frames are the same for any N)\n"
             "  --out DIR        output directory, created if missing (default out)\n"
             "  --help           print this and exit\n"
             "Options take their value as the next argument or after '=' (--frames=60).\n",
@@ -153,6 +156,7 @@ static int parse_options(int argc, char **argv, options *o)
     o->height = 512;
     o->fps = 24.0;
     o->seed = 1;
+    o->threads = 1;
     o->out = "out";
 
     for (i = 1; i < argc; i++) {
@@ -185,6 +189,7 @@ static int parse_options(int argc, char **argv, options *o)
             strcmp(name, "--renderer") != 0 &&
             strcmp(name, "--frames") != 0 && strcmp(name, "--size") != 0 &&
             strcmp(name, "--fps") != 0 && strcmp(name, "--seed") != 0 &&
+            strcmp(name, "--threads") != 0 &&
             strcmp(name, "--out") != 0)
             return bad_option(name, NULL, "unknown option");
         if (value == NULL) {
@@ -215,6 +220,11 @@ static int parse_options(int argc, char **argv, options *o)
             if (parse_int(value, 1, MAX_FRAMES, &v) != 0)
                 return bad_option(name, value, "is not an integer in 1..1000000");
             o->frames = (int32_t)v;
+        } else if (strcmp(name, "--threads") == 0) {
+            long v;
+            if (parse_int(value, 1, 64, &v) != 0)
+                return bad_option(name, value, "is not an integer in 1..64");
+            o->threads = (int32_t)v;
         } else if (strcmp(name, "--size") == 0) {
             if (parse_size(value, &o->width, &o->height) != 0)
                 return bad_option(name, value,
@@ -622,6 +632,11 @@ int main(int argc, char **argv)
         rc = library_error(NULL, "flame_create", r);
         goto done;
     }
+    r = flame_set_threads(f, (uint32_t)o.threads);
+    if (r != FLAME_OK) {
+        rc = library_error(f, "flame_set_threads", r);
+        goto done;
+    }
     r = flame_default_camera(f, (float)o.width / (float)o.height, &cam);
     if (r != FLAME_OK) {
         rc = library_error(f, "flame_default_camera", r);
@@ -630,10 +645,12 @@ int main(int argc, char **argv)
     if (o.renderer == RENDERER_GL && gl_open(&gl, o.width, o.height) != 0)
         goto done;
 
-    printf("flame3d %s: %s %s, renderer %s, %d frames of %dx%d, %g steps/s, seed %llu\n",
+    printf("flame3d %s: %s %s, renderer %s, %d frames of %dx%d, %g steps/s, seed %llu, "
+           "%d thread%s\n",
            flame_version_string(), o.scene ? "scene" : "preset", o.scene ? o.scene : o.preset,
            o.renderer == RENDERER_GL ? "gl" : "cpu",
-           o.frames, o.width, o.height, o.fps, (unsigned long long)o.seed);
+           o.frames, o.width, o.height, o.fps, (unsigned long long)o.seed, o.threads,
+           o.threads == 1 ? "" : "s");
 
     for (i = 0; i < o.frames; i++) {
         double t0, t1, t2;

@@ -224,6 +224,21 @@ public:
         return mask;
     }
 
+    /** Run the step and the renders on the built-in pool with `threads`
+        workers, 1 .. 64 (flame_set_threads); results do not depend on it. */
+    void set_threads(std::uint32_t threads) { check(flame_set_threads(live(), threads)); }
+    /** Run them on the host's job system (flame_set_task_callbacks). */
+    void set_task_callbacks(std::uint32_t worker_count, flame_enqueue_task_fn *enqueue,
+                            flame_finish_task_fn *finish, void *user_context) {
+        check(flame_set_task_callbacks(live(), worker_count, enqueue, finish, user_context));
+    }
+    /** The workers in use (flame_get_threads). */
+    std::uint32_t threads() const {
+        std::uint32_t n = 0;
+        check(flame_get_threads(live(), &n));
+        return n;
+    }
+
     /** Place the flame in the world: a column-major affine 4x4 matrix from
         the flame's frame to world space (see flame_set_transform). */
     void set_transform(const std::array<float, 16> &m) {

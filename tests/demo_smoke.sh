@@ -52,6 +52,10 @@ run cpu --renderer cpu
 run bonfire --preset bonfire
 # --out makes missing parents, like mkdir -p.
 run nested/deeper --renderer cpu --fps 48 --seed 3
+# --threads: the same frames as one thread, byte for byte.
+run threads --renderer cpu --fps 48 --seed 3 --threads 3
+cmp "$out/nested/deeper/frame_0030.png" "$out/threads/frame_0030.png" ||
+    fail "--threads 3: frame 30 differs from one thread's"
 
 # --scene FILE: a scene file instead of a preset; a bad one is refused with
 # the parser's line and column, exit 1; a missing file names it, exit 1.
@@ -97,6 +101,8 @@ bad --size --size 64
 bad --fps --fps 0
 bad --fps --fps nan
 bad --seed --seed -1
+bad --threads --threads 0
+bad --threads --threads 65
 bad --renderer --renderer vulkan
 bad --preset --preset nonesuch
 bad --frames --frames

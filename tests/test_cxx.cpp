@@ -337,6 +337,12 @@ void test_effects_transform_scene() {
     CHECK(contains(msg, "mask"));
     CHECK(f.get_effects() == FLAME_EFFECT_BUOYANCY);
     f.set_effects(mask);
+    CHECK(f.threads() == 1);
+    f.set_threads(2);
+    CHECK(f.threads() == 2);
+    msg = expect_error("set_threads 0", FLAME_ERR_INVALID_ARGUMENT, [&] { f.set_threads(0); });
+    CHECK(contains(msg, "threads = 0"));
+    CHECK(f.threads() == 2);
     for (int i = 0; i < 12; ++i) f.step(step);
 
     // A translation by +2 in y moves every particle by +2 in y.

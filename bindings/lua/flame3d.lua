@@ -485,6 +485,19 @@ function Flame:set_effects(mask)
     check(C.flame_set_effects(h, mask), h)
 end
 
+-- The built-in pool's thread count, 1 .. 64 (the results do not depend on it).
+function Flame:set_threads(n)
+    local h = self:live()
+    check(C.flame_set_threads(h, n), h)
+end
+
+function Flame:threads()
+    local h = self:live()
+    local n = ffi.new("uint32_t[1]")
+    check(C.flame_get_threads(h, n), h)
+    return tonumber(n[0])
+end
+
 function Flame:get_effects()
     local h = self:live()
     local m = ffi.new("uint32_t[1]")

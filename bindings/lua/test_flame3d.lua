@@ -171,6 +171,10 @@ do
     e:set_effects(mask)
     expect_error(flame3d.ERR_INVALID_ARGUMENT, "unknown effect bit", e.set_effects, e, all + 1)
     check(e:get_effects() == mask, "a refused mask keeps the effects")
+    check(e:threads() == 1, "one thread at first")
+    e:set_threads(2)
+    expect_error(flame3d.ERR_INVALID_ARGUMENT, "threads = 0", e.set_threads, e, 0)
+    check(e:threads() == 2, "a refused thread count keeps the threads")
     for _ = 1, 12 do e:step(STEP) end
     check(e:stats().force_evaluations > 0, "stats counts the work")
 

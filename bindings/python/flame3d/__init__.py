@@ -755,6 +755,24 @@ class Flame:
             handle = self._live()
             _check(_L.flame_set_effects(handle, m), handle)
 
+    @property
+    def threads(self) -> int:
+        """The workers the step and the renders run on (flame_get_threads);
+        assign 1 .. 64 to use the built-in pool with that many threads
+        (flame_set_threads). Results are bit for bit the same for any count."""
+        n = c_uint32()
+        with self._lock:
+            handle = self._live()
+            _check(_L.flame_get_threads(handle, byref(n)), handle)
+        return int(n.value)
+
+    @threads.setter
+    def threads(self, count: int) -> None:
+        n = _integer(count, "threads", 0, (1 << 32) - 1)
+        with self._lock:
+            handle = self._live()
+            _check(_L.flame_set_threads(handle, n), handle)
+
     def set_transform(self, matrix: Optional[Sequence[float]]) -> None:
         """Place the flame in the world (flame_set_transform): 16 floats,
         column-major affine flame-to-world; None for the identity."""

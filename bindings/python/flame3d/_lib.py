@@ -242,6 +242,9 @@ def _declare(lib: ctypes.CDLL) -> None:
         "flame_get_effects": (result, [FlameHandle, P(c_uint32)]),
         "flame_set_transform": (result, [FlameHandle, P(c_float)]),
         "flame_render_float": (result, [FlameHandle, P(FlameCamera), P(c_float), c_int32, c_int32, c_int32]),
+        # threads (the host task callbacks are for native job systems: not bound)
+        "flame_set_threads": (result, [FlameHandle, c_uint32]),
+        "flame_get_threads": (result, [FlameHandle, P(c_uint32)]),
     }
     missing = []
     for name, (restype, argtypes) in protos.items():

@@ -716,6 +716,26 @@ class SceneEffectsTest(unittest.TestCase):
             self.assertEqual(f.effects, flame3d.EFFECT_BUOYANCY)
             self.assertGreater(st.particles, 0)
 
+    def test_threads(self) -> None:
+        hashes = []
+        for n in (1, 2, 3):
+            with flame3d.Flame(preset="wall", seed=4) as f:
+                self.assertEqual(f.threads, 1)
+                f.threads = n
+                self.assertEqual(f.threads, n)
+                f.step(0.25)
+                hashes.append(f.state_hash())
+        self.assertEqual(len(set(hashes)), 1)
+        with flame3d.Flame() as f:
+            f.threads = 2
+            for bad in (0, 65):
+                with self.assertRaises(flame3d.FlameError) as e:
+                    f.threads = bad
+                self.assertIn("threads = %d" % bad, str(e.exception))
+            with self.assertRaises(TypeError):
+                f.threads = 1.5  # type: ignore[assignment]
+            self.assertEqual(f.threads, 2)
+
     def test_transform_moves_particles(self) -> None:
         with flame3d.Flame(seed=2) as a, flame3d.Flame(seed=2) as b:
             b.set_transform([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 5, 0, 0, 1])

@@ -123,6 +123,10 @@ if(FLAME_BUILD_BENCH)
   target_link_libraries(bench_accuracy PRIVATE flame3d_static Threads::Threads)
   target_include_directories(bench_accuracy PRIVATE src ${RANDOM123_INCLUDE_DIR})
   target_compile_options(bench_accuracy PRIVATE ${FLAME_WARNINGS})
+  # make bench: the cost of each part against N (docs/performance.md)
+  add_executable(bench_scaling bench/bench_scaling.cpp)
+  target_link_libraries(bench_scaling PRIVATE flame3d)
+  target_compile_options(bench_scaling PRIVATE ${FLAME_WARNINGS})
 endif()
 
 # ---- tests ------------------------------------------------------------------

@@ -91,7 +91,18 @@ soak: deps
 bench: deps
 	$(MAKE) build
 	$(BUILD)/bench_effects
+	$(MAKE) bench-performance
 	$(MAKE) bench-accuracy
+
+# Speed against the machine's limits and OpenGL's renderer (issue 7,
+# docs/performance.md): the interaction kernels and Barnes-Hut, the renderer
+# against Mesa's llvmpipe on the same mesh, the cost of each part against N
+# (writes docs/performance.csv and docs/performance.png).
+.PHONY: bench-performance
+bench-performance: deps
+	$(MAKE) build
+	$(BUILD)/bench_scaling --csv docs/performance.csv
+	gnuplot bench/performance.gp
 
 # What accuracy costs (issue 3): every knob against a reference run, then the
 # plot; writes docs/accuracy.csv, docs/accuracy.md and docs/accuracy.png.

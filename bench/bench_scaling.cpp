@@ -1,0 +1,226 @@
+// make bench: the cost of each part of a step as the work grows (issue 7,
+// docs/performance.md). A flame of N live particles, N = 10^2 .. 10^6 (the
+// candle's emitter and vortices, its emission scaled to N), is stepped by
+// 1/24 s with one effect at a time; the part's cost is that step's time less
+// the time of a step with no effect (births, the update, deaths: "update").
+// The render is one 512 x 512 flame_render_rgba of the same flame. Euler, so
+// that a step is one force evaluation. Medians over repetitions; 1 and 2
+// threads in the same run. Then the whole candle pipeline (RK2, every effect,
+// exact interaction up to 10^4 and Barnes-Hut above) on 1 and 2 threads:
+// the speed-up, and the state hashes, which must be equal.
+//
+//   bench_scaling [--csv FILE] [--exact-max N] [--quick]
+//
+// The CSV has one line a measurement: part,threads,n,ms.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "flame3d.h"
+
+namespace {
+
+double now_ms() {
+    using namespace std::chrono;
+    return duration<double, std::milli>(steady_clock::now().time_since_epoch()).count();
+}
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+void require(flame_result r, const flame_t *f, const char *what) {
+    if (r == FLAME_OK) return;
+    std::fprintf(stderr, "bench_scaling: %s: %s\n", what, flame_last_error(f));
+    std::exit(1);
+}
+
+constexpr double lifetime = 10.0 / 24.0;  // the candle's
+constexpr double dt = 1.0 / 24.0;
+
+// The candle, N particles alive: emission N / lifetime on a wider grid, no
+// lifetime jitter (N stays put), Euler.
+std::string scene_for(uint64_t n, int integrator, double theta) {
+    char text[1024];
+    std::snprintf(text, sizeof text,
+                  "base = \"candle\"\n"
+                  "[params]\n"
+                  "emit.rate = %.17g\n"
+                  "emit.grid = 200\n"
+                  "emit.size = 0.6\n"
+                  "particle.lifetime_jitter = 0.0\n"
+                  "sim.integrator = %d\n"
+                  "interaction.theta = %.17g\n"
+                  "interaction.k = %.17g\n",
+                  static_cast<double>(n) / lifetime, integrator, theta,
+                  // The spreading of the flame is the candle's at any N.
+                  1.5e-3 * 80.0 / static_cast<double>(n));
+    return text;
+}
+
+flame_t *full_flame(uint64_t n, int integrator, double theta, uint32_t threads) {
+    const std::string text = scene_for(n, integrator, theta);
+    flame_config cfg;
+    flame_config_init(&cfg);
+    cfg.scene_text = text.c_str();
+    cfg.max_particles = static_cast<uint32_t>(n + n / 8 + 64);
+    flame_t *f = nullptr;
+    require(flame_create(&cfg, &f), nullptr, "flame_create");
+    require(flame_set_threads(f, threads), f, "flame_set_threads");
+    // Fill with the cheap effects only, then the flame is at its steady N.
+    uint32_t all;
+    require(flame_get_effects(f, &all), f, "get_effects");
+    require(flame_set_effects(f, FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE), f, "effects");
+    for (double t = 0; t < lifetime * 1.05; t += dt) require(flame_step(f, dt), f, "fill");
+    require(flame_set_effects(f, all), f, "effects");
+    return f;
+}
+
+int reps_for(uint64_t n, double quick) {
+    const int r = n <= 1000 ? 101 : n <= 10000 ? 31 : n <= 100000 ? 9 : 3;
+    return std::max(1, static_cast<int>(r * quick));
+}
+
+struct Part {
+    const char *name;
+    uint32_t effects;  // stepped with these; -1: the render
+    double theta;
+};
+
+}  // namespace
+
+int main(int argc, char **argv) {
+    const char *csv_path = nullptr;
+    uint64_t exact_max = 100000;
+    double quick = 1.0;
+    for (int i = 1; i < argc; ++i) {
+        if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv_path = argv[++i];
+        else if (!std::strcmp(argv[i], "--exact-max") && i + 1 < argc) exact_max = std::strtoull(argv[++i], nullptr, 10);
+        else if (!std::strcmp(argv[i], "--quick")) quick = 0.2;
+        else {
+            std::fprintf(stderr, "usage: bench_scaling [--csv FILE] [--exact-max N] [--quick]\n");
+            return 2;
+        }
+    }
+    FILE *csv = csv_path ? std::fopen(csv_path, "w") : nullptr;
+    if (csv_path && !csv) {
+        std::perror(csv_path);
+        return 1;
+    }
+    if (csv) std::fprintf(csv, "part,threads,n,ms\n");
+
+    const Part parts[] = {
+        {"update", 0, 0.0},
+        {"vortices", FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES, 0.0},
+        {"buoyancy", FLAME_EFFECT_BUOYANCY, 0.0},
+        {"interaction_exact", FLAME_EFFECT_INTERACTION, 0.0},
+        {"interaction_bh", FLAME_EFFECT_INTERACTION, 0.5},
+        {"render_512", 0xffffffffu, 0.0},
+    };
+    const uint64_t sizes[] = {100, 1000, 10000, 100000, 1000000};
+    std::printf("time per step of 1/24 s (ms, median), Euler, by part; a part is its step less "
+                "'update'\n");
+    std::printf("%-18s %8s %12s %12s %8s\n", "part", "N", "1 thread", "2 threads", "ratio");
+    std::vector<uint8_t> image(512 * 512 * 4);
+    // (log N, log ms) of each part on one thread, N >= 10^3 (below, fixed
+    // costs hide the growth): the slope of a least-squares line.
+    std::vector<std::vector<std::pair<double, double>>> points(sizeof parts / sizeof parts[0]);
+    for (uint64_t n : sizes) {
+        double update_ms[3] = {0, 0, 0};
+        for (const Part &p : parts) {
+            if (!std::strcmp(p.name, "interaction_exact") && n > exact_max) continue;
+            double ms[3] = {0, 0, 0};
+            for (uint32_t threads = 1; threads <= 2; ++threads) {
+                flame_t *f = full_flame(n, 0, p.theta, threads);
+                flame_camera cam;
+                require(flame_default_camera(f, 1.0f, &cam), f, "camera");
+                const int reps = reps_for(n, quick) * (p.effects == 0xffffffffu ? 1 : 1);
+                std::vector<double> t;
+                if (p.effects != 0xffffffffu)
+                    require(flame_set_effects(f, p.effects), f, "effects");
+                for (int r = 0; r < reps; ++r) {
+                    const double t0 = now_ms();
+                    if (p.effects == 0xffffffffu)
+                        require(flame_render_rgba(f, &cam, image.data(), 512, 512, 512 * 4), f, "render");
+                    else
+                        require(flame_step(f, dt), f, "step");
+                    t.push_back(now_ms() - t0);
+                }
+                ms[threads] = median(t);
+                flame_destroy(f);
+            }
+            if (p.effects == 0) {
+                update_ms[1] = ms[1];
+                update_ms[2] = ms[2];
+            }
+            double part[3] = {0, ms[1], ms[2]};
+            if (p.effects != 0 && p.effects != 0xffffffffu)
+                for (int k = 1; k <= 2; ++k) part[k] = std::max(0.0, ms[k] - update_ms[k]);
+            std::printf("%-18s %8llu %12.4f %12.4f %8.2f\n", p.name, static_cast<unsigned long long>(n),
+                        part[1], part[2], part[2] > 0 ? part[1] / part[2] : 0.0);
+            std::fflush(stdout);
+            for (int k = 1; k <= 2; ++k)
+                if (csv) std::fprintf(csv, "%s,%d,%llu,%.6f\n", p.name, k, static_cast<unsigned long long>(n), part[k]);
+            if (n >= 1000 && part[1] > 0)
+                points[&p - parts].push_back({std::log(static_cast<double>(n)), std::log(part[1])});
+        }
+    }
+    std::printf("\nslope of log(time) against log(N), N >= 10^3, one thread "
+                "(1: O(N), 2: O(N^2); O(N log N) fits a little above 1)\n");
+    for (size_t i = 0; i < points.size(); ++i) {
+        const auto &pt = points[i];
+        if (pt.size() < 2) continue;
+        double mx = 0, my = 0;
+        for (const auto &q : pt) { mx += q.first; my += q.second; }
+        mx /= static_cast<double>(pt.size());
+        my /= static_cast<double>(pt.size());
+        double sxy = 0, sxx = 0;
+        for (const auto &q : pt) {
+            sxy += (q.first - mx) * (q.second - my);
+            sxx += (q.first - mx) * (q.first - mx);
+        }
+        std::printf("%-18s %6.2f  (%zu sizes)\n", parts[i].name, sxy / sxx, pt.size());
+        if (csv) std::fprintf(csv, "slope_%s,1,0,%.4f\n", parts[i].name, sxy / sxx);
+    }
+
+    // The whole pipeline of the candle at N, step + 512 x 512 render.
+    std::printf("\nthe candle's pipeline at N (RK2, every effect; exact interaction to 10^4, "
+                "Barnes-Hut theta 0.5 above), step + 512x512 render, ms\n");
+    std::printf("%8s %12s %12s %8s %s\n", "N", "1 thread", "2 threads", "speed-up", "hashes");
+    for (uint64_t n : {uint64_t{10000}, uint64_t{100000}, uint64_t{1000000}}) {
+        double ms[3] = {0, 0, 0};
+        uint64_t hash[3] = {0, 0, 0};
+        for (uint32_t threads = 1; threads <= 2; ++threads) {
+            flame_t *f = full_flame(n, 1, n <= 10000 ? 0.0 : 0.5, threads);
+            flame_camera cam;
+            require(flame_default_camera(f, 1.0f, &cam), f, "camera");
+            std::vector<double> t;
+            const int reps = std::max(3, reps_for(n, quick) / 3);
+            for (int r = 0; r < reps; ++r) {
+                const double t0 = now_ms();
+                require(flame_step(f, dt), f, "step");
+                require(flame_render_rgba(f, &cam, image.data(), 512, 512, 512 * 4), f, "render");
+                t.push_back(now_ms() - t0);
+            }
+            ms[threads] = median(t);
+            require(flame_state_hash(f, &hash[threads]), f, "hash");
+            flame_destroy(f);
+        }
+        std::printf("%8llu %12.3f %12.3f %8.2f %s\n", static_cast<unsigned long long>(n), ms[1], ms[2],
+                    ms[1] / ms[2], hash[1] == hash[2] ? "equal" : "DIFFER");
+        if (csv)
+            for (int k = 1; k <= 2; ++k)
+                std::fprintf(csv, "pipeline,%d,%llu,%.6f\n", k, static_cast<unsigned long long>(n), ms[k]);
+        if (hash[1] != hash[2]) return 1;
+    }
+    if (csv) std::fclose(csv);
+    return 0;
+}

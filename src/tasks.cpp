@@ -9,23 +9,35 @@
 
 namespace flame3d {
 
-// The built-in pool: workers 1 .. n-1 are threads that sleep on a condition
-// variable between jobs; the caller is worker 0. A job is a range count cut
-// into chunks that every worker takes from one atomic counter. The caller
-// returns only when every thread has left the job, so the next job never
-// meets a thread still reading the last one.
+// The built-in pool: workers 1 .. n-1 are threads that wait between jobs;
+// the caller is worker 0. A job is a range count cut into chunks that every
+// worker takes from one atomic counter. The caller returns only when every
+// thread has left the job, so the next job never meets a thread still
+// reading the last one. Waiting spins a little before it sleeps on a
+// condition variable: a step is a dozen jobs in a row, and a futex wake-up
+// costs tens of microseconds each time (the spin is what OpenMP runtimes do).
 struct TaskSystem::Pool {
+    static constexpr int spins = 20000;  // about 20-50 us of pause instructions
+
     std::vector<std::thread> threads;
     std::mutex mutex;
     std::condition_variable wake, done;
-    uint64_t generation = 0;
-    uint32_t left = 0;  // threads still in the current job
-    bool stop = false;
-    // The current job, written under the mutex before generation moves.
+    std::atomic<uint64_t> generation{0};
+    std::atomic<uint32_t> left{0};  // threads still in the current job
+    uint32_t sleepers = 0;          // threads asleep on wake (under mutex)
+    bool caller_asleep = false;     // the caller asleep on done (under mutex)
+    std::atomic<bool> stop{false};
+    // The current job, written before generation moves (release).
     RangeFn fn = nullptr;
     void *context = nullptr;
     uint32_t count = 0, chunk = 1, chunks = 0;
     std::atomic<uint32_t> next{0};
+
+    static void pause() {
+#if defined(__x86_64__) || defined(__i386__)
+        __builtin_ia32_pause();
+#endif
+    }
 
     void work(uint32_t worker) {
         for (uint32_t c; (c = next.fetch_add(1, std::memory_order_relaxed)) < chunks;) {
@@ -37,24 +49,57 @@ struct TaskSystem::Pool {
     void loop(uint32_t worker) {
         uint64_t seen = 0;
         for (;;) {
-            {
+            auto moved = [&] {
+                return stop.load(std::memory_order_acquire) ||
+                       generation.load(std::memory_order_acquire) != seen;
+            };
+            for (int i = 0; i < spins && !moved(); ++i) pause();
+            if (!moved()) {
                 std::unique_lock<std::mutex> lock(mutex);
-                wake.wait(lock, [&] { return stop || generation != seen; });
-                if (stop) return;
-                seen = generation;
+                ++sleepers;
+                wake.wait(lock, moved);
+                --sleepers;
             }
+            if (stop.load(std::memory_order_acquire)) return;
+            seen = generation.load(std::memory_order_acquire);
             work(worker);
+            if (left.fetch_sub(1, std::memory_order_acq_rel) == 1) {
+                std::lock_guard<std::mutex> lock(mutex);
+                if (caller_asleep) done.notify_one();
+            }
+        }
+    }
+
+    void run(RangeFn f, void *ctx, uint32_t n, uint32_t size) {
+        fn = f;
+        context = ctx;
+        count = n;
+        chunk = size;
+        chunks = (n + size - 1) / size;
+        next.store(0, std::memory_order_relaxed);
+        left.store(static_cast<uint32_t>(threads.size()), std::memory_order_relaxed);
+        {
             std::lock_guard<std::mutex> lock(mutex);
-            if (--left == 0) done.notify_one();
+            generation.fetch_add(1, std::memory_order_release);
+            if (sleepers > 0) wake.notify_all();
+        }
+        work(0);
+        auto finished = [&] { return left.load(std::memory_order_acquire) == 0; };
+        for (int i = 0; i < spins && !finished(); ++i) pause();
+        if (!finished()) {
+            std::unique_lock<std::mutex> lock(mutex);
+            caller_asleep = true;
+            done.wait(lock, finished);
+            caller_asleep = false;
         }
     }
 
     ~Pool() {
         {
             std::lock_guard<std::mutex> lock(mutex);
-            stop = true;
+            stop.store(true, std::memory_order_release);
+            wake.notify_all();
         }
-        wake.notify_all();
         for (std::thread &t : threads) t.join();
     }
 };
@@ -104,25 +149,9 @@ void TaskSystem::run(RangeFn fn, void *context, uint32_t count, uint32_t min_ran
         if (task) finish_(task, user_);
         return;
     }
-    Pool &p = *pool_;
     // A few chunks a worker evens out uneven items without much overhead.
     const uint32_t target = workers_ * 4;
-    const uint32_t chunk = std::max(min_range, (count + target - 1) / target);
-    {
-        std::lock_guard<std::mutex> lock(p.mutex);
-        p.fn = fn;
-        p.context = context;
-        p.count = count;
-        p.chunk = chunk;
-        p.chunks = (count + chunk - 1) / chunk;
-        p.next.store(0, std::memory_order_relaxed);
-        p.left = static_cast<uint32_t>(p.threads.size());
-        ++p.generation;
-    }
-    p.wake.notify_all();
-    p.work(0);
-    std::unique_lock<std::mutex> lock(p.mutex);
-    p.done.wait(lock, [&] { return p.left == 0; });
+    pool_->run(fn, context, count, std::max(min_range, (count + target - 1) / target));
 }
 
 }  // namespace flame3d

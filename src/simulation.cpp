@@ -181,16 +181,22 @@ void Simulation::emit(double t1) {
             if (t1 - em.birth_time(first + mid) > T_longest) lo = mid + 1; else hi = mid;
         }
         const uint64_t dead = lo, live = n - dead;
-        const uint64_t stored = std::min<uint64_t>(live, s.capacity - s.count);
-        for (uint64_t j = 0; j < stored; ++j) {
-            const uint64_t k = first + dead + j, id = Emitter::particle_id(e, k);
-            const uint32_t i = s.count++;
-            const Emitter::Birth b = Emitter::birth(scene_, spec, seed_, id, k);
-            s.x[i] = b.position.x; s.y[i] = b.position.y; s.z[i] = b.position.z;
-            s.birth[i] = em.birth_time(k);
-            s.lifetime[i] = b.lifetime;
-            s.id[i] = id;
-        }
+        const auto stored = static_cast<uint32_t>(std::min<uint64_t>(live, s.capacity - s.count));
+        // Each birth is a function of its index alone (counter-based draws):
+        // in parallel, the same particles for any split.
+        const uint32_t base = s.count;
+        tasks_->parallel_for(stored, min_range_births, [&](uint32_t b, uint32_t end, uint32_t) {
+            for (uint32_t j = b; j < end; ++j) {
+                const uint64_t k = first + dead + j, id = Emitter::particle_id(e, k);
+                const uint32_t i = base + j;
+                const Emitter::Birth bo = Emitter::birth(scene_, spec, seed_, id, k);
+                s.x[i] = bo.position.x; s.y[i] = bo.position.y; s.z[i] = bo.position.z;
+                s.birth[i] = em.birth_time(k);
+                s.lifetime[i] = bo.lifetime;
+                s.id[i] = id;
+            }
+        });
+        s.count += stored;
         emitted_ += n;
         dropped_ += live - stored;
         em.consume(n);

@@ -110,7 +110,7 @@ private:
     }
     // The least particles a task gets: below this the pool's wake-up costs
     // more than the work (light: a few flops a particle; heavy: a vortex sum).
-    static constexpr uint32_t min_range_light = 8192, min_range_heavy = 256;
+    static constexpr uint32_t min_range_light = 8192, min_range_heavy = 256, min_range_births = 1024;
     // What a worker counted, summed after the parallel part: integers, so the
     // totals are the same for any split.
     struct WorkerCounts {

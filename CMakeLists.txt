@@ -61,6 +61,7 @@ set(FLAME_SOURCES
   ${FLAME_SCENES_CPP}
   src/simulation.cpp
   src/splat.cpp
+  src/splat_raster.cpp
   src/tasks.cpp
   src/vortex_field.cpp
   src/vortex_grid.cpp

@@ -99,10 +99,11 @@ void raster_samples(const Snapped &v0, const Snapped &v1, const Snapped &v2, int
     int64_t bias[3];
     for (int i = 0; i < 3; ++i) bias[i] = top_left(*v[(i + 1) % 3], *v[(i + 2) % 3]) ? 0 : -1;
     const float inv_area = 1.0f / static_cast<float>(area), weight = 1.0f / static_cast<float>(n);
+    const int64_t ps = t.pixel_step, cs = t.channel_step, rs = t.row_step ? t.row_step : t.w * ps;
     uint64_t written = 0;
     for (int64_t iy = iy0; iy <= iy1; ++iy) {
-        float *dst = t.accum + ((iy - t.y0) * t.w + (ix0 - t.x0)) * 3;
-        for (int64_t ix = ix0; ix <= ix1; ++ix, dst += 3) {
+        float *dst = t.accum + (iy - t.y0) * rs + (ix0 - t.x0) * ps;
+        for (int64_t ix = ix0; ix <= ix1; ++ix, dst += ps) {
             float sum[3] = {0, 0, 0};
             int hits = 0;
             for (int s = 0; s < n; ++s) {
@@ -121,8 +122,10 @@ void raster_samples(const Snapped &v0, const Snapped &v1, const Snapped &v2, int
             // Without accumulation a triangle replaces what it covers of the
             // pixel: its share of the samples.
             const float cover = static_cast<float>(hits) * weight;
-            for (int c = 0; c < 3; ++c)
-                dst[c] = t.replace ? dst[c] * (1.0f - cover) + sum[c] * weight : dst[c] + sum[c] * weight;
+            for (int c = 0; c < 3; ++c) {
+                float &d = dst[c * cs];
+                d = t.replace ? d * (1.0f - cover) + sum[c] * weight : d + sum[c] * weight;
+            }
             written += static_cast<uint64_t>(hits);
         }
     }
@@ -167,10 +170,11 @@ void raster(Snapped v0, Snapped v1, Snapped v2, Tile &t) {
         raster_samples(v0, v1, v2, area, t, ix0, ix1, iy0, iy1);
         return;
     }
+    const int64_t ps = t.pixel_step, cs = t.channel_step, rs = t.row_step ? t.row_step : t.w * ps;
     for (int64_t iy = iy0; iy <= iy1; ++iy) {
         int64_t e0 = row[0], e1 = row[1], e2 = row[2];
-        float *dst = t.accum + ((iy - t.y0) * t.w + (ix0 - t.x0)) * 3;
-        for (int64_t ix = ix0; ix <= ix1; ++ix, dst += 3) {
+        float *dst = t.accum + (iy - t.y0) * rs + (ix0 - t.x0) * ps;
+        for (int64_t ix = ix0; ix <= ix1; ++ix, dst += ps) {
             if ((e0 | e1 | e2) >= 0) {
                 // Barycentrics from the unbiased edge values, then weighted by
                 // 1/w (perspective-correct, as OpenGL interpolates).
@@ -180,10 +184,10 @@ void raster(Snapped v0, Snapped v1, Snapped v2, Tile &t) {
                 const float norm = 1.0f / (l0 + l1 + l2);
                 if (t.replace) {
                     for (int c = 0; c < 3; ++c)
-                        dst[c] = (l0 * v0.c[c] + l1 * v1.c[c] + l2 * v2.c[c]) * norm;
+                        dst[c * cs] = (l0 * v0.c[c] + l1 * v1.c[c] + l2 * v2.c[c]) * norm;
                 } else {
                     for (int c = 0; c < 3; ++c)
-                        dst[c] += (l0 * v0.c[c] + l1 * v1.c[c] + l2 * v2.c[c]) * norm;
+                        dst[c * cs] += (l0 * v0.c[c] + l1 * v1.c[c] + l2 * v2.c[c]) * norm;
                 }
                 ++written;
             }
@@ -195,6 +199,27 @@ void raster(Snapped v0, Snapped v1, Snapped v2, Tile &t) {
 }
 
 }  // namespace
+
+bool inside_clip_volume(const ClipVertex &v) {
+    for (const Plane &p : planes)
+        if (!(side(p, v) >= 0)) return false;
+    return true;
+}
+
+bool snap_vertex(const ClipVertex &v, int32_t image_width, int32_t image_height, int64_t &x,
+                 int64_t &y) {
+    // The clip planes leave w >= 0, and w = 0 only where the triangle
+    // touches the eye point itself (z = w = 0 satisfies every plane):
+    // such a polygon has no finite image and draws nothing. The guard
+    // band bounds |x / w| and |y / w| by 8 otherwise.
+    if (!(v.w > 0.0)) return false;
+    const double iw = 1.0 / v.w;
+    const double X = (v.x * iw + 1.0) * 0.5 * image_width, Y = (v.y * iw + 1.0) * 0.5 * image_height;
+    if (!(std::fabs(X) <= 1e9 && std::fabs(Y) <= 1e9)) return false;  // NaN or an overflow
+    x = std::llround(X * 256.0);
+    y = std::llround(Y * 256.0);
+    return true;
+}
 
 void draw_triangle(const ClipVertex tri[3], Tile &tile) {
     // Trivially outside one plane: nothing to do.
@@ -212,19 +237,9 @@ void draw_triangle(const ClipVertex tri[3], Tile &tile) {
         if (n < 3) return;
     }
     Snapped s[max_poly];
-    const double W = tile.image_width, H = tile.image_height;
     for (int i = 0; i < n; ++i) {
-        // The clip planes leave w >= 0, and w = 0 only where the triangle
-        // touches the eye point itself (z = w = 0 satisfies every plane):
-        // such a polygon has no finite image and draws nothing. The guard
-        // band bounds |x / w| and |y / w| by 8 otherwise.
-        if (!(a[i].w > 0.0)) return;
-        const double iw = 1.0 / a[i].w;
-        const double X = (a[i].x * iw + 1.0) * 0.5 * W, Y = (a[i].y * iw + 1.0) * 0.5 * H;
-        if (!(std::fabs(X) <= 1e9 && std::fabs(Y) <= 1e9)) return;  // NaN or an overflow
-        s[i].x = std::llround(X * 256.0);
-        s[i].y = std::llround(Y * 256.0);
-        s[i].inv_w = static_cast<float>(iw);
+        if (!snap_vertex(a[i], tile.image_width, tile.image_height, s[i].x, s[i].y)) return;
+        s[i].inv_w = static_cast<float>(1.0 / a[i].w);
         for (int c = 0; c < 3; ++c) s[i].c[c] = a[i].c[c];
     }
     for (int i = 1; i + 1 < n; ++i) raster(s[0], s[i], s[i + 1], tile);

@@ -3,11 +3,31 @@
 #include <algorithm>
 #include <cstring>
 
-#include "camera.hpp"
 #include "rasterizer.hpp"
 #include "simulation.hpp"
 
 namespace flame3d {
+
+RenderScratch::RenderScratch(uint32_t capacity)
+    : splats(capacity),
+      setups(capacity),
+      bin_start(max_bins + 1),
+      bin_fill(max_bins),
+      entries(static_cast<size_t>(capacity) * entries_per_splat),
+      big(capacity) {
+    reserve_workers(1);
+}
+
+void RenderScratch::reserve_workers(uint32_t workers) {
+    const size_t floats = static_cast<size_t>(workers) * 3 * plane_floats;
+    if (tiles.size() >= floats && work.size() >= workers) return;
+    // Both or neither: the new ones are built first, then swapped in.
+    std::vector<float> t(std::max(floats, tiles.size()));
+    std::vector<Work> w(std::max<size_t>(workers, work.size()));
+    tiles.swap(t);
+    work.swap(w);
+}
+
 namespace {
 
 Fan make_fan(const Simulation &sim, const flame_camera &cam) {
@@ -16,96 +36,230 @@ Fan make_fan(const Simulation &sim, const flame_camera &cam) {
                static_cast<float>(p[FLAME_PARAM_RENDER_RADIUS]));
 }
 
-// An eye-space point to clip space.
-ClipVertex to_clip(const flame_camera &cam, const double e[3], const float c[3]) {
-    const Vec4 q = transform(cam.proj, e[0], e[1], e[2], 1.0);
-    return {q.x, q.y, q.z, q.w, {c[0], c[1], c[2]}};
-}
+// The bins: groups of gw x gh tiles, at most max_bins of them.
+struct Bins {
+    int32_t tiles_x, tiles_y, gw, gh, nx, ny;
 
-uint8_t to_byte(float v) {
-    const float c = std::min(std::max(v, 0.0f), 1.0f);
-    return static_cast<uint8_t>(c * 255.0f + 0.5f);
-}
-
-
-// Rasterise every tile and hand each finished tile to write(tile): the one
-// driver of both outputs.
-template <class Write>
-void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width, int32_t height,
-                  RenderScratch &scratch, Write write) {
-    const Fan fan = make_fan(sim, cam);
-    const uint32_t n = collect_splats(sim, cam, fan, width, height, scratch.splats.data());
-    const Params &p = sim.scene().params;
-    const float black[3] = {0, 0, 0};
-    const int32_t ts = RenderScratch::tile_size;
-    for (int32_t ty = 0; ty < height; ty += ts) {
-        for (int32_t tx = 0; tx < width; tx += ts) {
-            Tile t{scratch.tile.data(), tx, ty, std::min(ts, width - tx), std::min(ts, height - ty),
-                   width, height};
-            t.replace = p[FLAME_PARAM_RENDER_ACCUMULATE] == 0.0;
-            t.samples = static_cast<int>(p[FLAME_PARAM_RENDER_SAMPLES]);
-            std::fill_n(t.accum, static_cast<size_t>(t.w) * t.h * 3, 0.0f);
-            for (uint32_t i = 0; i < n; ++i) {
-                const Splat &s = scratch.splats[i];
-                if (s.x1 < t.x0 || s.x0 >= t.x0 + t.w || s.y1 < t.y0 || s.y0 >= t.y0 + t.h) continue;
-                const ClipVertex centre = to_clip(cam, s.e, s.c);
-                double r[3];
-                fan.rim_eye(s.e, 0, r);
-                ClipVertex first = to_clip(cam, r, black), prev = first;
-                for (int k = 0; k < fan.triangles; ++k) {
-                    ClipVertex next = first;
-                    if (k + 1 < fan.triangles) {
-                        fan.rim_eye(s.e, k + 1, r);
-                        next = to_clip(cam, r, black);
-                    }
-                    const ClipVertex tri[3] = {centre, prev, next};
-                    draw_triangle(tri, t);
-                    prev = next;
-                }
-            }
-            scratch.triangles += t.triangles;
-            scratch.pixels += t.pixels;
-            write(t);
+    Bins(int32_t width, int32_t height) {
+        const int32_t ts = RenderScratch::tile_size;
+        tiles_x = (width + ts - 1) / ts;
+        tiles_y = (height + ts - 1) / ts;
+        gw = gh = 1;
+        for (;;) {
+            nx = (tiles_x + gw - 1) / gw;
+            ny = (tiles_y + gh - 1) / gh;
+            if (static_cast<int64_t>(nx) * ny <= RenderScratch::max_bins) break;
+            if ((gw <= gh && gw < tiles_x) || gh >= tiles_y) gw *= 2;
+            else gh *= 2;
         }
     }
+    uint32_t count() const { return static_cast<uint32_t>(nx * ny); }
+    // The bins a splat's pixel bounds touch.
+    void range(const Splat &s, int32_t &bx0, int32_t &bx1, int32_t &by0, int32_t &by1) const {
+        const int32_t ts = RenderScratch::tile_size;
+        bx0 = s.x0 / ts / gw;
+        bx1 = s.x1 / ts / gw;
+        by0 = s.y0 / ts / gh;
+        by1 = s.y1 / ts / gh;
+    }
+};
+
+// List every drawn splat in the bins it touches, in splat order, as long as
+// the entries last: a splat in at most entries_per_splat bins always fits,
+// larger ones in the room the others leave, then the big list.
+void bin_splats(RenderScratch &sc, uint32_t n, const Bins &bins, uint32_t &big_count) {
+    const uint32_t nb = bins.count();
+    std::fill_n(sc.bin_start.begin(), nb + 1, 0u);
+    uint64_t small_entries = 0;
+    for (uint32_t i = 0; i < n; ++i) {
+        if (sc.setups[i].kind == FanSetup::none) continue;
+        int32_t bx0, bx1, by0, by1;
+        bins.range(sc.splats[i], bx0, bx1, by0, by1);
+        const uint64_t m = static_cast<uint64_t>(bx1 - bx0 + 1) * static_cast<uint64_t>(by1 - by0 + 1);
+        if (m <= RenderScratch::entries_per_splat) small_entries += m;
+    }
+    uint64_t room = sc.entries.size() - small_entries;
+    big_count = 0;
+    // Pass 1 counts each bin's entries (shifted by one: bin_start[b + 1]);
+    // a splat is binned or big by the same rule in both passes.
+    auto place = [&](uint32_t i, auto &&per_bin) {
+        if (sc.setups[i].kind == FanSetup::none) return;
+        int32_t bx0, bx1, by0, by1;
+        bins.range(sc.splats[i], bx0, bx1, by0, by1);
+        const uint64_t m = static_cast<uint64_t>(bx1 - bx0 + 1) * static_cast<uint64_t>(by1 - by0 + 1);
+        if (m > RenderScratch::entries_per_splat) {
+            if (m > room) {
+                per_bin(-1);
+                return;
+            }
+            room -= m;
+        }
+        for (int32_t by = by0; by <= by1; ++by)
+            for (int32_t bx = bx0; bx <= bx1; ++bx) per_bin(by * bins.nx + bx);
+    };
+    const uint64_t room0 = room;
+    for (uint32_t i = 0; i < n; ++i)
+        place(i, [&](int32_t b) {
+            if (b >= 0) ++sc.bin_start[static_cast<size_t>(b) + 1];
+        });
+    for (uint32_t b = 0; b < nb; ++b) sc.bin_start[b + 1] += sc.bin_start[b];
+    std::copy_n(sc.bin_start.begin(), nb, sc.bin_fill.begin());
+    room = room0;
+    for (uint32_t i = 0; i < n; ++i)
+        place(i, [&](int32_t b) {
+            if (b < 0) sc.big[big_count++] = i;
+            else sc.entries[sc.bin_fill[static_cast<size_t>(b)]++] = i;
+        });
+}
+
+// Rasterise every tile and hand each to write(planes, tile) or, when no splat
+// touched it, to clear(tile): the one driver of both outputs.
+template <class Write, class Clear>
+void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width, int32_t height,
+                  RenderScratch &sc, Write write, Clear clear) {
+    const Fan fan = make_fan(sim, cam);
+    const uint32_t n = collect_splats(sim, cam, fan, width, height, sc.splats.data());
+    const Params &p = sim.scene().params;
+    const bool replace = p[FLAME_PARAM_RENDER_ACCUMULATE] == 0.0;
+    const int samples = static_cast<int>(p[FLAME_PARAM_RENDER_SAMPLES]);
+    const bool kernel_allowed = sc.kernel && !replace && samples == 1;
+    const TaskSystem &tasks = *sc.tasks;
+
+    tasks.parallel_for(n, 256, [&](uint32_t b, uint32_t e, uint32_t) {
+        for (uint32_t i = b; i < e; ++i)
+            setup_fan(cam, fan, sc.splats[i], width, height, kernel_allowed, sc.setups[i]);
+    });
+    const Bins bins(width, height);
+    uint32_t big_count = 0;
+    bin_splats(sc, n, bins, big_count);
+
+    const uint32_t workers = tasks.workers();
+    for (uint32_t w = 0; w < workers; ++w) sc.work[w] = RenderScratch::Work{};
+    const int32_t ts = RenderScratch::tile_size;
+    auto render_tile = [&](int32_t x0, int32_t y0, uint32_t bin, uint32_t worker) {
+        float *acc = sc.tiles.data() + static_cast<size_t>(worker) * 3 * RenderScratch::plane_floats;
+        const Planes planes{acc, acc + RenderScratch::plane_floats, acc + 2 * RenderScratch::plane_floats,
+                            x0, y0, std::min(ts, width - x0), std::min(ts, height - y0),
+                            RenderScratch::row_step};
+        Tile t{acc, x0, y0, planes.w, planes.h, width, height};
+        t.pixel_step = 1;
+        t.channel_step = static_cast<int32_t>(RenderScratch::plane_floats);
+        t.row_step = RenderScratch::row_step;
+        t.replace = replace;
+        t.samples = samples;
+        uint64_t kernel_triangles = 0, kernel_pixels = 0;
+        bool touched = false;
+        // The bin's entries and the big list, merged in splat order.
+        const uint32_t *a = sc.entries.data() + sc.bin_start[bin], *a_end = sc.entries.data() + sc.bin_start[bin + 1];
+        const uint32_t *g = sc.big.data(), *g_end = g + big_count;
+        while (a != a_end || g != g_end) {
+            const uint32_t i = (g == g_end || (a != a_end && *a < *g)) ? *a++ : *g++;
+            const Splat &s = sc.splats[i];
+            if (s.x1 < x0 || s.x0 >= x0 + planes.w || s.y1 < y0 || s.y0 >= y0 + planes.h) continue;
+            if (!touched) {
+                std::fill_n(acc, 3 * RenderScratch::plane_floats, 0.0f);
+                touched = true;
+            }
+            const FanSetup &f = sc.setups[i];
+            if (f.kind == FanSetup::kernel || f.kind == FanSetup::kernel_far) {
+                kernel_triangles += static_cast<uint64_t>(fan.triangles);
+                kernel_pixels += draw_fan_kernel(cam, fan, s, f, width, height, planes);
+                continue;
+            }
+            const ClipVertex centre = fan_vertex(cam, fan, s, -1);
+            const ClipVertex first = fan_vertex(cam, fan, s, 0);
+            ClipVertex prev = first;
+            for (int k = 0; k < fan.triangles; ++k) {
+                const ClipVertex next = k + 1 < fan.triangles ? fan_vertex(cam, fan, s, k + 1) : first;
+                const ClipVertex tri[3] = {centre, prev, next};
+                draw_triangle(tri, t);
+                prev = next;
+            }
+        }
+        RenderScratch::Work &w = sc.work[worker];
+        w.triangles += t.triangles + kernel_triangles;
+        w.pixels += t.pixels + kernel_pixels;
+        if (touched) write(planes);
+        else clear(x0, y0, planes.w, planes.h);
+    };
+    tasks.parallel_for(bins.count(), 1, [&](uint32_t b, uint32_t e, uint32_t worker) {
+        for (uint32_t bin = b; bin < e; ++bin) {
+            const int32_t bx = static_cast<int32_t>(bin) % bins.nx, by = static_cast<int32_t>(bin) / bins.nx;
+            for (int32_t ty = by * bins.gh; ty < std::min(bins.tiles_y, (by + 1) * bins.gh); ++ty)
+                for (int32_t tx = bx * bins.gw; tx < std::min(bins.tiles_x, (bx + 1) * bins.gw); ++tx)
+                    render_tile(tx * ts, ty * ts, bin, worker);
+        }
+    });
+    for (uint32_t w = 0; w < workers; ++w) {
+        sc.triangles += sc.work[w].triangles;
+        sc.pixels += sc.work[w].pixels;
+    }
+}
+
+// v clamped to [0, 1] in 8 bits, written so that the compiler vectorises it.
+inline uint32_t to_byte(float v) {
+    const float c = v < 0.0f ? 0.0f : (v > 1.0f ? 1.0f : v);
+    return static_cast<uint32_t>(static_cast<int32_t>(c * 255.0f + 0.5f));
 }
 
 }  // namespace
 
 void render_rgba(const Simulation &sim, const flame_camera &cam, uint8_t *rgba, int32_t width,
                  int32_t height, int32_t stride_bytes, RenderScratch &scratch) {
-    render_tiles(sim, cam, width, height, scratch, [&](const Tile &t) {
-        // Window row y (bottom up) is image row height - 1 - y.
-        for (int32_t y = 0; y < t.h; ++y) {
-            uint8_t *dst = rgba + static_cast<size_t>(height - 1 - (t.y0 + y)) * stride_bytes +
-                           static_cast<size_t>(t.x0) * 4;
-            const float *src = t.accum + static_cast<size_t>(y) * t.w * 3;
-            for (int32_t x = 0; x < t.w; ++x, src += 3, dst += 4) {
-                dst[0] = to_byte(src[0]);
-                dst[1] = to_byte(src[1]);
-                dst[2] = to_byte(src[2]);
-                dst[3] = std::max({dst[0], dst[1], dst[2]});
+    // Window row y (bottom up) is image row height - 1 - y.
+    auto row = [&](int32_t x0, int32_t y) {
+        return rgba + static_cast<size_t>(height - 1 - y) * static_cast<size_t>(stride_bytes) +
+               static_cast<size_t>(x0) * 4;
+    };
+    render_tiles(
+        sim, cam, width, height, scratch,
+        [&](const Planes &p) {
+            for (int32_t y = 0; y < p.h; ++y) {
+                uint8_t *dst = row(p.x0, p.y0 + y);
+                const size_t at = static_cast<size_t>(y) * static_cast<size_t>(p.row_step);
+                const float *R = p.r + at, *G = p.g + at, *B = p.b + at;
+                for (int32_t x = 0; x < p.w; ++x) {
+                    // The alpha of the largest channel is the largest byte:
+                    // to_byte is monotonic.
+                    const float m = std::max(std::max(R[x], G[x]), B[x]);
+                    const uint32_t px = to_byte(R[x]) | to_byte(G[x]) << 8 | to_byte(B[x]) << 16 |
+                                        to_byte(m) << 24;
+                    const uint8_t bytes[4] = {static_cast<uint8_t>(px), static_cast<uint8_t>(px >> 8),
+                                              static_cast<uint8_t>(px >> 16), static_cast<uint8_t>(px >> 24)};
+                    std::memcpy(dst + 4 * x, bytes, 4);
+                }
             }
-        }
-    });
+        },
+        [&](int32_t x0, int32_t y0, int32_t w, int32_t h) {
+            for (int32_t y = 0; y < h; ++y) std::memset(row(x0, y0 + y), 0, static_cast<size_t>(w) * 4);
+        });
 }
 
 void render_float(const Simulation &sim, const flame_camera &cam, float *rgba, int32_t width,
                   int32_t height, int32_t stride_bytes, RenderScratch &scratch) {
-    render_tiles(sim, cam, width, height, scratch, [&](const Tile &t) {
-        for (int32_t y = 0; y < t.h; ++y) {
-            float *dst = reinterpret_cast<float *>(reinterpret_cast<unsigned char *>(rgba) +
-                                                   static_cast<size_t>(height - 1 - (t.y0 + y)) * stride_bytes) +
-                         static_cast<size_t>(t.x0) * 4;
-            const float *src = t.accum + static_cast<size_t>(y) * t.w * 3;
-            for (int32_t x = 0; x < t.w; ++x, src += 3, dst += 4) {
-                dst[0] = src[0];
-                dst[1] = src[1];
-                dst[2] = src[2];
-                dst[3] = std::max({src[0], src[1], src[2]});
+    auto row = [&](int32_t x0, int32_t y) {
+        return reinterpret_cast<float *>(reinterpret_cast<unsigned char *>(rgba) +
+                                         static_cast<size_t>(height - 1 - y) * static_cast<size_t>(stride_bytes)) +
+               static_cast<size_t>(x0) * 4;
+    };
+    render_tiles(
+        sim, cam, width, height, scratch,
+        [&](const Planes &p) {
+            for (int32_t y = 0; y < p.h; ++y) {
+                float *dst = row(p.x0, p.y0 + y);
+                const size_t at = static_cast<size_t>(y) * static_cast<size_t>(p.row_step);
+                const float *R = p.r + at, *G = p.g + at, *B = p.b + at;
+                for (int32_t x = 0; x < p.w; ++x, dst += 4) {
+                    dst[0] = R[x];
+                    dst[1] = G[x];
+                    dst[2] = B[x];
+                    dst[3] = std::max({R[x], G[x], B[x]});
+                }
             }
-        }
-    });
+        },
+        [&](int32_t x0, int32_t y0, int32_t w, int32_t h) {
+            for (int32_t y = 0; y < h; ++y) std::memset(row(x0, y0 + y), 0, static_cast<size_t>(w) * 16);
+        });
 }
 
 uint64_t build_mesh(const Simulation &sim, const flame_camera &cam, flame_vertex *out,

@@ -5,24 +5,50 @@
 
 #include "flame3d.h"
 #include "splat.hpp"
+#include "splat_raster.hpp"
 #include "tasks.hpp"
 
 namespace flame3d {
 
 class Simulation;
 
-// Memory the renderer needs, reserved once at creation.
+// Memory the renderer needs, reserved once at creation (and per worker in
+// reserve_workers): a render allocates nothing, whatever the image size.
+//
+// The image is cut into tiles of tile_size^2 pixels, grouped into at most
+// max_bins bins (one tile each up to 4096 x 4096 pixels). Each splat is
+// listed in every bin its pixel bounds touch, in splat order, as long as the
+// entries (room for entries_per_splat per splat) last; the splats that do not
+// fit go to the big list, which every bin scans too. A tile adds its splats in
+// splat order whoever renders it, so the image is the same bit for bit for
+// any thread count.
 struct RenderScratch {
     static constexpr int32_t tile_size = 64;
-    std::vector<Splat> splats;  // one per particle of capacity
-    std::vector<float> tile;    // tile_size^2 RGB floats
+    static constexpr uint32_t max_bins = 4096;
+    static constexpr uint32_t entries_per_splat = 4;
+    // One tile's accumulator: three planes of tile_size rows with the
+    // kernel's slack after each.
+    static constexpr int32_t row_step = tile_size + kernel_pad;
+    static constexpr size_t plane_floats = static_cast<size_t>(row_step) * tile_size;
+
+    std::vector<Splat> splats;        // one per particle of capacity
+    std::vector<FanSetup> setups;     // one per splat
+    std::vector<uint32_t> bin_start;  // max_bins + 1: each bin's first entry
+    std::vector<uint32_t> bin_fill;   // max_bins: a bin's next entry while binning
+    std::vector<uint32_t> entries;    // splat indices, bin by bin
+    std::vector<uint32_t> big;        // splats in no bin, in splat order
+    std::vector<float> tiles;         // 3 * plane_floats per worker
+    struct alignas(64) Work {
+        uint64_t triangles = 0, pixels = 0;
+    };
+    std::vector<Work> work;  // per worker, summed after each render
     uint64_t triangles = 0, pixels = 0;  // the work of every render so far
     const TaskSystem *tasks = &TaskSystem::serial();  // the workers a render runs on
+    bool kernel = true;  // false: every splat takes the triangle path (tests compare)
     // Per-worker scratch for `workers` workers; only grows; may throw
     // std::bad_alloc and then changes nothing.
-    void reserve_workers(uint32_t workers) { (void)workers; }
-    explicit RenderScratch(uint32_t capacity)
-        : splats(capacity), tile(static_cast<size_t>(tile_size) * tile_size * 3) {}
+    void reserve_workers(uint32_t workers);
+    explicit RenderScratch(uint32_t capacity);
 };
 
 // Draw the flame into an 8-bit RGBA image, top row first (flame_render_rgba).

@@ -1,0 +1,73 @@
+// The splat kernel: a particle's whole fan drawn at once, giving the pixels
+// the triangle rasteriser gives it, for the fans where that can be shown.
+//
+// All vertices of a fan share one eye depth, so one clip w, and Gouraud
+// interpolation is affine. When the snapped rim is convex, winds once around
+// the snapped centre S0 with S0 strictly inside every rim edge, triangle k
+// gives a pixel p it covers c * E_k(p) / E_k(S0) (E_k the rim edge's edge
+// function), and that equals the pyramid c * max(0, min_j E_j(p) / E_j(S0)).
+// Each interior pixel is covered by exactly one triangle (the top-left rule
+// on the spokes), and pixels on the rim have the value 0 whoever covers them,
+// so the pyramid is the fan's sum, up to float rounding (test_splat_raster
+// states how much). Everything else (replace mode, several samples, clipping
+// by the near or far plane or the guard band, unequal w, degenerate or
+// non-convex snapped rims of tiny splats, more than max_kernel_rim rim
+// vertices) takes the triangle path.
+#pragma once
+#include <cstdint>
+
+#include "flame3d.h"
+#include "rasterizer.hpp"
+#include "splat.hpp"
+
+namespace flame3d {
+
+// Rim vertices the kernel handles (the paper's K is 10).
+constexpr int max_kernel_rim = 16;
+
+// Vertex k (0 .. K-1) of a splat's rim, or its centre for k < 0, in clip
+// space, as the triangle path draws it.
+ClipVertex fan_vertex(const flame_camera &cam, const Fan &fan, const Splat &s, int k);
+
+// A splat after setup: how it is drawn and its exact pixel bounds.
+struct FanSetup {
+    enum Kind : uint8_t {
+        none,       // puts no pixel centre in the image
+        triangles,  // the triangle path
+        kernel,     // the kernel, rim offsets stored
+        kernel_far  // the kernel, rim offsets too large to store: snapped again
+    };
+    Kind kind;
+    int32_t cx, cy;  // snapped centre, 1/256 pixel (kernel kinds)
+    int16_t rim[max_kernel_rim][2];  // rim vertex - centre, 1/256 pixel (kernel)
+};
+
+// Set up splat s for an image of width x height: its kind and, unless it
+// takes the triangle path, its pixel bounds (s's x0..y1, narrowed to the
+// snapped fan). kernel_allowed: the render allows the kernel at all
+// (accumulation, one sample).
+void setup_fan(const flame_camera &cam, const Fan &fan, Splat &s, int32_t width, int32_t height,
+               bool kernel_allowed, FanSetup &out);
+
+// The accumulator a tile's splats are added into: one plane per channel,
+// rows of row_step floats, at least kernel_pad floats of slack after each
+// row's last pixel (the kernel works on whole vectors).
+constexpr int32_t kernel_pad = 16;
+struct Planes {
+    float *r, *g, *b;
+    int32_t x0, y0, w, h;  // the tile, window coordinates
+    int32_t row_step;      // >= w + kernel_pad
+};
+
+// Add the kernel splat s (kind kernel or kernel_far) into the pixels of p it
+// covers; returns the pixels given a positive value (the work it counts).
+uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s,
+                         const FanSetup &setup, int32_t width, int32_t height, const Planes &p);
+
+// Which code the kernel runs (chosen once from the CPU): for tests, which
+// compare the portable code with the vector one.
+enum class KernelIsa { portable, avx512 };
+KernelIsa kernel_isa();
+void force_kernel_isa(KernelIsa isa);  // avx512 only where the CPU has it
+
+}  // namespace flame3d

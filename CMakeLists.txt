@@ -124,6 +124,14 @@ if(FLAME_BUILD_BENCH)
   target_link_libraries(bench_accuracy PRIVATE flame3d_static Threads::Threads)
   target_include_directories(bench_accuracy PRIVATE src ${RANDOM123_INCLUDE_DIR})
   target_compile_options(bench_accuracy PRIVATE ${FLAME_WARNINGS})
+  # The CPU renderer against llvmpipe on the same mesh (issue 7).
+  if(NOT TARGET PkgConfig::OSMESA)
+    pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+  endif()
+  add_executable(bench_render bench/bench_render.c)
+  # -lOSMesa alone, as the demo: with -lGL first, GL calls go to glvnd.
+  target_link_libraries(bench_render PRIVATE flame3d PkgConfig::OSMESA m)
+  target_compile_options(bench_render PRIVATE ${FLAME_WARNINGS})
 endif()
 
 # ---- tests ------------------------------------------------------------------

@@ -6,11 +6,7 @@
 namespace flame3d {
 namespace {
 
-// Clipping against |x|, |y| <= guard * w keeps window coordinates of any
-// image (up to 65536 pixels wide) within 2^27 / 256 pixels, so that edge
-// functions on the 1/256 grid stay exact in 64-bit integers. Everything the
-// guard band removes lies far outside the view.
-constexpr double guard = 8.0;
+constexpr double guard = clip_guard;
 constexpr int max_poly = 9;  // a triangle clipped by 6 planes
 
 struct Plane {
@@ -199,27 +195,6 @@ void raster(Snapped v0, Snapped v1, Snapped v2, Tile &t) {
 }
 
 }  // namespace
-
-bool inside_clip_volume(const ClipVertex &v) {
-    for (const Plane &p : planes)
-        if (!(side(p, v) >= 0)) return false;
-    return true;
-}
-
-bool snap_vertex(const ClipVertex &v, int32_t image_width, int32_t image_height, int64_t &x,
-                 int64_t &y) {
-    // The clip planes leave w >= 0, and w = 0 only where the triangle
-    // touches the eye point itself (z = w = 0 satisfies every plane):
-    // such a polygon has no finite image and draws nothing. The guard
-    // band bounds |x / w| and |y / w| by 8 otherwise.
-    if (!(v.w > 0.0)) return false;
-    const double iw = 1.0 / v.w;
-    const double X = (v.x * iw + 1.0) * 0.5 * image_width, Y = (v.y * iw + 1.0) * 0.5 * image_height;
-    if (!(std::fabs(X) <= 1e9 && std::fabs(Y) <= 1e9)) return false;  // NaN or an overflow
-    x = std::llround(X * 256.0);
-    y = std::llround(Y * 256.0);
-    return true;
-}
 
 void draw_triangle(const ClipVertex tri[3], Tile &tile) {
     // Trivially outside one plane: nothing to do.

@@ -35,14 +35,47 @@ struct Tile {
 };
 
 // The rules a triangle's vertex goes through, shared with the renderer's splat
-// kernel so that both see the same snapped positions.
-// Inside the near and far planes and the guard band: a triangle whose three
-// vertices are all inside is drawn unclipped.
-bool inside_clip_volume(const ClipVertex &v);
+// kernel so that both see the same snapped positions (inline: the kernel's
+// setup runs them for every rim vertex).
+
+// Clipping against |x|, |y| <= guard * w keeps window coordinates of any
+// image (up to 65536 pixels wide) within 2^27 / 256 pixels, so that edge
+// functions on the 1/256 grid stay exact in 64-bit integers. Everything the
+// guard band removes lies far outside the view.
+constexpr double clip_guard = 8.0;
+
+// Inside the near and far planes and the guard band (as draw_triangle's
+// planes decide it for finite coordinates): a triangle whose three vertices
+// are all inside is drawn unclipped.
+inline bool inside_clip_volume(const ClipVertex &v) {
+    return v.z + v.w >= 0 && -v.z + v.w >= 0 && v.x + clip_guard * v.w >= 0 &&
+           -v.x + clip_guard * v.w >= 0 && v.y + clip_guard * v.w >= 0 && -v.y + clip_guard * v.w >= 0;
+}
+
+// std::llround for |x| < 2^52 (x - trunc(x) is then exact), without the call.
+inline int64_t round_half_away(double x) {
+    int64_t i = static_cast<int64_t>(x);
+    const double frac = x - static_cast<double>(i);
+    i += (frac >= 0.5) - (frac <= -0.5);
+    return i;
+}
+
 // The window position in 1/256 pixel, as draw_triangle snaps an unclipped
-// vertex; false when it has none (w <= 0, NaN, overflow).
-bool snap_vertex(const ClipVertex &v, int32_t image_width, int32_t image_height, int64_t &x,
-                 int64_t &y);
+// vertex; false when it has none.
+inline bool snap_vertex(const ClipVertex &v, int32_t image_width, int32_t image_height, int64_t &x,
+                        int64_t &y) {
+    // The clip planes leave w >= 0, and w = 0 only where the triangle
+    // touches the eye point itself (z = w = 0 satisfies every plane):
+    // such a polygon has no finite image and draws nothing. The guard
+    // band bounds |x / w| and |y / w| by 8 otherwise.
+    if (!(v.w > 0.0)) return false;
+    const double iw = 1.0 / v.w;
+    const double X = (v.x * iw + 1.0) * 0.5 * image_width, Y = (v.y * iw + 1.0) * 0.5 * image_height;
+    if (!(X >= -1e9 && X <= 1e9 && Y >= -1e9 && Y <= 1e9)) return false;  // NaN or an overflow
+    x = round_half_away(X * 256.0);
+    y = round_half_away(Y * 256.0);
+    return true;
+}
 
 // Clip a triangle to the near and far planes (and a guard band far outside
 // the view), then add (or write) its pixels that lie in the tile.

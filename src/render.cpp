@@ -118,7 +118,9 @@ template <class Write, class Clear>
 void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width, int32_t height,
                   RenderScratch &sc, Write write, Clear clear) {
     const Fan fan = make_fan(sim, cam);
-    const uint32_t n = collect_splats(sim, cam, fan, width, height, sc.splats.data());
+    // A splat per particle, at the particle's index (kind none when it is
+    // not drawn): made in parallel with no compaction, in particle order.
+    const uint32_t n = sim.particles().count;
     const Params &p = sim.scene().params;
     const bool replace = p[FLAME_PARAM_RENDER_ACCUMULATE] == 0.0;
     const int samples = static_cast<int>(p[FLAME_PARAM_RENDER_SAMPLES]);
@@ -126,8 +128,12 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
     const TaskSystem &tasks = *sc.tasks;
 
     tasks.parallel_for(n, 256, [&](uint32_t b, uint32_t e, uint32_t) {
-        for (uint32_t i = b; i < e; ++i)
-            setup_fan(cam, fan, sc.splats[i], width, height, kernel_allowed, sc.setups[i]);
+        for (uint32_t i = b; i < e; ++i) {
+            if (make_splat(sim, cam, fan, i, width, height, sc.splats[i]))
+                setup_fan(cam, fan, sc.splats[i], width, height, kernel_allowed, sc.setups[i]);
+            else
+                sc.setups[i].kind = FanSetup::none;
+        }
     });
     const Bins bins(width, height);
     uint32_t big_count = 0;
@@ -166,14 +172,11 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
                 kernel_pixels += draw_fan_kernel(cam, fan, s, f, width, height, planes);
                 continue;
             }
-            const ClipVertex centre = fan_vertex(cam, fan, s, -1);
-            const ClipVertex first = fan_vertex(cam, fan, s, 0);
-            ClipVertex prev = first;
+            ClipVertex v[max_fan_triangles + 1];
+            fan_vertices(cam, fan, s, v);
             for (int k = 0; k < fan.triangles; ++k) {
-                const ClipVertex next = k + 1 < fan.triangles ? fan_vertex(cam, fan, s, k + 1) : first;
-                const ClipVertex tri[3] = {centre, prev, next};
+                const ClipVertex tri[3] = {v[0], v[1 + k], v[k + 1 < fan.triangles ? k + 2 : 1]};
                 draw_triangle(tri, t);
-                prev = next;
             }
         }
         RenderScratch::Work &w = sc.work[worker];

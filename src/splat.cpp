@@ -24,6 +24,13 @@ Fan::Fan(const flame_camera &cam, int K, float radius) : triangles(K) {
             eye_up[r] += static_cast<double>(cam.view[j * 4 + r]) * up[j];
         }
     }
+    for (int r = 0; r < 4; ++r) {
+        clip_right[r] = clip_up[r] = 0.0;
+        for (int j = 0; j < 3; ++j) {
+            clip_right[r] += static_cast<double>(cam.proj[j * 4 + r]) * eye_right[j];
+            clip_up[r] += static_cast<double>(cam.proj[j * 4 + r]) * eye_up[j];
+        }
+    }
     for (int i = 0; i < K; ++i) {
         const double a = 2.0 * M_PI * i / K;
         rim_x[i] = static_cast<float>(radius * std::cos(a));
@@ -31,66 +38,69 @@ Fan::Fan(const flame_camera &cam, int K, float radius) : triangles(K) {
     }
 }
 
-uint32_t collect_splats(const Simulation &sim, const flame_camera &cam, const Fan &fan,
-                        int32_t width, int32_t height, Splat *out) {
+bool make_splat(const Simulation &sim, const flame_camera &cam, const Fan &fan, uint32_t i,
+                int32_t width, int32_t height, Splat &sp) {
     const Params &p = sim.scene().params;
     const double cr = p[FLAME_PARAM_COLOR_R], cg = p[FLAME_PARAM_COLOR_G], cb = p[FLAME_PARAM_COLOR_B];
     const double e_s = p[FLAME_PARAM_COLOR_THRESHOLD];
     const ParticleStore &s = sim.particles();
-    uint32_t n = 0;
-    for (uint32_t i = 0; i < s.count; ++i) {
-        const double e = sim.temperature_of(i);
-        Splat sp;
-        const ColorRamp &ramp = sim.scene().ramp;
-        sp.c[0] = static_cast<float>(particle_color(ramp, 0, cr, e, e_s));
-        sp.c[1] = static_cast<float>(particle_color(ramp, 1, cg, e, e_s));
-        sp.c[2] = static_cast<float>(particle_color(ramp, 2, cb, e, e_s));
-        if (!(sp.c[0] > 0.0f || sp.c[1] > 0.0f || sp.c[2] > 0.0f)) continue;
-        const Vec3 w = sim.to_world({s.x[i], s.y[i], s.z[i]});
-        sp.p[0] = static_cast<float>(w.x);
-        sp.p[1] = static_cast<float>(w.y);
-        sp.p[2] = static_cast<float>(w.z);
-        // The eye position in double straight from the flame's frame: the
-        // float camera's own error is then a shift of the whole flame, never
-        // a loss of its shape, however far it stands from the origin.
-        const Vec4 e0 = transform(cam.view, w.x, w.y, w.z);
-        sp.e[0] = e0.x; sp.e[1] = e0.y; sp.e[2] = e0.z;
-        // The fan lies in a plane of constant eye depth: the centre decides
-        // the near and far planes (the rasteriser still clips exactly).
-        const Vec4 c0 = transform(cam.proj, e0.x, e0.y, e0.z, 1.0);
-        if (!(c0.w > 0.0) || c0.z < -c0.w || c0.z > c0.w) continue;
-        // Bounds in normalised device coordinates from the rim.
-        double lo_x = INFINITY, lo_y = INFINITY, hi_x = -INFINITY, hi_y = -INFINITY;
-        bool behind = false;
-        for (int k = 0; k < fan.triangles; ++k) {
-            double r[3];
-            fan.rim_eye(sp.e, k, r);
-            const Vec4 c1 = transform(cam.proj, r[0], r[1], r[2], 1.0);
-            if (!(c1.w > 0.0)) { behind = true; break; }
-            lo_x = std::min(lo_x, c1.x / c1.w); hi_x = std::max(hi_x, c1.x / c1.w);
-            lo_y = std::min(lo_y, c1.y / c1.w); hi_y = std::max(hi_y, c1.y / c1.w);
-        }
-        if (!behind) {
-            lo_x = std::min(lo_x, c0.x / c0.w); hi_x = std::max(hi_x, c0.x / c0.w);
-            lo_y = std::min(lo_y, c0.y / c0.w); hi_y = std::max(hi_y, c0.y / c0.w);
-            if (hi_x < -1.0 || lo_x > 1.0 || hi_y < -1.0 || lo_y > 1.0) continue;
-        }
-        if (width > 0 && height > 0) {
-            if (behind) {
-                sp.x0 = 0; sp.y0 = 0; sp.x1 = width - 1; sp.y1 = height - 1;
-            } else {
-                // Pixel centres at i + 0.5; one pixel of margin for rounding.
-                auto px = [](double ndc, int32_t size) {
-                    return (ndc + 1.0) * 0.5 * size - 0.5;
-                };
-                sp.x0 = static_cast<int32_t>(std::max(0.0, std::floor(px(lo_x, width)) - 1));
-                sp.x1 = static_cast<int32_t>(std::min(width - 1.0, std::ceil(px(hi_x, width)) + 1));
-                sp.y0 = static_cast<int32_t>(std::max(0.0, std::floor(px(lo_y, height)) - 1));
-                sp.y1 = static_cast<int32_t>(std::min(height - 1.0, std::ceil(px(hi_y, height)) + 1));
-            }
-        }
-        out[n++] = sp;
+    const double e = sim.temperature_of(i);
+    const ColorRamp &ramp = sim.scene().ramp;
+    sp.c[0] = static_cast<float>(particle_color(ramp, 0, cr, e, e_s));
+    sp.c[1] = static_cast<float>(particle_color(ramp, 1, cg, e, e_s));
+    sp.c[2] = static_cast<float>(particle_color(ramp, 2, cb, e, e_s));
+    if (!(sp.c[0] > 0.0f || sp.c[1] > 0.0f || sp.c[2] > 0.0f)) return false;
+    const Vec3 w = sim.to_world({s.x[i], s.y[i], s.z[i]});
+    sp.p[0] = static_cast<float>(w.x);
+    sp.p[1] = static_cast<float>(w.y);
+    sp.p[2] = static_cast<float>(w.z);
+    // The eye position in double straight from the flame's frame: the
+    // float camera's own error is then a shift of the whole flame, never
+    // a loss of its shape, however far it stands from the origin.
+    const Vec4 e0 = transform(cam.view, w.x, w.y, w.z);
+    sp.e[0] = e0.x; sp.e[1] = e0.y; sp.e[2] = e0.z;
+    // The fan lies in a plane of constant eye depth: the centre decides
+    // the near and far planes (the rasteriser still clips exactly).
+    const Vec4 c0 = transform(cam.proj, e0.x, e0.y, e0.z, 1.0);
+    if (!(c0.w > 0.0) || c0.z < -c0.w || c0.z > c0.w) return false;
+    // Bounds in normalised device coordinates from the rim.
+    double lo_x = INFINITY, lo_y = INFINITY, hi_x = -INFINITY, hi_y = -INFINITY;
+    bool behind = false;
+    const double cc[4] = {c0.x, c0.y, c0.z, c0.w};
+    for (int k = 0; k < fan.triangles; ++k) {
+        double q[4];
+        fan.rim_clip(cc, k, q);
+        const Vec4 c1{q[0], q[1], q[2], q[3]};
+        if (!(c1.w > 0.0)) { behind = true; break; }
+        lo_x = std::min(lo_x, c1.x / c1.w); hi_x = std::max(hi_x, c1.x / c1.w);
+        lo_y = std::min(lo_y, c1.y / c1.w); hi_y = std::max(hi_y, c1.y / c1.w);
     }
+    if (!behind) {
+        lo_x = std::min(lo_x, c0.x / c0.w); hi_x = std::max(hi_x, c0.x / c0.w);
+        lo_y = std::min(lo_y, c0.y / c0.w); hi_y = std::max(hi_y, c0.y / c0.w);
+        if (hi_x < -1.0 || lo_x > 1.0 || hi_y < -1.0 || lo_y > 1.0) return false;
+    }
+    if (width > 0 && height > 0) {
+        if (behind) {
+            sp.x0 = 0; sp.y0 = 0; sp.x1 = width - 1; sp.y1 = height - 1;
+        } else {
+            // Pixel centres at i + 0.5; one pixel of margin for rounding.
+            auto px = [](double ndc, int32_t size) {
+                return (ndc + 1.0) * 0.5 * size - 0.5;
+            };
+            sp.x0 = static_cast<int32_t>(std::max(0.0, std::floor(px(lo_x, width)) - 1));
+            sp.x1 = static_cast<int32_t>(std::min(width - 1.0, std::ceil(px(hi_x, width)) + 1));
+            sp.y0 = static_cast<int32_t>(std::max(0.0, std::floor(px(lo_y, height)) - 1));
+            sp.y1 = static_cast<int32_t>(std::min(height - 1.0, std::ceil(px(hi_y, height)) + 1));
+        }
+    }
+    return true;
+}
+
+uint32_t collect_splats(const Simulation &sim, const flame_camera &cam, const Fan &fan,
+                        int32_t width, int32_t height, Splat *out) {
+    uint32_t n = 0;
+    for (uint32_t i = 0; i < sim.particles().count; ++i) n += make_splat(sim, cam, fan, i, width, height, out[n]);
     return n;
 }
 

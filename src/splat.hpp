@@ -18,6 +18,10 @@ constexpr int max_fan_triangles = 64;
 struct Fan {
     float right[3], up[3];  // world-space camera axes
     double eye_right[3], eye_up[3];  // the same axes in eye space (view's linear part)
+    // The same axes in clip space (the projection's linear part, w = 0): a rim
+    // vertex's clip position is the centre's plus rim_x, rim_y of these, as
+    // the projection is linear, with 8 operations instead of 19.
+    double clip_right[4], clip_up[4];
     float rim_x[max_fan_triangles], rim_y[max_fan_triangles];  // r cos, r sin of each rim angle
     int triangles;
 
@@ -30,6 +34,10 @@ struct Fan {
     // The same vertex in eye space, for a particle at eye position e.
     void rim_eye(const double e[3], int i, double out[3]) const {
         for (int j = 0; j < 3; ++j) out[j] = e[j] + rim_x[i] * eye_right[j] + rim_y[i] * eye_up[j];
+    }
+    // In clip space, for a particle at clip position c.
+    void rim_clip(const double c[4], int i, double out[4]) const {
+        for (int j = 0; j < 4; ++j) out[j] = c[j] + rim_x[i] * clip_right[j] + rim_y[i] * clip_up[j];
     }
 };
 
@@ -49,5 +57,10 @@ struct Splat {
 // live particle). Allocates nothing.
 uint32_t collect_splats(const Simulation &sim, const flame_camera &cam, const Fan &fan,
                         int32_t width, int32_t height, Splat *out);
+// The same for particle i alone, into sp: false when it is not drawn (sp is
+// then partly written). Particles are independent: the renderer makes them
+// in parallel.
+bool make_splat(const Simulation &sim, const flame_camera &cam, const Fan &fan, uint32_t i,
+                int32_t width, int32_t height, Splat &sp);
 
 }  // namespace flame3d

@@ -13,14 +13,15 @@
 
 namespace flame3d {
 
-ClipVertex fan_vertex(const flame_camera &cam, const Fan &fan, const Splat &s, int k) {
-    double e[3] = {s.e[0], s.e[1], s.e[2]};
-    if (k >= 0) fan.rim_eye(s.e, k, e);
-    const Vec4 q = transform(cam.proj, e[0], e[1], e[2], 1.0);
-    ClipVertex v{q.x, q.y, q.z, q.w, {0.0f, 0.0f, 0.0f}};
-    if (k < 0)
-        for (int c = 0; c < 3; ++c) v.c[c] = s.c[c];
-    return v;
+void fan_vertices(const flame_camera &cam, const Fan &fan, const Splat &s, ClipVertex out[]) {
+    const Vec4 q = transform(cam.proj, s.e[0], s.e[1], s.e[2], 1.0);
+    const double c[4] = {q.x, q.y, q.z, q.w};
+    out[0] = {q.x, q.y, q.z, q.w, {s.c[0], s.c[1], s.c[2]}};
+    for (int k = 0; k < fan.triangles; ++k) {
+        double r[4];
+        fan.rim_clip(c, k, r);
+        out[k + 1] = {r[0], r[1], r[2], r[3], {0.0f, 0.0f, 0.0f}};
+    }
 }
 
 namespace {
@@ -32,16 +33,20 @@ int64_t ceil_div(int64_t a, int64_t b) { return -floor_div(-a, b); }
 // every vertex snaps).
 void rim_offsets(const flame_camera &cam, const Fan &fan, const Splat &s, const FanSetup &f,
                  int32_t width, int32_t height, int64_t dx[], int64_t dy[]) {
-    for (int k = 0; k < fan.triangles; ++k) {
-        if (f.kind == FanSetup::kernel) {
+    if (f.kind == FanSetup::kernel) {
+        for (int k = 0; k < fan.triangles; ++k) {
             dx[k] = f.rim[k][0];
             dy[k] = f.rim[k][1];
-        } else {
-            int64_t x = 0, y = 0;
-            snap_vertex(fan_vertex(cam, fan, s, k), width, height, x, y);
-            dx[k] = x - f.cx;
-            dy[k] = y - f.cy;
         }
+        return;
+    }
+    ClipVertex v[max_kernel_rim + 1];
+    fan_vertices(cam, fan, s, v);
+    for (int k = 0; k < fan.triangles; ++k) {
+        int64_t x = 0, y = 0;
+        snap_vertex(v[k + 1], width, height, x, y);
+        dx[k] = x - f.cx;
+        dy[k] = y - f.cy;
     }
 }
 
@@ -52,12 +57,14 @@ void setup_fan(const flame_camera &cam, const Fan &fan, Splat &s, int32_t width,
     out.kind = FanSetup::triangles;
     const int K = fan.triangles;
     if (!kernel_allowed || K < 3 || K > max_kernel_rim) return;
-    const ClipVertex c0 = fan_vertex(cam, fan, s, -1);
+    ClipVertex fv[max_kernel_rim + 1];
+    fan_vertices(cam, fan, s, fv);
+    const ClipVertex &c0 = fv[0];
     int64_t X0 = 0, Y0 = 0;
     if (!inside_clip_volume(c0) || !snap_vertex(c0, width, height, X0, Y0)) return;
     int64_t dx[max_kernel_rim], dy[max_kernel_rim];
     for (int k = 0; k < K; ++k) {
-        const ClipVertex v = fan_vertex(cam, fan, s, k);
+        const ClipVertex &v = fv[k + 1];
         // The fan's plane faces the camera, so w differs only by the float
         // camera's rounding; a projection whose w depends on x or y (an
         // oblique one) makes the interpolation perspective: triangles.
@@ -117,70 +124,168 @@ void setup_fan(const flame_camera &cam, const Fan &fan, Splat &s, int32_t width,
 
 namespace {
 
-// One row of the pyramid: n pixels whose first centre lies ux0 pixels right
-// of S0; rim edge k's ratio E_k / E_k(S0) is r[k] + a[k] * ux there. Both
-// versions do the same float operations in the same order (no fused
-// multiply-add), so they give the same bits.
 constexpr int lanes = 16;
 
-uint32_t row_portable(const float *a, const float *r, int K, float ux0, int32_t n, const float c[3],
-                      float *R, float *G, float *B) {
-    uint32_t lit = 0;
-    for (int32_t xs = 0; xs < n; xs += lanes) {
-        float v[lanes];
-        for (int l = 0; l < lanes; ++l) v[l] = r[0] + a[0] * (static_cast<float>(xs + l) + ux0);
-        for (int k = 1; k < K; ++k)
+// A kernel splat's pyramid over its pixel rectangle in one tile: rim edge k's
+// ratio E_k(p) / E_k(S0) is 1 + a_k ux + b_k uy, (ux, uy) = p - S0 in pixels.
+// A row's span (where every ratio is positive) is bounded on the left by the
+// edges with a_k > 0 at ux = -(1 + b_k uy) / a_k = lp + lq uy, on the right by
+// those with a_k < 0 (rp, rq); unused lanes bound nothing. Pixel offsets are
+// multiples of 1/256 well within float's exact range, so a pixel's ux and uy
+// are exact, whichever tile it is reached from.
+struct Edges {
+    int n;  // at least 3 (repeated edges change no minimum)
+    float a[lanes], b[lanes];
+};
+struct Pyramid {
+    // The edges a row needs: a pixel lies in the wedge between two spokes and
+    // takes that wedge's rim edge's ratio, and a wedge reaches above S0 only
+    // if one of its spokes does. So the rows above S0 need only the edges of
+    // those wedges (about half), the rows below likewise; a row through S0
+    // takes them all.
+    Edges below, through, above;
+    const Edges &row_edges(float uy) const { return uy < 0.0f ? below : uy > 0.0f ? above : through; }
+    float lp[lanes], lq[lanes], rp[lanes], rq[lanes];
+    int32_t ix0, ix1, iy0, iy1;
+    float ux0, uy0;  // at pixel (ix0, iy0)
+    float c[3];
+    float *R, *G, *B;  // pixel (ix0, iy0) in the planes
+    size_t row_step;
+};
+
+// The row's span, relative to ix0; false when empty.
+inline bool row_span(const Pyramid &py, float uy, int32_t &from, int32_t &to) {
+    float lo = -INFINITY, hi = INFINITY;
+    for (int l = 0; l < lanes; ++l) {
+        lo = std::max(lo, py.lp[l] + py.lq[l] * uy);
+        hi = std::min(hi, py.rp[l] + py.rq[l] * uy);
+    }
+    // Widened by a pixel against rounding (pixels outside get 0 anyway).
+    const float f = std::max(0.0f, std::floor(lo - py.ux0) - 1.0f);
+    const float t = std::min(static_cast<float>(py.ix1 - py.ix0), std::ceil(hi - py.ux0) + 1.0f);
+    if (!(f <= t)) return false;
+    from = static_cast<int32_t>(f);
+    to = static_cast<int32_t>(t);
+    return true;
+}
+
+// The vector version fuses each ratio's multiply-add, the portable one
+// rounds twice: they may differ in the last bit (test_splat_raster compares
+// them), each the same for any thread count.
+uint64_t pyramid_portable(const Pyramid &py) {
+    uint64_t lit = 0;
+    float r[lanes];
+    for (int32_t y = 0; y <= py.iy1 - py.iy0; ++y) {
+        const float uy = static_cast<float>(y) + py.uy0;
+        int32_t from, to;
+        if (!row_span(py, uy, from, to)) continue;
+        const Edges &E = py.row_edges(uy);
+        for (int k = 0; k < E.n; ++k) r[k] = 1.0f + E.b[k] * uy;
+        const size_t at = static_cast<size_t>(y) * py.row_step + static_cast<size_t>(from);
+        float *R = py.R + at, *G = py.G + at, *B = py.B + at;
+        const int32_t n = to - from + 1;
+        for (int32_t xs = 0; xs < n; xs += lanes) {
+            float ux[lanes], v[lanes];
             for (int l = 0; l < lanes; ++l) {
-                const float t = r[k] + a[k] * (static_cast<float>(xs + l) + ux0);
-                v[l] = t < v[l] ? t : v[l];
+                ux[l] = static_cast<float>(from + xs + l) + py.ux0;
+                v[l] = r[0] + E.a[0] * ux[l];
             }
-        // Lanes past the row add 0 to the slack or to pixels outside the
-        // fan: no change.
-        for (int l = 0; l < lanes; ++l) {
-            const float x = v[l] > 0.0f && xs + l < n ? v[l] : 0.0f;
-            R[xs + l] += x * c[0];
-            G[xs + l] += x * c[1];
-            B[xs + l] += x * c[2];
-            lit += x > 0.0f;
+            for (int k = 1; k < E.n; ++k)
+                for (int l = 0; l < lanes; ++l) {
+                    const float t = r[k] + E.a[k] * ux[l];
+                    v[l] = t < v[l] ? t : v[l];
+                }
+            // Lanes past the span add 0 (to the slack after the row, or to
+            // pixels outside the fan): no change.
+            for (int l = 0; l < lanes; ++l) {
+                const float x = v[l] > 0.0f && xs + l < n ? v[l] : 0.0f;
+                R[xs + l] += x * py.c[0];
+                G[xs + l] += x * py.c[1];
+                B[xs + l] += x * py.c[2];
+                lit += x > 0.0f;
+            }
         }
     }
     return lit;
 }
 
 #ifdef FLAME_KERNEL_AVX512
-__attribute__((target("avx512f"))) uint32_t row_avx512(const float *a, const float *r, int K,
-                                                        float ux0, int32_t n, const float c[3],
-                                                        float *R, float *G, float *B) {
-    uint32_t lit = 0;
+// The masked forms throughout: GCC 12 warns of the plain ones' undefined
+// pass-through operand.
+__attribute__((target("avx512f"), always_inline)) inline __m512 min16(__m512 a, __m512 b) {
+    return _mm512_mask_min_ps(a, 0xFFFF, a, b);
+}
+__attribute__((target("avx512f"), always_inline)) inline __m512 max16(__m512 a, __m512 b) {
+    return _mm512_mask_max_ps(a, 0xFFFF, a, b);
+}
+// Every lane gets the minimum (max: the maximum) of all lanes.
+__attribute__((target("avx512f"), always_inline)) inline float reduce(__m512 v, bool max) {
+    __m512 t = _mm512_mask_shuffle_f32x4(v, 0xFFFF, v, v, _MM_SHUFFLE(1, 0, 3, 2));
+    v = max ? max16(v, t) : min16(v, t);
+    t = _mm512_mask_shuffle_f32x4(v, 0xFFFF, v, v, _MM_SHUFFLE(2, 3, 0, 1));
+    v = max ? max16(v, t) : min16(v, t);
+    t = _mm512_mask_permute_ps(v, 0xFFFF, v, _MM_SHUFFLE(1, 0, 3, 2));
+    v = max ? max16(v, t) : min16(v, t);
+    t = _mm512_mask_permute_ps(v, 0xFFFF, v, _MM_SHUFFLE(2, 3, 0, 1));
+    v = max ? max16(v, t) : min16(v, t);
+    return _mm512_cvtss_f32(v);
+}
+
+__attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
+    uint64_t lit = 0;
+    alignas(64) float r[lanes];
     const __m512 iota = _mm512_setr_ps(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-    const __m512 zero = _mm512_setzero_ps();
-    const __m512 c0 = _mm512_set1_ps(c[0]), c1 = _mm512_set1_ps(c[1]), c2 = _mm512_set1_ps(c[2]);
-    for (int32_t xs = 0; xs < n; xs += lanes) {
-        const __m512 ux = _mm512_add_ps(_mm512_add_ps(iota, _mm512_set1_ps(static_cast<float>(xs))),
-                                        _mm512_set1_ps(ux0));
-        __m512 v = _mm512_add_ps(_mm512_set1_ps(r[0]), _mm512_mul_ps(_mm512_set1_ps(a[0]), ux));
-        for (int k = 1; k < K; ++k)
-            // The masked form: GCC 12 warns of the plain one's undefined
-            // pass-through operand.
-            v = _mm512_mask_min_ps(v, 0xFFFF, v,
-                                   _mm512_add_ps(_mm512_set1_ps(r[k]),
-                                                 _mm512_mul_ps(_mm512_set1_ps(a[k]), ux)));
-        const int32_t left = n - xs;
-        const __mmask16 in = left >= lanes ? static_cast<__mmask16>(0xFFFF)
-                                           : static_cast<__mmask16>((1u << left) - 1u);
-        const __mmask16 pos = _mm512_mask_cmp_ps_mask(in, v, zero, _CMP_GT_OQ);
-        v = _mm512_maskz_mov_ps(pos, v);
-        _mm512_mask_storeu_ps(R + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, R + xs), _mm512_mul_ps(v, c0)));
-        _mm512_mask_storeu_ps(G + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, G + xs), _mm512_mul_ps(v, c1)));
-        _mm512_mask_storeu_ps(B + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, B + xs), _mm512_mul_ps(v, c2)));
-        lit += static_cast<uint32_t>(__builtin_popcount(pos));
+    const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f);
+    const __m512 c0 = _mm512_set1_ps(py.c[0]), c1 = _mm512_set1_ps(py.c[1]), c2 = _mm512_set1_ps(py.c[2]);
+    const __m512 lp = _mm512_loadu_ps(py.lp), lq = _mm512_loadu_ps(py.lq);
+    const __m512 rp = _mm512_loadu_ps(py.rp), rq = _mm512_loadu_ps(py.rq);
+    for (int32_t y = 0; y <= py.iy1 - py.iy0; ++y) {
+        const float uy = static_cast<float>(y) + py.uy0;
+        const __m512 vy = _mm512_set1_ps(uy);
+        // row_span, its maximum and minimum over the lanes in vectors.
+        const float lo = reduce(_mm512_fmadd_ps(lq, vy, lp), true);
+        const float hi = reduce(_mm512_fmadd_ps(rq, vy, rp), false);
+        const float f = std::max(0.0f, std::floor(lo - py.ux0) - 1.0f);
+        const float t = std::min(static_cast<float>(py.ix1 - py.ix0), std::ceil(hi - py.ux0) + 1.0f);
+        if (!(f <= t)) continue;
+        const int32_t from = static_cast<int32_t>(f), n = static_cast<int32_t>(t) - from + 1;
+        const Edges &E = py.row_edges(uy);
+        _mm512_store_ps(r, _mm512_fmadd_ps(_mm512_loadu_ps(E.b), vy, one));
+        const size_t at = static_cast<size_t>(y) * py.row_step + static_cast<size_t>(from);
+        float *R = py.R + at, *G = py.G + at, *B = py.B + at;
+        for (int32_t xs = 0; xs < n; xs += lanes) {
+            const __m512 ux = _mm512_add_ps(
+                _mm512_add_ps(iota, _mm512_set1_ps(static_cast<float>(from + xs))), _mm512_set1_ps(py.ux0));
+            // Four independent chains of minima, then their minimum: the
+            // ratios are independent, and a single chain would wait on each.
+            __m512 m0 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[0]), ux, _mm512_set1_ps(r[0]));
+            __m512 m1 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[1]), ux, _mm512_set1_ps(r[1]));
+            __m512 m2 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[2]), ux, _mm512_set1_ps(r[2]));
+            __m512 m3 = m2;
+            int k = 3;
+            for (; k + 4 <= E.n; k += 4) {
+                m3 = min16(m3, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k]), ux, _mm512_set1_ps(r[k])));
+                m0 = min16(m0, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k + 1]), ux, _mm512_set1_ps(r[k + 1])));
+                m1 = min16(m1, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k + 2]), ux, _mm512_set1_ps(r[k + 2])));
+                m2 = min16(m2, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k + 3]), ux, _mm512_set1_ps(r[k + 3])));
+            }
+            for (; k < E.n; ++k)
+                m3 = min16(m3, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k]), ux, _mm512_set1_ps(r[k])));
+            __m512 v = min16(min16(m0, m1), min16(m2, m3));
+            const int32_t left = n - xs;
+            const __mmask16 in = left >= lanes ? static_cast<__mmask16>(0xFFFF)
+                                               : static_cast<__mmask16>((1u << left) - 1u);
+            const __mmask16 pos = _mm512_mask_cmp_ps_mask(in, v, zero, _CMP_GT_OQ);
+            v = _mm512_maskz_mov_ps(pos, v);
+            _mm512_mask_storeu_ps(R + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, R + xs), _mm512_mul_ps(v, c0)));
+            _mm512_mask_storeu_ps(G + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, G + xs), _mm512_mul_ps(v, c1)));
+            _mm512_mask_storeu_ps(B + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, B + xs), _mm512_mul_ps(v, c2)));
+            lit += static_cast<uint32_t>(__builtin_popcount(pos));
+        }
     }
     return lit;
 }
 #endif
-
-using RowFn = uint32_t (*)(const float *, const float *, int, float, int32_t, const float[3],
-                           float *, float *, float *);
 
 bool cpu_has_avx512() {
 #ifdef FLAME_KERNEL_AVX512
@@ -196,13 +301,6 @@ KernelIsa &chosen_isa() {
     return isa;
 }
 
-RowFn row_fn() {
-#ifdef FLAME_KERNEL_AVX512
-    if (chosen_isa() == KernelIsa::avx512) return row_avx512;
-#endif
-    return row_portable;
-}
-
 }  // namespace
 
 KernelIsa kernel_isa() { return chosen_isa(); }
@@ -213,51 +311,65 @@ void force_kernel_isa(KernelIsa isa) {
 
 uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s,
                          const FanSetup &setup, int32_t width, int32_t height, const Planes &p) {
-    const int32_t ix0 = std::max(s.x0, p.x0), ix1 = std::min(s.x1, p.x0 + p.w - 1);
-    const int32_t iy0 = std::max(s.y0, p.y0), iy1 = std::min(s.y1, p.y0 + p.h - 1);
-    if (ix0 > ix1 || iy0 > iy1) return 0;
+    Pyramid py;
+    py.ix0 = std::max(s.x0, p.x0);
+    py.ix1 = std::min(s.x1, p.x0 + p.w - 1);
+    py.iy0 = std::max(s.y0, p.y0);
+    py.iy1 = std::min(s.y1, p.y0 + p.h - 1);
+    if (py.ix0 > py.ix1 || py.iy0 > py.iy1) return 0;
     const int K = fan.triangles;
     int64_t dx[max_kernel_rim], dy[max_kernel_rim];
     rim_offsets(cam, fan, s, setup, width, height, dx, dy);
-    // E_k(p) / E_k(S0) = 1 + a_k ux + b_k uy, (ux, uy) = p - S0 in pixels.
-    float a[max_kernel_rim], b[max_kernel_rim], r[max_kernel_rim];
+    for (int l = 0; l < lanes; ++l) {
+        py.lp[l] = -INFINITY;
+        py.rp[l] = INFINITY;
+        py.lq[l] = py.rq[l] = 0.0f;
+    }
+    py.below.n = py.through.n = py.above.n = 0;
+    auto add = [](Edges &e, float a, float b) {
+        e.a[e.n] = a;
+        e.b[e.n++] = b;
+    };
+    int nl = 0, nr = 0;
     for (int k = 0; k < K; ++k) {
         const int k1 = k + 1 < K ? k + 1 : 0;
         const int64_t ex = dx[k1] - dx[k], ey = dy[k1] - dy[k];
-        const double e0 = static_cast<double>(ey * dx[k] - ex * dy[k]);
-        a[k] = static_cast<float>(-256.0 * static_cast<double>(ey) / e0);
-        b[k] = static_cast<float>(256.0 * static_cast<double>(ex) / e0);
+        const double inv_e0 = 1.0 / static_cast<double>(ey * dx[k] - ex * dy[k]);
+        const float a = static_cast<float>(-256.0 * static_cast<double>(ey) * inv_e0);
+        const float b = static_cast<float>(256.0 * static_cast<double>(ex) * inv_e0);
+        add(py.through, a, b);
+        if (dy[k] < 0 || dy[k1] < 0) add(py.below, a, b);
+        if (dy[k] > 0 || dy[k1] > 0) add(py.above, a, b);
+        if (a > 0.0f) {
+            const float ia = 1.0f / a;
+            py.lp[nl] = -ia;
+            py.lq[nl++] = -b * ia;
+        } else if (a < 0.0f) {
+            const float ia = 1.0f / a;
+            py.rp[nr] = -ia;
+            py.rq[nr++] = -b * ia;
+        }
     }
-    // Pixel offsets are multiples of 1/256 well within float's exact range,
-    // so ux of a pixel is the same whichever row start it is counted from.
+    for (Edges *e : {&py.below, &py.through, &py.above}) {
+        for (int l = e->n; l < lanes; ++l) e->b[l] = e->a[l] = 0.0f;  // read by the vector r
+        while (e->n < 3) add(*e, e->a[0], e->b[0]);
+    }
     auto offset = [](int32_t i, int64_t c) {
         return static_cast<float>(static_cast<double>(int64_t{i} * 256 + 128 - c) / 256.0);
     };
-    const RowFn row = row_fn();
-    uint64_t lit = 0;
-    for (int32_t iy = iy0; iy <= iy1; ++iy) {
-        const float uy = offset(iy, setup.cy);
-        // The row's span: where every ratio is positive, widened by a pixel
-        // against rounding (pixels outside get 0 anyway).
-        double lo = -INFINITY, hi = INFINITY;
-        bool empty = false;
-        for (int k = 0; k < K; ++k) {
-            r[k] = 1.0f + b[k] * uy;
-            if (a[k] > 0.0f) lo = std::max(lo, -static_cast<double>(r[k]) / a[k]);
-            else if (a[k] < 0.0f) hi = std::min(hi, -static_cast<double>(r[k]) / a[k]);
-            else empty = empty || r[k] <= 0.0f;
-        }
-        if (empty) continue;
-        const double ux_ix0 = offset(ix0, setup.cx);  // exact
-        const double from = std::max<double>(ix0, ix0 + std::floor(lo - ux_ix0) - 1.0);
-        const double to = std::min<double>(ix1, ix0 + std::ceil(hi - ux_ix0) + 1.0);
-        if (!(from <= to)) continue;
-        const int32_t sx0 = static_cast<int32_t>(from), sx1 = static_cast<int32_t>(to);
-        const size_t at = static_cast<size_t>(iy - p.y0) * static_cast<size_t>(p.row_step) +
-                          static_cast<size_t>(sx0 - p.x0);
-        lit += row(a, r, K, offset(sx0, setup.cx), sx1 - sx0 + 1, s.c, p.r + at, p.g + at, p.b + at);
-    }
-    return lit;
+    py.ux0 = offset(py.ix0, setup.cx);
+    py.uy0 = offset(py.iy0, setup.cy);
+    for (int c = 0; c < 3; ++c) py.c[c] = s.c[c];
+    const size_t at = static_cast<size_t>(py.iy0 - p.y0) * static_cast<size_t>(p.row_step) +
+                      static_cast<size_t>(py.ix0 - p.x0);
+    py.R = p.r + at;
+    py.G = p.g + at;
+    py.B = p.b + at;
+    py.row_step = static_cast<size_t>(p.row_step);
+#ifdef FLAME_KERNEL_AVX512
+    if (chosen_isa() == KernelIsa::avx512) return pyramid_avx512(py);
+#endif
+    return pyramid_portable(py);
 }
 
 }  // namespace flame3d

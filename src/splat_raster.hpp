@@ -25,9 +25,9 @@ namespace flame3d {
 // Rim vertices the kernel handles (the paper's K is 10).
 constexpr int max_kernel_rim = 16;
 
-// Vertex k (0 .. K-1) of a splat's rim, or its centre for k < 0, in clip
-// space, as the triangle path draws it.
-ClipVertex fan_vertex(const flame_camera &cam, const Fan &fan, const Splat &s, int k);
+// A splat's fan in clip space as both paths draw it: out[0] the centre,
+// out[1 + k] rim vertex k (room for 1 + K).
+void fan_vertices(const flame_camera &cam, const Fan &fan, const Splat &s, ClipVertex out[]);
 
 // A splat after setup: how it is drawn and its exact pixel bounds.
 struct FanSetup {

@@ -1,0 +1,289 @@
+/*
+ * The CPU renderer against Mesa llvmpipe through OSMesa (issue 7): the same
+ * flame, the same mesh, 512x512, both timed in this run. For 1,000, 10,000
+ * and 100,000 particles (the candle's emitter and vortices without the
+ * interaction, stepped until that many live, splats of radius about 8 px at
+ * the flame's depth, colours scaled by 1000 / N so the image does not
+ * saturate): median milliseconds a frame of llvmpipe on 2 threads
+ * (LP_NUM_THREADS=2) and of flame_render_rgba on 1 and 2 threads, their
+ * ratio, and the largest 8-bit difference. Then the candle's step + render
+ * per frame on one thread. A table, then CSV lines ("csv,...").
+ *
+ * llvmpipe is timed two ways: "gl draw" is glClear + glDrawArrays + glFinish
+ * alone (what the ratio uses: the harder comparison), "gl frame" adds what the
+ * demo does around it (flame_build_mesh twice, the 8-bit conversion).
+ */
+#define _POSIX_C_SOURCE 200809L
+#define GL_GLEXT_PROTOTYPES 1
+
+#include <flame3d.h>
+
+#include <GL/osmesa.h>
+#include <GL/gl.h>
+#include <GL/glext.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+enum { W = 512, H = 512, REPS = 9 };
+
+static double now_ms(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec * 1e3 + (double)t.tv_nsec * 1e-6;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static double median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof *v, cmp_double);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+static void check(flame_result r, const char *what)
+{
+    if (r != FLAME_OK) {
+        fprintf(stderr, "bench_render: %s: %s\n", what, flame_last_error(NULL));
+        exit(1);
+    }
+}
+
+static void set(flame_t *f, const char *name, double v)
+{
+    int32_t id;
+    check(flame_param_find(name, &id), name);
+    check(flame_set_param(f, id, v), name);
+}
+
+static uint8_t to_byte(float v)
+{
+    float c = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;
+    return (uint8_t)(c * 255.0f + 0.5f);
+}
+
+/* ---- the OSMesa side, as demo/flame_demo.c draws ---------------------------- */
+
+static OSMesaContext g_ctx;
+static float *g_buffer;
+
+static void gl_open(void)
+{
+    static const int attribs[] = {OSMESA_FORMAT,       OSMESA_RGBA, OSMESA_DEPTH_BITS,  0,
+                                  OSMESA_STENCIL_BITS, 0,           OSMESA_ACCUM_BITS,  0,
+                                  OSMESA_PROFILE,      OSMESA_COMPAT_PROFILE, 0};
+    g_ctx = OSMesaCreateContextAttribs(attribs, NULL);
+    g_buffer = malloc((size_t)W * H * 4 * sizeof(float));
+    if (g_ctx == NULL || g_buffer == NULL || !OSMesaMakeCurrent(g_ctx, g_buffer, GL_FLOAT, W, H)) {
+        fprintf(stderr, "bench_render: OSMesa setup failed\n");
+        exit(1);
+    }
+    glClampColor(GL_CLAMP_VERTEX_COLOR, GL_FALSE);
+    glClampColor(GL_CLAMP_FRAGMENT_COLOR, GL_FALSE);
+    glClampColor(GL_CLAMP_READ_COLOR, GL_FALSE);
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_CULL_FACE);
+    glDisable(GL_LIGHTING);
+    glDisable(GL_DITHER);
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_ONE, GL_ONE);
+    glShadeModel(GL_SMOOTH);
+    glViewport(0, 0, W, H);
+    glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
+    glEnableClientState(GL_VERTEX_ARRAY);
+    glEnableClientState(GL_COLOR_ARRAY);
+}
+
+/* One llvmpipe frame of f's mesh into rgba (8 bits, top row first); *draw_ms
+   gets the draw alone. Returns the whole frame's milliseconds. */
+static double gl_frame(flame_t *f, const flame_camera *cam, flame_vertex **mesh,
+                       uint32_t *mesh_cap, uint8_t *rgba, double *draw_ms)
+{
+    const double t0 = now_ms();
+    uint32_t count = 0;
+    double t1, t2;
+    int x, y;
+    check(flame_build_mesh(f, cam, NULL, 0, &count), "flame_build_mesh");
+    if (count > *mesh_cap) {
+        free(*mesh);
+        *mesh = malloc((size_t)count * sizeof **mesh);
+        if (*mesh == NULL) exit(1);
+        *mesh_cap = count;
+    }
+    check(flame_build_mesh(f, cam, *mesh, *mesh_cap, &count), "flame_build_mesh");
+    t1 = now_ms();
+    glClear(GL_COLOR_BUFFER_BIT);
+    glMatrixMode(GL_PROJECTION);
+    glLoadMatrixf(cam->proj);
+    glMatrixMode(GL_MODELVIEW);
+    glLoadMatrixf(cam->view);
+    glVertexPointer(3, GL_FLOAT, (GLsizei)sizeof(flame_vertex), (*mesh)[0].position);
+    glColorPointer(3, GL_FLOAT, (GLsizei)sizeof(flame_vertex), (*mesh)[0].color);
+    glDrawArrays(GL_TRIANGLES, 0, (GLsizei)count);
+    glFinish();
+    t2 = now_ms();
+    for (y = 0; y < H; y++) {
+        const float *src = g_buffer + (size_t)(H - 1 - y) * W * 4;
+        uint8_t *dst = rgba + (size_t)y * W * 4;
+        for (x = 0; x < W; x++) {
+            uint8_t r = to_byte(src[4 * x]), g = to_byte(src[4 * x + 1]), b = to_byte(src[4 * x + 2]);
+            uint8_t a = r > g ? r : g;
+            dst[4 * x] = r;
+            dst[4 * x + 1] = g;
+            dst[4 * x + 2] = b;
+            dst[4 * x + 3] = a > b ? a : b;
+        }
+    }
+    *draw_ms = t2 - t1;
+    return now_ms() - t0;
+}
+
+/* ---- the scene ---------------------------------------------------------------- */
+
+/* The candle's emitter and vortices, no interaction, n particles alive. */
+static flame_t *make_flame(uint32_t n)
+{
+    flame_config cfg;
+    flame_t *f = NULL;
+    int i;
+    const double scale = n > 1000 ? 1000.0 / n : 1.0;
+    flame_config_init(&cfg);
+    cfg.preset = "candle";
+    cfg.seed = 11;
+    cfg.max_particles = n;
+    check(flame_create(&cfg, &f), "flame_create");
+    check(flame_set_effects(f, FLAME_EFFECT_ALL & ~(uint32_t)FLAME_EFFECT_INTERACTION), "effects");
+    set(f, "particle.lifetime", 4.0);
+    set(f, "emit.rate", 1.5 * n);
+    set(f, "color.r", 0.6 * scale);
+    set(f, "color.g", 0.26 * scale);
+    set(f, "color.b", 0.08 * scale);
+    for (i = 0; i < 200 && flame_particle_count(f) < n; i++) check(flame_step(f, 1.0 / 24), "flame_step");
+    return f;
+}
+
+/* A radius of about px pixels at the particles' mean depth for cam. */
+static double radius_for(const flame_t *f, const flame_camera *cam, double px)
+{
+    uint32_t n = flame_particle_count(f), count = 0, i;
+    float *xyz = malloc(((size_t)n + 1) * 3 * sizeof(float));
+    double depth = 0.0;
+    const float *v = cam->view;
+    check(flame_get_particles(f, xyz, NULL, n, &count), "flame_get_particles");
+    for (i = 0; i < count; i++) {
+        const float *p = xyz + 3 * i;
+        depth -= v[2] * p[0] + v[6] * p[1] + v[10] * p[2] + v[14];
+    }
+    free(xyz);
+    depth /= count ? count : 1;
+    /* proj[5] = 1 / tan(fov_y / 2): a unit at depth d spans proj[5] * H / 2 / d pixels. */
+    return px * depth / (cam->proj[5] * 0.5 * H);
+}
+
+static double ours(flame_t *f, const flame_camera *cam, uint32_t threads, uint8_t *rgba)
+{
+    double t[REPS];
+    int i;
+    check(flame_set_threads(f, threads), "flame_set_threads");
+    check(flame_render_rgba(f, cam, rgba, W, H, 4 * W), "flame_render_rgba"); /* warm-up */
+    for (i = 0; i < REPS; i++) {
+        const double t0 = now_ms();
+        check(flame_render_rgba(f, cam, rgba, W, H, 4 * W), "flame_render_rgba");
+        t[i] = now_ms() - t0;
+    }
+    return median(t, REPS);
+}
+
+int main(void)
+{
+    static const uint32_t sizes[3] = {1000, 10000, 100000};
+    double gl_draw[3], gl_whole[3], one[3], two[3];
+    int diff[3], s;
+    uint32_t alive[3];
+    uint8_t *cpu = malloc((size_t)W * H * 4), *gl = malloc((size_t)W * H * 4);
+    flame_vertex *mesh = NULL;
+    uint32_t mesh_cap = 0;
+    double candle_us;
+
+    /* llvmpipe reads it when the first context is made. */
+    setenv("LP_NUM_THREADS", "2", 1);
+    gl_open();
+    for (s = 0; s < 3; s++) {
+        flame_t *f = make_flame(sizes[s]);
+        flame_camera cam;
+        double d[REPS], w[REPS];
+        size_t i;
+        int r;
+        check(flame_default_camera(f, 1.0f, &cam), "flame_default_camera");
+        set(f, "render.radius", radius_for(f, &cam, 8.0));
+        alive[s] = flame_particle_count(f);
+        gl_frame(f, &cam, &mesh, &mesh_cap, gl, &d[0]); /* warm-up */
+        for (r = 0; r < REPS; r++) w[r] = gl_frame(f, &cam, &mesh, &mesh_cap, gl, &d[r]);
+        gl_draw[s] = median(d, REPS);
+        gl_whole[s] = median(w, REPS);
+        one[s] = ours(f, &cam, 1, cpu);
+        two[s] = ours(f, &cam, 2, cpu);
+        diff[s] = 0;
+        for (i = 0; i < (size_t)W * H * 4; i++) {
+            const int dd = abs((int)cpu[i] - (int)gl[i]);
+            if (dd > diff[s]) diff[s] = dd;
+        }
+        flame_destroy(f);
+    }
+
+    /* The candle on one thread: step + render a frame, median of 1000. */
+    {
+        flame_config cfg;
+        flame_t *f = NULL;
+        flame_camera cam;
+        enum { FRAMES = 1000 };
+        static double t[FRAMES];
+        int i;
+        flame_config_init(&cfg);
+        cfg.preset = "candle";
+        cfg.seed = 3;
+        check(flame_create(&cfg, &f), "flame_create");
+        check(flame_default_camera(f, 1.0f, &cam), "flame_default_camera");
+        for (i = 0; i < 100; i++) { /* warm-up: the flame grows to its size */
+            check(flame_step(f, 1.0 / 24), "flame_step");
+            check(flame_render_rgba(f, &cam, cpu, W, H, 4 * W), "flame_render_rgba");
+        }
+        for (i = 0; i < FRAMES; i++) {
+            const double t0 = now_ms();
+            check(flame_step(f, 1.0 / 24), "flame_step");
+            check(flame_render_rgba(f, &cam, cpu, W, H, 4 * W), "flame_render_rgba");
+            t[i] = now_ms() - t0;
+        }
+        candle_us = 1e3 * median(t, FRAMES);
+        printf("candle: %u particles, step + 512x512 render on 1 thread: %.1f us a frame (median of %d)\n",
+               (unsigned)flame_particle_count(f), candle_us, FRAMES);
+        flame_destroy(f);
+    }
+
+    printf("\n%9s %8s %12s %13s %10s %10s %10s %10s\n", "particles", "alive", "gl draw ms",
+           "gl frame ms", "ours 1t ms", "ours 2t ms", "ratio 2t", "max diff");
+    for (s = 0; s < 3; s++)
+        printf("%9u %8u %12.2f %13.2f %10.3f %10.3f %9.1fx %10d\n", (unsigned)sizes[s],
+               (unsigned)alive[s], gl_draw[s], gl_whole[s], one[s], two[s], gl_draw[s] / two[s],
+               diff[s]);
+    printf("\ncsv,particles,alive,gl_draw_ms,gl_frame_ms,ours_1t_ms,ours_2t_ms,ratio_2t,max_diff_255\n");
+    for (s = 0; s < 3; s++)
+        printf("csv,%u,%u,%.3f,%.3f,%.4f,%.4f,%.2f,%d\n", (unsigned)sizes[s], (unsigned)alive[s],
+               gl_draw[s], gl_whole[s], one[s], two[s], gl_draw[s] / two[s], diff[s]);
+    printf("csv,candle_step_render_1t_us,%.2f\n", candle_us);
+
+    OSMesaDestroyContext(g_ctx);
+    free(g_buffer);
+    free(mesh);
+    free(cpu);
+    free(gl);
+    return 0;
+}

@@ -138,6 +138,7 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
     const Bins bins(width, height);
     uint32_t big_count = 0;
     bin_splats(sc, n, bins, big_count);
+    sc.big_count = big_count;
 
     const uint32_t workers = tasks.workers();
     for (uint32_t w = 0; w < workers; ++w) sc.work[w] = RenderScratch::Work{};

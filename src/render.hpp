@@ -43,6 +43,7 @@ struct RenderScratch {
     };
     std::vector<Work> work;  // per worker, summed after each render
     uint64_t triangles = 0, pixels = 0;  // the work of every render so far
+    uint32_t big_count = 0;              // the last render's big list (tests)
     const TaskSystem *tasks = &TaskSystem::serial();  // the workers a render runs on
     bool kernel = true;  // false: every splat takes the triangle path (tests compare)
     // Per-worker scratch for `workers` workers; only grows; may throw

@@ -22,7 +22,7 @@ target_compile_options(test_oracle PRIVATE ${FLAME_WARNINGS})
 add_test(NAME oracle COMMAND test_oracle)
 
 # Tests of the internals (C++), against the static library.
-foreach(t vortex particles interaction raster effects accuracy)
+foreach(t vortex particles interaction raster splat_raster effects accuracy)
   add_executable(test_${t} test_${t}.cpp)
   target_link_libraries(test_${t} PRIVATE flame3d_static PkgConfig::CMOCKA)
   target_include_directories(test_${t} PRIVATE ${CMAKE_SOURCE_DIR}/src ${RANDOM123_INCLUDE_DIR})

@@ -1,0 +1,447 @@
+// The splat kernel (src/splat_raster.hpp) against the triangle path it stands
+// in for: random splats of every size, on and off screen, across tile
+// borders, at the near plane, perspective and orthographic; the fallback where
+// the kernel's assumptions fail; whole renders with the kernel on and off;
+// the same image bit for bit on 1, 2 and 3 workers and other splits.
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <random>
+#include <vector>
+extern "C" {
+#include "check.h"
+}
+#include "camera.hpp"
+#include "presets.hpp"
+#include "rasterizer.hpp"
+#include "render.hpp"
+#include "simulation.hpp"
+#include "splat_raster.hpp"
+#include "tasks.hpp"
+
+using namespace flame3d;
+
+// Largest difference allowed between the kernel's pixel and the triangle
+// path's, relative to the splat's brightest channel: both compute
+// c * E_k(p) / E_k(S0) in float, in different orders (measured: 2.8e-7).
+constexpr float kernel_tolerance = 4e-6f;
+
+constexpr int W = 301, H = 203;  // not multiples of the tile size
+
+static flame_camera perspective(double yaw) {
+    flame_camera cam;
+    const Vec3 eye{4 * std::sin(yaw), 0.3, 4 * std::cos(yaw)};
+    assert_true(camera_look_at(cam, eye, {0, 0, 0}, {0, 1, 0}, 40, double(W) / H, 0.1, 100).empty());
+    return cam;
+}
+
+// Orthographic: the view of perspective(yaw), a box of +-2 x +-1.35.
+static flame_camera orthographic(double yaw) {
+    flame_camera cam = perspective(yaw);
+    const float l = -2, r = 2, b = -1.35f, t = 1.35f, n = 0.1f, f = 100;
+    std::memset(cam.proj, 0, sizeof cam.proj);
+    cam.proj[0] = 2 / (r - l);
+    cam.proj[5] = 2 / (t - b);
+    cam.proj[10] = -2 / (f - n);
+    cam.proj[12] = -(r + l) / (r - l);
+    cam.proj[13] = -(t + b) / (t - b);
+    cam.proj[14] = -(f + n) / (f - n);
+    cam.proj[15] = 1;
+    return cam;
+}
+
+// A full image in the kernel's plane layout, or in the triangle path's.
+struct Image {
+    int32_t row_step = W + kernel_pad;
+    std::vector<float> px = std::vector<float>(size_t(3) * row_step * H + kernel_pad, 0.0f);
+    float at(int x, int y, int c) const { return px[size_t(c) * row_step * H + size_t(y) * row_step + x]; }
+    Planes planes(int32_t x0, int32_t y0, int32_t w, int32_t h) {
+        float *o = px.data() + size_t(y0) * row_step + x0;
+        const size_t plane = size_t(row_step) * H;
+        return Planes{o, o + plane, o + 2 * plane, x0, y0, w, h, row_step};
+    }
+    Tile tile() {
+        Tile t{px.data(), 0, 0, W, H, W, H};
+        t.pixel_step = 1;
+        t.channel_step = row_step * H;
+        t.row_step = row_step;
+        return t;
+    }
+};
+
+static void draw_triangles(const flame_camera &cam, const Fan &fan, const Splat &s, Image &img) {
+    ClipVertex v[max_fan_triangles + 1];
+    fan_vertices(cam, fan, s, v);
+    Tile t = img.tile();
+    for (int k = 0; k < fan.triangles; ++k) {
+        const ClipVertex tri[3] = {v[0], v[1 + k], v[k + 1 < fan.triangles ? k + 2 : 1]};
+        draw_triangle(tri, t);
+    }
+}
+
+// The kernel over the image's 64 x 64 tiles, as the renderer visits them.
+static uint64_t draw_kernel_tiled(const flame_camera &cam, const Fan &fan, const Splat &s,
+                                  const FanSetup &f, Image &img) {
+    uint64_t lit = 0;
+    for (int y = 0; y < H; y += 64)
+        for (int x = 0; x < W; x += 64)
+            lit += draw_fan_kernel(cam, fan, s, f, W, H, img.planes(x, y, std::min(64, W - x), std::min(64, H - y)));
+    return lit;
+}
+
+static float max_diff(const Image &a, const Image &b, int *lit_a = nullptr) {
+    float d = 0;
+    int lit = 0;
+    for (int c = 0; c < 3; ++c)
+        for (int y = 0; y < H; ++y)
+            for (int x = 0; x < W; ++x) {
+                d = std::max(d, std::fabs(a.at(x, y, c) - b.at(x, y, c)));
+                lit += c == 0 && a.at(x, y, 0) > 0;
+            }
+    if (lit_a) *lit_a = lit;
+    return d;
+}
+
+struct Tally {
+    int kernel = 0, kernel_far = 0, triangles = 0, none = 0;
+    float worst = 0;
+};
+
+// One splat both ways; the kernel's kind must be one the splat allows.
+static void check_splat(const flame_camera &cam, const Fan &fan, Splat s, Tally &t, bool may_kernel) {
+    // Bounds as make_splat gives them, then narrowed by the setup.
+    s.x0 = 0;
+    s.y0 = 0;
+    s.x1 = W - 1;
+    s.y1 = H - 1;
+    FanSetup f;
+    setup_fan(cam, fan, s, W, H, true, f);
+    Image tri;
+    draw_triangles(cam, fan, s, tri);
+    switch (f.kind) {
+    case FanSetup::none: {
+        ++t.none;
+        Image empty;
+        assert_true(max_diff(tri, empty) == 0.0f);  // truly nothing
+        return;
+    }
+    case FanSetup::triangles: ++t.triangles; return;
+    case FanSetup::kernel: ++t.kernel; break;
+    case FanSetup::kernel_far: ++t.kernel_far; break;
+    }
+    if (!may_kernel) {
+        print_error("kernel taken for a splat it must not draw: e = %g %g %g\n", s.e[0], s.e[1], s.e[2]);
+        fail();
+    }
+    Image ker, whole;
+    draw_kernel_tiled(cam, fan, s, f, ker);
+    // One visit for the whole image gives the same bits as the tiles.
+    draw_fan_kernel(cam, fan, s, f, W, H, whole.planes(0, 0, W, H));
+    assert_true(max_diff(ker, whole) == 0.0f);
+    const float peak = std::max({s.c[0], s.c[1], s.c[2]});
+    const float d = max_diff(ker, tri) / peak;
+    t.worst = std::max(t.worst, d);
+    if (d > kernel_tolerance) {
+        print_error("kernel vs triangles: %g (relative) for e = %g %g %g, radius %g\n", d, s.e[0], s.e[1],
+                    s.e[2], fan.rim_x[0]);
+        fail();
+    }
+}
+
+static Splat splat_at(double x, double y, double z, std::mt19937 &rng) {
+    std::uniform_real_distribution<float> col(0.05f, 1.5f);
+    Splat s{};
+    s.e[0] = x;
+    s.e[1] = y;
+    s.e[2] = z;
+    for (float &c : s.c) c = col(rng);
+    return s;
+}
+
+// Random splats, radius from 1e-4 (far below a pixel) to 3 (larger than the
+// view), in and around the view, for both cameras and a few K.
+static void test_random_splats(void **) {
+    std::mt19937 rng(12345);
+    std::uniform_real_distribution<double> u(-1, 1);
+    Tally t;
+    for (int cam_kind = 0; cam_kind < 2; ++cam_kind)
+        for (int K : {3, 6, 10, 16}) {
+            const flame_camera cam = cam_kind ? orthographic(0.4 * K) : perspective(0.4 * K);
+            for (int i = 0; i < 150; ++i) {
+                const double radius = std::pow(10.0, -4 + 4.5 * (0.5 + 0.5 * u(rng)));
+                const Fan fan(cam, K, float(radius));
+                // Depth 1 .. 12 in front of the eye; x, y up to 1.5 views out.
+                const double z = -(1 + 11 * (0.5 + 0.5 * u(rng)));
+                const double reach = cam_kind ? 2.0 : 0.4 * -z;
+                check_splat(cam, fan, splat_at(1.2 * reach * u(rng), 0.8 * reach * u(rng), z, rng), t, true);
+            }
+        }
+    print_message("random: kernel %d, kernel far %d, triangles %d, none %d; worst relative difference %g\n",
+                  t.kernel, t.kernel_far, t.triangles, t.none, double(t.worst));
+    assert_true(t.kernel > 300);
+    assert_true(t.kernel_far > 0);
+    assert_true(t.none > 0);
+}
+
+// Splats on tile borders and corners: the tiles' parts add up to the whole.
+static void test_tile_borders(void **) {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> u(-1, 1);
+    const flame_camera cam = perspective(0.2f);
+    Tally t;
+    for (int i = 0; i < 200; ++i) {
+        // Window position near x = 64 k, y = 64 j, back to eye space at depth 4.
+        const double X = 64.0 * (1 + i % 4) + 3 * u(rng), Y = 64.0 * (1 + (i / 4) % 3) + 3 * u(rng);
+        const double z = -4, ndc_x = 2 * X / W - 1, ndc_y = 2 * Y / H - 1;
+        const double x = ndc_x * -z / cam.proj[0], y = ndc_y * -z / cam.proj[5];
+        const Fan fan(cam, 10, float(0.01 + 0.2 * (0.5 + 0.5 * u(rng))));
+        check_splat(cam, fan, splat_at(x, y, z, rng), t, true);
+    }
+    print_message("tile borders: kernel %d, triangles %d; worst %g\n", t.kernel, t.triangles, double(t.worst));
+    assert_true(t.kernel > 150);
+}
+
+// Where the kernel's assumptions fail, the triangle path draws.
+static void test_fallbacks(void **) {
+    std::mt19937 rng(3);
+    const flame_camera cam = perspective(0);
+    Tally t;
+    // At the near plane (z = -0.1), within rounding of it: a fan is planar,
+    // so it lies wholly on one side, but its vertices' clip z differ in the
+    // last bits; the kernel only where none is clipped.
+    Tally near;
+    for (int i = 0; i < 40; ++i) {
+        const Fan fan(cam, 10, 0.05f);
+        check_splat(cam, fan, splat_at(0.002 * i, 0.0, -0.1 * (1 + 1e-7 * (i - 20)), rng), near, true);
+    }
+    print_message("near plane: kernel %d, triangles %d, none %d; worst %g\n", near.kernel + near.kernel_far, near.triangles,
+                  near.none, double(near.worst));
+    assert_true(near.kernel + near.kernel_far > 0 && near.triangles > 0);
+    // Reaching past the guard band: a huge splat close by.
+    {
+        const Fan fan(cam, 10, 50.0f);
+        Tally one;
+        check_splat(cam, fan, splat_at(0, 0, -5, rng), one, false);
+        assert_int_equal(one.triangles, 1);
+    }
+    // More rim vertices than the kernel takes.
+    {
+        const Fan fan(cam, max_kernel_rim + 1, 0.2f);
+        Splat s = splat_at(0, 0, -4, rng);
+        FanSetup f;
+        setup_fan(cam, fan, s, W, H, true, f);
+        assert_int_equal(f.kind, FanSetup::triangles);
+    }
+    // Not allowed by the render (replace mode, several samples).
+    {
+        const Fan fan(cam, 10, 0.2f);
+        Splat s = splat_at(0, 0, -4, rng);
+        FanSetup f;
+        setup_fan(cam, fan, s, W, H, false, f);
+        assert_int_equal(f.kind, FanSetup::triangles);
+    }
+    // A projection whose w depends on x (oblique): interpolation is
+    // perspective across the fan.
+    {
+        flame_camera oblique = cam;
+        oblique.proj[3] = 0.2f;
+        const Fan fan(oblique, 10, 0.2f);
+        Splat s = splat_at(0.3, 0, -4, rng);
+        FanSetup f;
+        setup_fan(oblique, fan, s, W, H, true, f);
+        assert_int_equal(f.kind, FanSetup::triangles);
+    }
+    // Sub-pixel splats whose snapped rim collapses or folds: triangles or
+    // nothing, never the kernel with a wrong pyramid (check_splat compares).
+    for (int i = 0; i < 200; ++i) {
+        const Fan fan(cam, 10, float(1e-4 * (1 + i % 20)));
+        check_splat(cam, fan, splat_at(0.001 * (i % 13), 0.001 * (i % 7), -4, rng), t, true);
+    }
+    print_message("tiny: kernel %d, triangles %d, none %d; worst %g\n", t.kernel, t.triangles, t.none,
+                  double(t.worst));
+    assert_true(t.triangles > 0);
+}
+
+// The portable code against the vector code (where the CPU has it): the
+// same up to the vector code's fused multiply-adds.
+static void test_portable_kernel(void **) {
+    const KernelIsa isa = kernel_isa();
+    std::mt19937 rng(99);
+    std::uniform_real_distribution<double> u(-1, 1);
+    const flame_camera cam = perspective(0.7f);
+    float worst = 0;
+    for (int i = 0; i < 100; ++i) {
+        const Fan fan(cam, 10, float(0.005 + 0.3 * (0.5 + 0.5 * u(rng))));
+        Splat s = splat_at(0.8 * u(rng), 0.5 * u(rng), -4 + u(rng), rng);
+        s.x0 = s.y0 = 0;
+        s.x1 = W - 1;
+        s.y1 = H - 1;
+        FanSetup f;
+        setup_fan(cam, fan, s, W, H, true, f);
+        if (f.kind != FanSetup::kernel) continue;
+        Image a, b;
+        force_kernel_isa(KernelIsa::portable);
+        draw_kernel_tiled(cam, fan, s, f, a);
+        force_kernel_isa(KernelIsa::avx512);
+        draw_kernel_tiled(cam, fan, s, f, b);
+        worst = std::max(worst, max_diff(a, b));
+    }
+    force_kernel_isa(isa);
+    print_message("portable vs %s: worst difference %g\n", isa == KernelIsa::avx512 ? "AVX-512" : "portable",
+                  double(worst));
+    assert_true(worst <= 2 * kernel_tolerance);
+}
+
+// ---- whole renders ------------------------------------------------------------
+
+static std::unique_ptr<Simulation> stepped(const char *preset, int steps) {
+    auto sim = std::make_unique<Simulation>(*preset_find(preset), 7, 4096);
+    for (int i = 0; i < steps; ++i) sim->step(1.0 / 24);
+    return sim;
+}
+
+static flame_camera default_cam(const Simulation &sim, double closer, double z_near) {
+    const Scene &sc = sim.scene();
+    const Vec3 e = sc.camera.eye, tg = sc.camera.target;
+    const Vec3 eye{tg.x + closer * (e.x - tg.x), tg.y + closer * (e.y - tg.y), tg.z + closer * (e.z - tg.z)};
+    flame_camera cam;
+    assert_true(camera_look_at(cam, eye, tg, sc.camera.up, sc.camera.fov_y_degrees, 4.0 / 3, z_near, 100).empty());
+    return cam;
+}
+
+// The kernel on and off in whole renders: a candle and a bonfire, far, close
+// and with the camera inside (near-plane clipping).
+static void test_render_kernel_vs_triangles(void **) {
+    const int w = 320, h = 240;
+    struct Case {
+        const char *preset;
+        double closer, z_near;
+    } cases[] = {{"candle", 1, 0.1}, {"candle", 0.25, 0.01}, {"bonfire", 1, 0.1}, {"bonfire", 0.05, 0.05}};
+    for (const Case &c : cases) {
+        const auto simp = stepped(c.preset, 60);
+        const Simulation &sim = *simp;
+        const flame_camera cam = default_cam(sim, c.closer, c.z_near);
+        std::vector<float> img[2];
+        for (int kernel = 0; kernel < 2; ++kernel) {
+            RenderScratch scratch(4096);
+            scratch.kernel = kernel == 1;
+            img[kernel].assign(size_t(w) * h * 4, -1.0f);
+            render_float(sim, cam, img[kernel].data(), w, h, w * 16, scratch);
+        }
+        float worst = 0, peak = 0;
+        for (size_t i = 0; i < img[0].size(); ++i) {
+            worst = std::max(worst, std::fabs(img[0][i] - img[1][i]) / std::max(1.0f, img[0][i]));
+            peak = std::max(peak, img[0][i]);
+        }
+        print_message("%s at %g: peak %g, kernel vs triangles %g (relative to max(1, value))\n", c.preset,
+                      c.closer, double(peak), double(worst));
+        assert_true(peak > 0.1f);
+        assert_true(worst <= 1e-5f);
+    }
+}
+
+// A host whose enqueue runs the ranges in reverse, one item each, on worker
+// numbers that cycle through all of them: another split and order entirely.
+static uint32_t g_host_workers = 3;
+static void *reverse_enqueue(flame_task_fn *task, uint32_t count, uint32_t, void *context, void *) {
+    for (uint32_t i = count; i-- > 0;) task(i, i + 1, (count - 1 - i) % g_host_workers, context);
+    return nullptr;
+}
+static void finish_nothing(void *, void *) {}
+
+// The same bytes and counters for any worker count and split.
+static void test_threads_bit_identical(void **) {
+    const int w = 517, h = 389;  // bins of one tile, ragged edges
+    for (const char *preset : {"candle", "bonfire"}) {
+        const auto simp = stepped(preset, 40);
+        const Simulation &sim = *simp;
+        const flame_camera cam = default_cam(sim, 0.7, 0.1);
+        std::vector<uint8_t> ref;
+        std::vector<float> ref_f;
+        uint64_t ref_tri = 0, ref_px = 0;
+        for (int run = 0; run < 5; ++run) {
+            TaskSystem tasks;
+            RenderScratch scratch(4096);
+            if (run < 3) tasks.use_pool(uint32_t(run + 1));
+            else {
+                g_host_workers = run == 3 ? 3 : 1;
+                tasks.use_host(g_host_workers, reverse_enqueue, finish_nothing, nullptr);
+            }
+            scratch.reserve_workers(tasks.workers());
+            scratch.tasks = &tasks;
+            std::vector<uint8_t> img(size_t(w * 4 + 8) * h, 0xAB);
+            std::vector<float> img_f(size_t(w) * h * 4, -1.0f);
+            render_rgba(sim, cam, img.data(), w, h, w * 4 + 8, scratch);
+            const uint64_t tri = scratch.triangles, px = scratch.pixels;
+            render_float(sim, cam, img_f.data(), w, h, w * 16, scratch);
+            assert_int_equal(scratch.triangles, 2 * tri);
+            assert_int_equal(scratch.pixels, 2 * px);
+            if (run == 0) {
+                ref = img;
+                ref_f = img_f;
+                ref_tri = tri;
+                ref_px = px;
+                continue;
+            }
+            assert_memory_equal(img.data(), ref.data(), img.size());
+            assert_memory_equal(img_f.data(), ref_f.data(), img_f.size() * sizeof(float));
+            assert_int_equal(tri, ref_tri);
+            assert_int_equal(px, ref_px);
+        }
+        print_message("%s: 1, 2, 3 pool workers and two host splits: identical (%llu triangles, %llu pixels)\n",
+                      preset, (unsigned long long)ref_tri, (unsigned long long)ref_px);
+    }
+}
+
+// Bins bounded whatever the image: 65536 pixels wide makes bins of several
+// tiles; a scratch as small as the flame, seen from close by, runs out of
+// entries and puts splats in the big list. The image is the triangle path's.
+static void test_bins_bounded(void **) {
+    const auto simp = stepped("bonfire", 40);
+    const Simulation &sim = *simp;
+    const uint32_t n = sim.particles().count;
+    struct Case {
+        int w, h;
+        double closer;
+        uint32_t capacity;
+        bool big;
+    } cases[] = {{65536, 72, 1, 4096, false}, {640, 480, 0.05, n, true}};
+    for (const Case &c : cases) {
+        flame_camera cam;
+        const CameraSpec &sp = sim.scene().camera;
+        const Vec3 eye{sp.target.x + c.closer * (sp.eye.x - sp.target.x), sp.target.y + c.closer * (sp.eye.y - sp.target.y),
+                       sp.target.z + c.closer * (sp.eye.z - sp.target.z)};
+        assert_true(camera_look_at(cam, eye, sp.target, sp.up, sp.fov_y_degrees, double(c.w) / c.h, 0.01, 100).empty());
+        std::vector<uint8_t> img[2];
+        for (int kernel = 0; kernel < 2; ++kernel) {
+            RenderScratch scratch(c.capacity);
+            scratch.kernel = kernel == 1;
+            img[kernel].assign(size_t(c.w) * c.h * 4, 0xAB);
+            render_rgba(sim, cam, img[kernel].data(), c.w, c.h, c.w * 4, scratch);
+            if (kernel) assert_true((scratch.big_count > 0) == c.big);
+        }
+        int worst = 0;
+        size_t lit = 0;
+        for (size_t i = 0; i < img[0].size(); ++i) {
+            worst = std::max(worst, std::abs(int(img[0][i]) - int(img[1][i])));
+            lit += img[1][i] > 0;
+        }
+        print_message("%dx%d: lit %zu, max 8-bit difference %d\n", c.w, c.h, lit, worst);
+        assert_true(lit > 1000);
+        assert_true(worst <= 1);
+    }
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_random_splats),
+        cmocka_unit_test(test_tile_borders),
+        cmocka_unit_test(test_fallbacks),
+        cmocka_unit_test(test_portable_kernel),
+        cmocka_unit_test(test_render_kernel_vs_triangles),
+        cmocka_unit_test(test_threads_bit_identical),
+        cmocka_unit_test(test_bins_bounded),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}

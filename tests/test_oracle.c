@@ -376,6 +376,47 @@ static void test_single_particle(void **state)
     flame_destroy(f);
 }
 
+/* 10,000 particles of radius about 8 px at 512x512 (the benchmark's scene):
+   the candle's emitter and vortices without the interaction, long-lived,
+   colours scaled down so that the sums stay below saturation. */
+static void test_ten_thousand(void **state)
+{
+    flame_config cfg;
+    flame_t *f = NULL;
+    flame_camera cam;
+    int32_t id;
+    int i;
+    (void)state;
+    flame_config_init(&cfg);
+    cfg.preset = "candle";
+    cfg.seed = 11;
+    cfg.max_particles = 10000;
+    assert_int_equal(flame_create(&cfg, &f), FLAME_OK);
+    assert_int_equal(flame_set_effects(f, FLAME_EFFECT_ALL & ~(uint32_t)FLAME_EFFECT_INTERACTION),
+                     FLAME_OK);
+    assert_int_equal(flame_param_find("particle.lifetime", &id), FLAME_OK);
+    assert_int_equal(flame_set_param(f, id, 4.0), FLAME_OK);
+    assert_int_equal(flame_param_find("emit.rate", &id), FLAME_OK);
+    assert_int_equal(flame_set_param(f, id, 15000.0), FLAME_OK);
+    assert_int_equal(flame_set_param(f, FLAME_PARAM_COLOR_R, 0.06), FLAME_OK);
+    assert_int_equal(flame_set_param(f, FLAME_PARAM_COLOR_G, 0.026), FLAME_OK);
+    assert_int_equal(flame_set_param(f, FLAME_PARAM_COLOR_B, 0.008), FLAME_OK);
+    for (i = 0; i < 200 && flame_particle_count(f) < 10000; i++)
+        assert_int_equal(flame_step(f, 1.0 / 24), FLAME_OK);
+    assert_int_equal(flame_particle_count(f), 10000);
+    assert_int_equal(flame_default_camera(f, 1.0f, &cam), FLAME_OK);
+    /* 8 px at the default camera's distance: a unit at depth d spans
+       proj[5] * 256 / d pixels. */
+    assert_int_equal(flame_set_param(f, FLAME_PARAM_RENDER_RADIUS,
+                                     8.0 * -cam.view[14] / (cam.proj[5] * 256.0)),
+                     FLAME_OK);
+    compare("ten_thousand", f, &cam, 512, 512, 10000);
+    /* The same on 2 threads. */
+    assert_int_equal(flame_set_threads(f, 2), FLAME_OK);
+    compare("ten_thousand_2_threads", f, &cam, 512, 512, 10000);
+    flame_destroy(f);
+}
+
 static int setup(void **state)
 {
     static const int attribs[] = {OSMESA_FORMAT,  OSMESA_RGBA, OSMESA_DEPTH_BITS,     0,
@@ -398,7 +439,7 @@ int main(void)
         cmocka_unit_test(test_single_particle), cmocka_unit_test(test_candle_256),
         cmocka_unit_test(test_candle_512x384),  cmocka_unit_test(test_bonfire_256),
         cmocka_unit_test(test_candle_close),    cmocka_unit_test(test_bonfire_near_plane),
-        cmocka_unit_test(test_candle_no_accumulation),
+        cmocka_unit_test(test_candle_no_accumulation), cmocka_unit_test(test_ten_thousand),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

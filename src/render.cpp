@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cstring>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "rasterizer.hpp"
 #include "simulation.hpp"
@@ -200,10 +203,39 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
     }
 }
 
-// v clamped to [0, 1] in 8 bits, written so that the compiler vectorises it.
-inline uint32_t to_byte(float v) {
-    const float c = v < 0.0f ? 0.0f : (v > 1.0f ? 1.0f : v);
-    return static_cast<uint32_t>(static_cast<int32_t>(c * 255.0f + 0.5f));
+// One row of planes to RGBA bytes: a channel clamped to [0, 1] in 8 bits, NaN
+// as 0, alpha the byte of the largest (clamped) channel, which is the largest
+// byte as the conversion is monotonic. Reads a whole tile row (the planes'
+// rows are that long), writes n pixels. SSE2 is every x86-64's; GCC does not
+// vectorise the clamps of the plain loop (the selects stay branches).
+void row_to_rgba(const float *R, const float *G, const float *B, int32_t n, uint8_t *dst) {
+    uint32_t px[RenderScratch::tile_size];
+#if defined(__SSE2__)
+    const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
+    const __m128 scale = _mm_set1_ps(255.0f), half = _mm_set1_ps(0.5f);
+    for (int32_t x = 0; x < RenderScratch::tile_size; x += 4) {
+        // max(v, 0) gives 0 for NaN (the second operand).
+        const __m128 r = _mm_min_ps(_mm_max_ps(_mm_loadu_ps(R + x), zero), one);
+        const __m128 g = _mm_min_ps(_mm_max_ps(_mm_loadu_ps(G + x), zero), one);
+        const __m128 b = _mm_min_ps(_mm_max_ps(_mm_loadu_ps(B + x), zero), one);
+        const __m128 a = _mm_max_ps(_mm_max_ps(r, g), b);
+        auto to8 = [&](__m128 v) { return _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(v, scale), half)); };
+        const __m128i w = _mm_or_si128(_mm_or_si128(to8(r), _mm_slli_epi32(to8(g), 8)),
+                                       _mm_or_si128(_mm_slli_epi32(to8(b), 16), _mm_slli_epi32(to8(a), 24)));
+        _mm_storeu_si128(reinterpret_cast<__m128i *>(px + x), w);
+    }
+#else
+    auto byte = [](float v) {
+        const float c = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;
+        return static_cast<uint32_t>(c * 255.0f + 0.5f);
+    };
+    for (int32_t x = 0; x < n; ++x) {
+        const uint32_t r = byte(R[x]), g = byte(G[x]), b = byte(B[x]);
+        px[x] = r | g << 8 | b << 16 | std::max({r, g, b}) << 24;
+    }
+#endif
+    static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "RGBA bytes from a little-endian word");
+    std::memcpy(dst, px, static_cast<size_t>(n) * 4);
 }
 
 }  // namespace
@@ -222,16 +254,7 @@ void render_rgba(const Simulation &sim, const flame_camera &cam, uint8_t *rgba, 
                 uint8_t *dst = row(p.x0, p.y0 + y);
                 const size_t at = static_cast<size_t>(y) * static_cast<size_t>(p.row_step);
                 const float *R = p.r + at, *G = p.g + at, *B = p.b + at;
-                for (int32_t x = 0; x < p.w; ++x) {
-                    // The alpha of the largest channel is the largest byte:
-                    // to_byte is monotonic.
-                    const float m = std::max(std::max(R[x], G[x]), B[x]);
-                    const uint32_t px = to_byte(R[x]) | to_byte(G[x]) << 8 | to_byte(B[x]) << 16 |
-                                        to_byte(m) << 24;
-                    const uint8_t bytes[4] = {static_cast<uint8_t>(px), static_cast<uint8_t>(px >> 8),
-                                              static_cast<uint8_t>(px >> 16), static_cast<uint8_t>(px >> 24)};
-                    std::memcpy(dst + 4 * x, bytes, 4);
-                }
+                row_to_rgba(R, G, B, p.w, dst);
             }
         },
         [&](int32_t x0, int32_t y0, int32_t w, int32_t h) {

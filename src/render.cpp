@@ -67,6 +67,23 @@ struct Bins {
     }
 };
 
+// A stride coprime to n near n times the golden ratio's fraction: item ->
+// item * stride mod n visits every bin once, neighbours far apart.
+uint32_t scatter_stride(uint32_t n) {
+    if (n <= 2) return 1;
+    uint32_t s = static_cast<uint32_t>(0.618034 * n);
+    auto gcd = [](uint32_t a, uint32_t b) {
+        while (b) {
+            const uint32_t t = a % b;
+            a = b;
+            b = t;
+        }
+        return a;
+    };
+    while (gcd(s, n) != 1) ++s;
+    return s;
+}
+
 // List every drawn splat in the bins it touches, in splat order, as long as
 // the entries last: a splat in at most entries_per_splat bins always fits,
 // larger ones in the room the others leave, then the big list.
@@ -132,10 +149,13 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
 
     tasks.parallel_for(n, 256, [&](uint32_t b, uint32_t e, uint32_t) {
         for (uint32_t i = b; i < e; ++i) {
-            if (make_splat(sim, cam, fan, i, width, height, sc.splats[i]))
-                setup_fan(cam, fan, sc.splats[i], width, height, kernel_allowed, sc.setups[i]);
-            else
-                sc.setups[i].kind = FanSetup::none;
+            Splat &s = sc.splats[i];
+            FanSetup &f = sc.setups[i];
+            f.kind = FanSetup::none;
+            if (!make_splat_centre(sim, cam, i, s)) continue;
+            setup_fan(cam, fan, s, width, height, kernel_allowed, f);
+            if (f.kind == FanSetup::triangles && !make_splat_bounds(cam, fan, width, height, s))
+                f.kind = FanSetup::none;
         }
     });
     const Bins bins(width, height);
@@ -189,8 +209,13 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
         if (touched) write(planes);
         else clear(x0, y0, planes.w, planes.h);
     };
-    tasks.parallel_for(bins.count(), 1, [&](uint32_t b, uint32_t e, uint32_t worker) {
-        for (uint32_t bin = b; bin < e; ++bin) {
+    // Items visit the bins in a scattered order, so that a range of items
+    // (the task system's chunk) is not one dense row of the flame and the
+    // next an empty one. Which worker draws a bin changes no pixel.
+    const uint32_t nb = bins.count(), stride = scatter_stride(nb);
+    tasks.parallel_for(nb, 1, [&](uint32_t b, uint32_t e, uint32_t worker) {
+        for (uint32_t item = b; item < e; ++item) {
+            const uint32_t bin = static_cast<uint32_t>(uint64_t{item} * stride % nb);
             const int32_t bx = static_cast<int32_t>(bin) % bins.nx, by = static_cast<int32_t>(bin) / bins.nx;
             for (int32_t ty = by * bins.gh; ty < std::min(bins.tiles_y, (by + 1) * bins.gh); ++ty)
                 for (int32_t tx = bx * bins.gw; tx < std::min(bins.tiles_x, (bx + 1) * bins.gw); ++tx)

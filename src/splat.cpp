@@ -38,8 +38,7 @@ Fan::Fan(const flame_camera &cam, int K, float radius) : triangles(K) {
     }
 }
 
-bool make_splat(const Simulation &sim, const flame_camera &cam, const Fan &fan, uint32_t i,
-                int32_t width, int32_t height, Splat &sp) {
+bool make_splat_centre(const Simulation &sim, const flame_camera &cam, uint32_t i, Splat &sp) {
     const Params &p = sim.scene().params;
     const double cr = p[FLAME_PARAM_COLOR_R], cg = p[FLAME_PARAM_COLOR_G], cb = p[FLAME_PARAM_COLOR_B];
     const double e_s = p[FLAME_PARAM_COLOR_THRESHOLD];
@@ -62,7 +61,12 @@ bool make_splat(const Simulation &sim, const flame_camera &cam, const Fan &fan, 
     // The fan lies in a plane of constant eye depth: the centre decides
     // the near and far planes (the rasteriser still clips exactly).
     const Vec4 c0 = transform(cam.proj, e0.x, e0.y, e0.z, 1.0);
-    if (!(c0.w > 0.0) || c0.z < -c0.w || c0.z > c0.w) return false;
+    return c0.w > 0.0 && c0.z >= -c0.w && c0.z <= c0.w;
+}
+
+bool make_splat_bounds(const flame_camera &cam, const Fan &fan, int32_t width, int32_t height,
+                       Splat &sp) {
+    const Vec4 c0 = transform(cam.proj, sp.e[0], sp.e[1], sp.e[2], 1.0);
     // Bounds in normalised device coordinates from the rim.
     double lo_x = INFINITY, lo_y = INFINITY, hi_x = -INFINITY, hi_y = -INFINITY;
     bool behind = false;
@@ -95,6 +99,11 @@ bool make_splat(const Simulation &sim, const flame_camera &cam, const Fan &fan, 
         }
     }
     return true;
+}
+
+bool make_splat(const Simulation &sim, const flame_camera &cam, const Fan &fan, uint32_t i,
+                int32_t width, int32_t height, Splat &sp) {
+    return make_splat_centre(sim, cam, i, sp) && make_splat_bounds(cam, fan, width, height, sp);
 }
 
 uint32_t collect_splats(const Simulation &sim, const flame_camera &cam, const Fan &fan,

@@ -62,5 +62,11 @@ uint32_t collect_splats(const Simulation &sim, const flame_camera &cam, const Fa
 // in parallel.
 bool make_splat(const Simulation &sim, const flame_camera &cam, const Fan &fan, uint32_t i,
                 int32_t width, int32_t height, Splat &sp);
+// make_splat in two parts: the centre (colour, positions, the near and far
+// planes), then the bounds from the rim (and the test against the view). The
+// splat kernel's setup finds exact bounds itself and needs only the first.
+bool make_splat_centre(const Simulation &sim, const flame_camera &cam, uint32_t i, Splat &sp);
+bool make_splat_bounds(const flame_camera &cam, const Fan &fan, int32_t width, int32_t height,
+                       Splat &sp);
 
 }  // namespace flame3d

@@ -177,8 +177,9 @@ uint64_t pyramid_portable(const Pyramid &py) {
     float r[lanes];
     for (int32_t y = 0; y <= py.iy1 - py.iy0; ++y) {
         const float uy = static_cast<float>(y) + py.uy0;
-        int32_t from, to;
-        if (!row_span(py, uy, from, to)) continue;
+        // A row of one vector needs no span: the pixels outside get 0.
+        int32_t from = 0, to = py.ix1 - py.ix0;
+        if (to >= lanes && !row_span(py, uy, from, to)) continue;
         const Edges &E = py.row_edges(uy);
         for (int k = 0; k < E.n; ++k) r[k] = 1.0f + E.b[k] * uy;
         const size_t at = static_cast<size_t>(y) * py.row_step + static_cast<size_t>(from);
@@ -242,13 +243,17 @@ __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
     for (int32_t y = 0; y <= py.iy1 - py.iy0; ++y) {
         const float uy = static_cast<float>(y) + py.uy0;
         const __m512 vy = _mm512_set1_ps(uy);
-        // row_span, its maximum and minimum over the lanes in vectors.
-        const float lo = reduce(_mm512_fmadd_ps(lq, vy, lp), true);
-        const float hi = reduce(_mm512_fmadd_ps(rq, vy, rp), false);
-        const float f = std::max(0.0f, std::floor(lo - py.ux0) - 1.0f);
-        const float t = std::min(static_cast<float>(py.ix1 - py.ix0), std::ceil(hi - py.ux0) + 1.0f);
-        if (!(f <= t)) continue;
-        const int32_t from = static_cast<int32_t>(f), n = static_cast<int32_t>(t) - from + 1;
+        int32_t from = 0, n = py.ix1 - py.ix0 + 1;
+        if (n > lanes) {
+            // row_span, its maximum and minimum over the lanes in vectors.
+            const float lo = reduce(_mm512_fmadd_ps(lq, vy, lp), true);
+            const float hi = reduce(_mm512_fmadd_ps(rq, vy, rp), false);
+            const float f = std::max(0.0f, std::floor(lo - py.ux0) - 1.0f);
+            const float t = std::min(static_cast<float>(py.ix1 - py.ix0), std::ceil(hi - py.ux0) + 1.0f);
+            if (!(f <= t)) continue;
+            from = static_cast<int32_t>(f);
+            n = static_cast<int32_t>(t) - from + 1;
+        }
         const Edges &E = py.row_edges(uy);
         _mm512_store_ps(r, _mm512_fmadd_ps(_mm512_loadu_ps(E.b), vy, one));
         const size_t at = static_cast<size_t>(y) * py.row_step + static_cast<size_t>(from);
@@ -287,6 +292,61 @@ __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
 }
 #endif
 
+// The edges' ratios and span bounds from their terms (draw_fan_kernel):
+// a = -256 ey / e0, b = 256 ex / e0 in pixels; a left bound where a > 0, a
+// right one where a < 0, at ux = -1/a - (b/a) uy. Both versions round alike.
+void edges_portable(const float ex[], const float ey[], const float e0[], uint32_t below,
+                    uint32_t above, Pyramid &py) {
+    py.below.n = py.above.n = 0;
+    for (int l = 0; l < lanes; ++l) {
+        const float inv = 1.0f / e0[l];
+        const float a = -256.0f * ey[l] * inv, b = 256.0f * ex[l] * inv;
+        const float ia = 1.0f / a, nb_ia = -b * ia;
+        py.through.a[l] = a;
+        py.through.b[l] = b;
+        py.lp[l] = a > 0.0f ? -ia : -INFINITY;
+        py.lq[l] = a > 0.0f ? nb_ia : 0.0f;
+        py.rp[l] = a < 0.0f ? -ia : INFINITY;
+        py.rq[l] = a < 0.0f ? nb_ia : 0.0f;
+        if (below >> l & 1) {
+            py.below.a[py.below.n] = a;
+            py.below.b[py.below.n++] = b;
+        }
+        if (above >> l & 1) {
+            py.above.a[py.above.n] = a;
+            py.above.b[py.above.n++] = b;
+        }
+    }
+}
+
+#ifdef FLAME_KERNEL_AVX512
+__attribute__((target("avx512f"))) void edges_avx512(const float ex[], const float ey[],
+                                                      const float e0[], uint32_t below,
+                                                      uint32_t above, Pyramid &py) {
+    const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f);
+    const __m512 inv = _mm512_div_ps(one, _mm512_load_ps(e0));
+    const __m512 a = _mm512_mul_ps(_mm512_mul_ps(_mm512_set1_ps(-256.0f), _mm512_load_ps(ey)), inv);
+    const __m512 b = _mm512_mul_ps(_mm512_mul_ps(_mm512_set1_ps(256.0f), _mm512_load_ps(ex)), inv);
+    const __m512 ia = _mm512_div_ps(one, a);
+    const __m512 n_ia = _mm512_sub_ps(zero, ia), nb_ia = _mm512_mul_ps(_mm512_sub_ps(zero, b), ia);
+    const __mmask16 left = _mm512_cmp_ps_mask(a, zero, _CMP_GT_OQ);
+    const __mmask16 right = _mm512_cmp_ps_mask(a, zero, _CMP_LT_OQ);
+    _mm512_storeu_ps(py.through.a, a);
+    _mm512_storeu_ps(py.through.b, b);
+    _mm512_storeu_ps(py.lp, _mm512_mask_mov_ps(_mm512_set1_ps(-INFINITY), left, n_ia));
+    _mm512_storeu_ps(py.lq, _mm512_maskz_mov_ps(left, nb_ia));
+    _mm512_storeu_ps(py.rp, _mm512_mask_mov_ps(_mm512_set1_ps(INFINITY), right, n_ia));
+    _mm512_storeu_ps(py.rq, _mm512_maskz_mov_ps(right, nb_ia));
+    const __mmask16 mb = static_cast<__mmask16>(below), ma = static_cast<__mmask16>(above);
+    _mm512_storeu_ps(py.below.a, _mm512_maskz_compress_ps(mb, a));
+    _mm512_storeu_ps(py.below.b, _mm512_maskz_compress_ps(mb, b));
+    _mm512_storeu_ps(py.above.a, _mm512_maskz_compress_ps(ma, a));
+    _mm512_storeu_ps(py.above.b, _mm512_maskz_compress_ps(ma, b));
+    py.below.n = __builtin_popcount(below);
+    py.above.n = __builtin_popcount(above);
+}
+#endif
+
 bool cpu_has_avx512() {
 #ifdef FLAME_KERNEL_AVX512
     __builtin_cpu_init();
@@ -320,40 +380,36 @@ uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s
     const int K = fan.triangles;
     int64_t dx[max_kernel_rim], dy[max_kernel_rim];
     rim_offsets(cam, fan, s, setup, width, height, dx, dy);
-    for (int l = 0; l < lanes; ++l) {
-        py.lp[l] = -INFINITY;
-        py.rp[l] = INFINITY;
-        py.lq[l] = py.rq[l] = 0.0f;
-    }
-    py.below.n = py.through.n = py.above.n = 0;
-    auto add = [](Edges &e, float a, float b) {
-        e.a[e.n] = a;
-        e.b[e.n++] = b;
-    };
-    int nl = 0, nr = 0;
-    for (int k = 0; k < K; ++k) {
-        const int k1 = k + 1 < K ? k + 1 : 0;
-        const int64_t ex = dx[k1] - dx[k], ey = dy[k1] - dy[k];
-        const double inv_e0 = 1.0 / static_cast<double>(ey * dx[k] - ex * dy[k]);
-        const float a = static_cast<float>(-256.0 * static_cast<double>(ey) * inv_e0);
-        const float b = static_cast<float>(256.0 * static_cast<double>(ex) * inv_e0);
-        add(py.through, a, b);
-        if (dy[k] < 0 || dy[k1] < 0) add(py.below, a, b);
-        if (dy[k] > 0 || dy[k1] > 0) add(py.above, a, b);
-        if (a > 0.0f) {
-            const float ia = 1.0f / a;
-            py.lp[nl] = -ia;
-            py.lq[nl++] = -b * ia;
-        } else if (a < 0.0f) {
-            const float ia = 1.0f / a;
-            py.rp[nr] = -ia;
-            py.rq[nr++] = -b * ia;
+    // Each rim edge's terms exactly in integers, then in float; the
+    // ratios and span bounds from them in 16 lanes at once (lanes past K
+    // bound nothing).
+    alignas(64) float ex[lanes], ey[lanes], e0[lanes];
+    uint32_t below = 0, above = 0;
+    for (int k = 0; k < lanes; ++k) {
+        if (k >= K) {
+            ex[k] = ey[k] = 0.0f;
+            e0[k] = 1.0f;
+            continue;
         }
+        const int k1 = k + 1 < K ? k + 1 : 0;
+        const int64_t x = dx[k1] - dx[k], y = dy[k1] - dy[k];
+        ex[k] = static_cast<float>(x);
+        ey[k] = static_cast<float>(y);
+        e0[k] = static_cast<float>(y * dx[k] - x * dy[k]);
+        below |= uint32_t{dy[k] < 0 || dy[k1] < 0} << k;
+        above |= uint32_t{dy[k] > 0 || dy[k1] > 0} << k;
     }
-    for (Edges *e : {&py.below, &py.through, &py.above}) {
-        for (int l = e->n; l < lanes; ++l) e->b[l] = e->a[l] = 0.0f;  // read by the vector r
-        while (e->n < 3) add(*e, e->a[0], e->b[0]);
-    }
+    py.through.n = K;
+#ifdef FLAME_KERNEL_AVX512
+    if (chosen_isa() == KernelIsa::avx512) edges_avx512(ex, ey, e0, below, above, py);
+    else
+#endif
+        edges_portable(ex, ey, e0, below, above, py);
+    for (Edges *e : {&py.below, &py.above})
+        for (; e->n < 3; ++e->n) {
+            e->a[e->n] = e->a[0];
+            e->b[e->n] = e->b[0];
+        }
     auto offset = [](int32_t i, int64_t c) {
         return static_cast<float>(static_cast<double>(int64_t{i} * 256 + 128 - c) / 256.0);
     };

@@ -173,7 +173,7 @@ inline bool row_span(const Pyramid &py, float uy, int32_t &from, int32_t &to) {
 // rounds twice: they may differ in the last bit (test_splat_raster compares
 // them), each the same for any thread count.
 uint64_t pyramid_portable(const Pyramid &py) {
-    uint64_t lit = 0;
+    uint64_t written = 0;
     float r[lanes];
     for (int32_t y = 0; y <= py.iy1 - py.iy0; ++y) {
         const float uy = static_cast<float>(y) + py.uy0;
@@ -185,6 +185,7 @@ uint64_t pyramid_portable(const Pyramid &py) {
         const size_t at = static_cast<size_t>(y) * py.row_step + static_cast<size_t>(from);
         float *R = py.R + at, *G = py.G + at, *B = py.B + at;
         const int32_t n = to - from + 1;
+        written += static_cast<uint64_t>(n);
         for (int32_t xs = 0; xs < n; xs += lanes) {
             float ux[lanes], v[lanes];
             for (int l = 0; l < lanes; ++l) {
@@ -203,11 +204,10 @@ uint64_t pyramid_portable(const Pyramid &py) {
                 R[xs + l] += x * py.c[0];
                 G[xs + l] += x * py.c[1];
                 B[xs + l] += x * py.c[2];
-                lit += x > 0.0f;
             }
         }
     }
-    return lit;
+    return written;
 }
 
 #ifdef FLAME_KERNEL_AVX512
@@ -233,7 +233,7 @@ __attribute__((target("avx512f"), always_inline)) inline float reduce(__m512 v, 
 }
 
 __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
-    uint64_t lit = 0;
+    uint64_t written = 0;
     alignas(64) float r[lanes];
     const __m512 iota = _mm512_setr_ps(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
     const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f);
@@ -280,15 +280,14 @@ __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
             const int32_t left = n - xs;
             const __mmask16 in = left >= lanes ? static_cast<__mmask16>(0xFFFF)
                                                : static_cast<__mmask16>((1u << left) - 1u);
-            const __mmask16 pos = _mm512_mask_cmp_ps_mask(in, v, zero, _CMP_GT_OQ);
-            v = _mm512_maskz_mov_ps(pos, v);
+            v = max16(v, zero);
             _mm512_mask_storeu_ps(R + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, R + xs), _mm512_mul_ps(v, c0)));
             _mm512_mask_storeu_ps(G + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, G + xs), _mm512_mul_ps(v, c1)));
             _mm512_mask_storeu_ps(B + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, B + xs), _mm512_mul_ps(v, c2)));
-            lit += static_cast<uint32_t>(__builtin_popcount(pos));
         }
+        written += static_cast<uint64_t>(n);
     }
-    return lit;
+    return written;
 }
 #endif
 

@@ -60,7 +60,8 @@ struct Planes {
 };
 
 // Add the kernel splat s (kind kernel or kernel_far) into the pixels of p it
-// covers; returns the pixels given a positive value (the work it counts).
+// covers; returns the pixels it wrote (the rows' spans within the fan's pixel
+// bounds, a little more than those it covers: the work it counts).
 uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s,
                          const FanSetup &setup, int32_t width, int32_t height, const Planes &p);
 

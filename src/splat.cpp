@@ -31,10 +31,13 @@ Fan::Fan(const flame_camera &cam, int K, float radius) : triangles(K) {
             clip_up[r] += static_cast<double>(cam.proj[j * 4 + r]) * eye_up[j];
         }
     }
+    for (int j = 0; j < 4; ++j) clip_reach[j] = 0.0;
     for (int i = 0; i < K; ++i) {
         const double a = 2.0 * M_PI * i / K;
         rim_x[i] = static_cast<float>(radius * std::cos(a));
         rim_y[i] = static_cast<float>(radius * std::sin(a));
+        for (int j = 0; j < 4; ++j)
+            clip_reach[j] = std::max(clip_reach[j], std::fabs(rim_x[i] * clip_right[j] + rim_y[i] * clip_up[j]));
     }
 }
 

@@ -22,6 +22,9 @@ struct Fan {
     // vertex's clip position is the centre's plus rim_x, rim_y of these, as
     // the projection is linear, with 8 operations instead of 19.
     double clip_right[4], clip_up[4];
+    // The largest |rim_x clip_right + rim_y clip_up| over the rim, per clip
+    // coordinate: how far a rim vertex can lie from the centre.
+    double clip_reach[4];
     float rim_x[max_fan_triangles], rim_y[max_fan_triangles];  // r cos, r sin of each rim angle
     int triangles;
 

@@ -57,18 +57,34 @@ void setup_fan(const flame_camera &cam, const Fan &fan, Splat &s, int32_t width,
     out.kind = FanSetup::triangles;
     const int K = fan.triangles;
     if (!kernel_allowed || K < 3 || K > max_kernel_rim) return;
-    ClipVertex fv[max_kernel_rim + 1];
-    fan_vertices(cam, fan, s, fv);
-    const ClipVertex &c0 = fv[0];
+    const Vec4 q = transform(cam.proj, s.e[0], s.e[1], s.e[2], 1.0);
+    const ClipVertex c0{q.x, q.y, q.z, q.w, {0.0f, 0.0f, 0.0f}};
+    const double c[4] = {q.x, q.y, q.z, q.w};
     int64_t X0 = 0, Y0 = 0;
     if (!inside_clip_volume(c0) || !snap_vertex(c0, width, height, X0, Y0)) return;
+    // Every rim vertex lies within fan.clip_reach of the centre: a centre
+    // that far inside every plane (with room for rounding) has its whole fan
+    // inside, and the fan's w differs by at most the reach of w. Otherwise
+    // each vertex is tested as draw_triangle would.
+    const double *d = fan.clip_reach, g = clip_guard;
+    auto room = [](double side, double reach, double scale) { return side - reach > 1e-9 * (scale + reach); };
+    const bool all_inside =
+        room(c[2] + c[3], d[2] + d[3], std::fabs(c[2]) + std::fabs(c[3])) &&
+        room(c[3] - c[2], d[2] + d[3], std::fabs(c[2]) + std::fabs(c[3])) &&
+        room(c[0] + g * c[3], d[0] + g * d[3], std::fabs(c[0]) + g * std::fabs(c[3])) &&
+        room(g * c[3] - c[0], d[0] + g * d[3], std::fabs(c[0]) + g * std::fabs(c[3])) &&
+        room(c[1] + g * c[3], d[1] + g * d[3], std::fabs(c[1]) + g * std::fabs(c[3])) &&
+        room(g * c[3] - c[1], d[1] + g * d[3], std::fabs(c[1]) + g * std::fabs(c[3])) &&
+        d[3] * (1 + 1e-9) <= 1e-6 * c[3];
     int64_t dx[max_kernel_rim], dy[max_kernel_rim];
     for (int k = 0; k < K; ++k) {
-        const ClipVertex &v = fv[k + 1];
+        double r[4];
+        fan.rim_clip(c, k, r);
+        const ClipVertex v{r[0], r[1], r[2], r[3], {0.0f, 0.0f, 0.0f}};
         // The fan's plane faces the camera, so w differs only by the float
         // camera's rounding; a projection whose w depends on x or y (an
         // oblique one) makes the interpolation perspective: triangles.
-        if (!inside_clip_volume(v) || !(std::fabs(v.w - c0.w) <= 1e-6 * c0.w)) return;
+        if (!all_inside && (!inside_clip_volume(v) || !(std::fabs(v.w - c0.w) <= 1e-6 * c0.w))) return;
         int64_t x = 0, y = 0;
         if (!snap_vertex(v, width, height, x, y)) return;
         dx[k] = x - X0;

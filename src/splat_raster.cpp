@@ -132,9 +132,9 @@ void setup_fan(const flame_camera &cam, const Fan &fan, Splat &s, int32_t width,
     const bool small = std::max({-minx, maxx, -miny, maxy}) <= INT16_MAX;
     out.kind = small ? FanSetup::kernel : FanSetup::kernel_far;
     if (small)
-        for (int k = 0; k < K; ++k) {
-            out.rim[k][0] = static_cast<int16_t>(dx[k]);
-            out.rim[k][1] = static_cast<int16_t>(dy[k]);
+        for (int k = 0; k < max_kernel_rim; ++k) {  // all of it: the vector code loads it whole
+            out.rim[k][0] = static_cast<int16_t>(k < K ? dx[k] : 0);
+            out.rim[k][1] = static_cast<int16_t>(k < K ? dy[k] : 0);
         }
 }
 
@@ -362,6 +362,55 @@ __attribute__((target("avx512f"))) void edges_avx512(const float ex[], const flo
 }
 #endif
 
+// The same terms as draw_fan_kernel's loop, from a kernel splat's stored rim
+// in vectors: the offsets fit 16 bits, so the products fit 32 and are exact
+// in double; each term rounds to float once, as there.
+// Lane moves and conversions in their masked forms: GCC 12 warns of the
+// plain ones' undefined pass-through operand.
+#define FLAME_AVX512 __attribute__((target("avx512f"), always_inline)) inline
+FLAME_AVX512 __m256i low(__m512i v) { return _mm512_mask_extracti64x4_epi64(_mm256_setzero_si256(), 0xFF, v, 0); }
+FLAME_AVX512 __m256i high(__m512i v) { return _mm512_mask_extracti64x4_epi64(_mm256_setzero_si256(), 0xFF, v, 1); }
+FLAME_AVX512 __m512d to_pd(__m256i v) { return _mm512_mask_cvtepi32_pd(_mm512_setzero_pd(), 0xFF, v); }
+FLAME_AVX512 __m256 to_ps(__m512d v) { return _mm512_mask_cvtpd_ps(_mm256_setzero_ps(), 0xFF, v); }
+FLAME_AVX512 __m512 to_ps(__m512i v) { return _mm512_mask_cvtepi32_ps(_mm512_setzero_ps(), 0xFFFF, v); }
+FLAME_AVX512 __m512i permute(__m512i idx, __m512i v) {
+    return _mm512_mask_permutexvar_epi32(_mm512_setzero_si512(), 0xFFFF, idx, v);
+}
+#undef FLAME_AVX512
+
+__attribute__((target("avx512f"))) void terms_avx512(const FanSetup &f, int K, Pyramid &py) {
+    const __m512i pairs = _mm512_loadu_si512(f.rim);  // x0 y0 x1 y1 ... (16-bit)
+    const __m512i z = _mm512_setzero_si512();
+    const __m512i lo = _mm512_mask_cvtepi16_epi32(z, 0xFFFF, low(pairs));
+    const __m512i hi = _mm512_mask_cvtepi16_epi32(z, 0xFFFF, high(pairs));
+    const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+    const __m512i dx = _mm512_permutex2var_epi32(lo, even, hi);
+    const __m512i dy = _mm512_permutex2var_epi32(lo, _mm512_add_epi32(even, _mm512_set1_epi32(1)), hi);
+    // Lane k takes vertex k + 1, lane K - 1 vertex 0.
+    const __m512i iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    const __mmask16 used = static_cast<__mmask16>((1u << K) - 1u);
+    const __mmask16 last = static_cast<__mmask16>(1u << (K - 1));
+    const __m512i next = _mm512_mask_mov_epi32(_mm512_add_epi32(iota, _mm512_set1_epi32(1)), last,
+                                               _mm512_setzero_si512());
+    const __m512i dx1 = permute(next, dx), dy1 = permute(next, dy);
+    const __m512i ex = _mm512_maskz_sub_epi32(used, dx1, dx), ey = _mm512_maskz_sub_epi32(used, dy1, dy);
+    const __m512d p0 = _mm512_mul_pd(to_pd(low(ey)), to_pd(low(dx)));
+    const __m512d q0 = _mm512_mul_pd(to_pd(low(ex)), to_pd(low(dy)));
+    const __m512d p1 = _mm512_mul_pd(to_pd(high(ey)), to_pd(high(dx)));
+    const __m512d q1 = _mm512_mul_pd(to_pd(high(ex)), to_pd(high(dy)));
+    alignas(64) float fex[lanes], fey[lanes], fe0[lanes];
+    _mm256_store_ps(fe0, to_ps(_mm512_sub_pd(p0, q0)));
+    _mm256_store_ps(fe0 + 8, to_ps(_mm512_sub_pd(p1, q1)));
+    __m512 e0 = _mm512_load_ps(fe0);
+    e0 = _mm512_mask_mov_ps(_mm512_set1_ps(1.0f), used, e0);
+    _mm512_store_ps(fex, to_ps(ex));
+    _mm512_store_ps(fey, to_ps(ey));
+    _mm512_store_ps(fe0, e0);
+    const uint32_t below = used & (_mm512_cmplt_epi32_mask(dy, z) | _mm512_cmplt_epi32_mask(dy1, z));
+    const uint32_t above = used & (_mm512_cmpgt_epi32_mask(dy, z) | _mm512_cmpgt_epi32_mask(dy1, z));
+    edges_avx512(fex, fey, fe0, below, above, py);
+}
+
 bool cpu_has_avx512() {
 #ifdef FLAME_KERNEL_AVX512
     __builtin_cpu_init();
@@ -393,33 +442,40 @@ uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s
     py.iy1 = std::min(s.y1, p.y0 + p.h - 1);
     if (py.ix0 > py.ix1 || py.iy0 > py.iy1) return 0;
     const int K = fan.triangles;
-    int64_t dx[max_kernel_rim], dy[max_kernel_rim];
-    rim_offsets(cam, fan, s, setup, width, height, dx, dy);
-    // Each rim edge's terms exactly in integers, then in float; the
-    // ratios and span bounds from them in 16 lanes at once (lanes past K
-    // bound nothing).
-    alignas(64) float ex[lanes], ey[lanes], e0[lanes];
-    uint32_t below = 0, above = 0;
-    for (int k = 0; k < lanes; ++k) {
-        if (k >= K) {
-            ex[k] = ey[k] = 0.0f;
-            e0[k] = 1.0f;
-            continue;
-        }
-        const int k1 = k + 1 < K ? k + 1 : 0;
-        const int64_t x = dx[k1] - dx[k], y = dy[k1] - dy[k];
-        ex[k] = static_cast<float>(x);
-        ey[k] = static_cast<float>(y);
-        e0[k] = static_cast<float>(y * dx[k] - x * dy[k]);
-        below |= uint32_t{dy[k] < 0 || dy[k1] < 0} << k;
-        above |= uint32_t{dy[k] > 0 || dy[k1] > 0} << k;
-    }
     py.through.n = K;
 #ifdef FLAME_KERNEL_AVX512
-    if (chosen_isa() == KernelIsa::avx512) edges_avx512(ex, ey, e0, below, above, py);
-    else
+    if (chosen_isa() == KernelIsa::avx512 && setup.kind == FanSetup::kernel) {
+        terms_avx512(setup, K, py);
+    } else
 #endif
-        edges_portable(ex, ey, e0, below, above, py);
+    {
+        int64_t dx[max_kernel_rim], dy[max_kernel_rim];
+        rim_offsets(cam, fan, s, setup, width, height, dx, dy);
+        // Each rim edge's terms exactly in integers, then in float; the
+        // ratios and span bounds from them in 16 lanes at once (lanes past
+        // K bound nothing).
+        alignas(64) float ex[lanes], ey[lanes], e0[lanes];
+        uint32_t below = 0, above = 0;
+        for (int k = 0; k < lanes; ++k) {
+            if (k >= K) {
+                ex[k] = ey[k] = 0.0f;
+                e0[k] = 1.0f;
+                continue;
+            }
+            const int k1 = k + 1 < K ? k + 1 : 0;
+            const int64_t x = dx[k1] - dx[k], y = dy[k1] - dy[k];
+            ex[k] = static_cast<float>(x);
+            ey[k] = static_cast<float>(y);
+            e0[k] = static_cast<float>(y * dx[k] - x * dy[k]);
+            below |= uint32_t{dy[k] < 0 || dy[k1] < 0} << k;
+            above |= uint32_t{dy[k] > 0 || dy[k1] > 0} << k;
+        }
+#ifdef FLAME_KERNEL_AVX512
+        if (chosen_isa() == KernelIsa::avx512) edges_avx512(ex, ey, e0, below, above, py);
+        else
+#endif
+            edges_portable(ex, ey, e0, below, above, py);
+    }
     for (Edges *e : {&py.below, &py.above})
         for (; e->n < 3; ++e->n) {
             e->a[e->n] = e->a[0];

@@ -62,19 +62,23 @@ inline int64_t round_half_away(double x) {
 
 // The window position in 1/256 pixel, as draw_triangle snaps an unclipped
 // vertex; false when it has none.
-inline bool snap_vertex(const ClipVertex &v, int32_t image_width, int32_t image_height, int64_t &x,
-                        int64_t &y) {
+// iw = 1 / v.w, given (a fan's vertices share it: one division for all).
+inline bool snap_vertex(const ClipVertex &v, double iw, int32_t image_width, int32_t image_height,
+                        int64_t &x, int64_t &y) {
     // The clip planes leave w >= 0, and w = 0 only where the triangle
     // touches the eye point itself (z = w = 0 satisfies every plane):
     // such a polygon has no finite image and draws nothing. The guard
     // band bounds |x / w| and |y / w| by 8 otherwise.
     if (!(v.w > 0.0)) return false;
-    const double iw = 1.0 / v.w;
     const double X = (v.x * iw + 1.0) * 0.5 * image_width, Y = (v.y * iw + 1.0) * 0.5 * image_height;
     if (!(X >= -1e9 && X <= 1e9 && Y >= -1e9 && Y <= 1e9)) return false;  // NaN or an overflow
     x = round_half_away(X * 256.0);
     y = round_half_away(Y * 256.0);
     return true;
+}
+inline bool snap_vertex(const ClipVertex &v, int32_t image_width, int32_t image_height, int64_t &x,
+                        int64_t &y) {
+    return snap_vertex(v, 1.0 / v.w, image_width, image_height, x, y);
 }
 
 // Clip a triangle to the near and far planes (and a guard band far outside

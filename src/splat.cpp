@@ -24,6 +24,19 @@ Fan::Fan(const flame_camera &cam, int K, float radius) : triangles(K) {
             eye_up[r] += static_cast<double>(cam.view[j * 4 + r]) * up[j];
         }
     }
+    // A look-at view's rotation is orthonormal to float precision: its axes
+    // map to the eye's unit axes but for rounding (about 1e-8), which would
+    // tilt every fan out of its plane of constant depth by that much. Taken
+    // as exact, a fan's vertices share one clip w bit for bit (the splat
+    // kernel divides once), at a cost of 1e-8 of the radius in position.
+    auto snap_axis = [](double v[3], int axis) {
+        double off = 0.0;
+        for (int r = 0; r < 3; ++r) off = std::max(off, std::fabs(v[r] - (r == axis ? 1.0 : 0.0)));
+        if (off < 1e-6)
+            for (int r = 0; r < 3; ++r) v[r] = r == axis ? 1.0 : 0.0;
+    };
+    snap_axis(eye_right, 0);
+    snap_axis(eye_up, 1);
     for (int r = 0; r < 4; ++r) {
         clip_right[r] = clip_up[r] = 0.0;
         for (int j = 0; j < 3; ++j) {

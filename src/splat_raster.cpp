@@ -61,7 +61,8 @@ void setup_fan(const flame_camera &cam, const Fan &fan, Splat &s, int32_t width,
     const ClipVertex c0{q.x, q.y, q.z, q.w, {0.0f, 0.0f, 0.0f}};
     const double c[4] = {q.x, q.y, q.z, q.w};
     int64_t X0 = 0, Y0 = 0;
-    if (!inside_clip_volume(c0) || !snap_vertex(c0, width, height, X0, Y0)) return;
+    const double iw0 = 1.0 / c0.w;
+    if (!inside_clip_volume(c0) || !snap_vertex(c0, iw0, width, height, X0, Y0)) return;
     // Every rim vertex lies within fan.clip_reach of the centre: a centre
     // that far inside every plane (with room for rounding) has its whole fan
     // inside, and the fan's w differs by at most the reach of w. Otherwise
@@ -86,7 +87,8 @@ void setup_fan(const flame_camera &cam, const Fan &fan, Splat &s, int32_t width,
         // oblique one) makes the interpolation perspective: triangles.
         if (!all_inside && (!inside_clip_volume(v) || !(std::fabs(v.w - c0.w) <= 1e-6 * c0.w))) return;
         int64_t x = 0, y = 0;
-        if (!snap_vertex(v, width, height, x, y)) return;
+        // The same 1 / w as snap_vertex's own when w is the centre's.
+        if (!snap_vertex(v, v.w == c0.w ? iw0 : 1.0 / v.w, width, height, x, y)) return;
         dx[k] = x - X0;
         dy[k] = y - Y0;
     }

@@ -39,12 +39,13 @@ Fan make_fan(const Simulation &sim, const flame_camera &cam) {
                static_cast<float>(p[FLAME_PARAM_RENDER_RADIUS]));
 }
 
-// The bins: groups of gw x gh tiles, at most max_bins of them.
+// The bins: groups of gw x gh tiles (powers of two), at most max_bins of them.
 struct Bins {
     int32_t tiles_x, tiles_y, gw, gh, nx, ny;
+    int shift_x, shift_y;  // pixel -> bin: log2 of tile_size * gw, tile_size * gh
 
     Bins(int32_t width, int32_t height) {
-        const int32_t ts = RenderScratch::tile_size;
+        constexpr int32_t ts = RenderScratch::tile_size;
         tiles_x = (width + ts - 1) / ts;
         tiles_y = (height + ts - 1) / ts;
         gw = gh = 1;
@@ -55,15 +56,19 @@ struct Bins {
             if ((gw <= gh && gw < tiles_x) || gh >= tiles_y) gw *= 2;
             else gh *= 2;
         }
+        static_assert((ts & (ts - 1)) == 0, "tiles of a power of two");
+        shift_x = shift_y = 0;
+        while ((1 << shift_x) < ts * gw) ++shift_x;
+        while ((1 << shift_y) < ts * gh) ++shift_y;
     }
     uint32_t count() const { return static_cast<uint32_t>(nx * ny); }
-    // The bins a splat's pixel bounds touch.
+    // The bins a splat's pixel bounds touch (shifts: this runs serially, three
+    // times a splat).
     void range(const Splat &s, int32_t &bx0, int32_t &bx1, int32_t &by0, int32_t &by1) const {
-        const int32_t ts = RenderScratch::tile_size;
-        bx0 = s.x0 / ts / gw;
-        bx1 = s.x1 / ts / gw;
-        by0 = s.y0 / ts / gh;
-        by1 = s.y1 / ts / gh;
+        bx0 = s.x0 >> shift_x;
+        bx1 = s.x1 >> shift_x;
+        by0 = s.y0 >> shift_y;
+        by1 = s.y1 >> shift_y;
     }
 };
 

@@ -34,10 +34,6 @@ struct Fan {
     void rim(const float p[3], int i, float out[3]) const {
         for (int j = 0; j < 3; ++j) out[j] = p[j] + rim_x[i] * right[j] + rim_y[i] * up[j];
     }
-    // The same vertex in eye space, for a particle at eye position e.
-    void rim_eye(const double e[3], int i, double out[3]) const {
-        for (int j = 0; j < 3; ++j) out[j] = e[j] + rim_x[i] * eye_right[j] + rim_y[i] * eye_up[j];
-    }
     // In clip space, for a particle at clip position c.
     void rim_clip(const double c[4], int i, double out[4]) const {
         for (int j = 0; j < 4; ++j) out[j] = c[j] + rim_x[i] * clip_right[j] + rim_y[i] * clip_up[j];

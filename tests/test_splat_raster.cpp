@@ -293,6 +293,47 @@ static void test_portable_kernel(void **) {
     assert_true(worst <= 2 * kernel_tolerance);
 }
 
+// The setup's stored rim (snapped in vectors where the CPU has AVX-512) is
+// the triangle path's snapping of the same vertices, exactly.
+static void test_snapped_rim_exact(void **) {
+    const KernelIsa isa = kernel_isa();
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(-1, 1);
+    int checked = 0;
+    for (KernelIsa use : {KernelIsa::portable, KernelIsa::avx512}) {
+        force_kernel_isa(use);
+        for (int i = 0; i < 400; ++i) {
+            const int K = 3 + i % 14;
+            const flame_camera cam = i % 3 ? perspective(0.1 * i) : orthographic(0.1 * i);
+            const Fan fan(cam, K, float(0.002 + 0.3 * (0.5 + 0.5 * u(rng))));
+            const double z = -(1 + 5 * (0.5 + 0.5 * u(rng)));
+            Splat s = splat_at(0.5 * u(rng), 0.4 * u(rng), z, rng);
+            s.x0 = s.y0 = 0;
+            s.x1 = W - 1;
+            s.y1 = H - 1;
+            FanSetup f;
+            setup_fan(cam, fan, s, W, H, true, f);
+            if (f.kind != FanSetup::kernel) continue;
+            ClipVertex v[max_fan_triangles + 1];
+            fan_vertices(cam, fan, s, v);
+            int64_t cx = 0, cy = 0;
+            assert_true(snap_vertex(v[0], W, H, cx, cy));
+            assert_int_equal(cx, f.cx);
+            assert_int_equal(cy, f.cy);
+            for (int k = 0; k < K; ++k) {
+                int64_t x = 0, y = 0;
+                assert_true(snap_vertex(v[1 + k], W, H, x, y));
+                assert_int_equal(x - cx, f.rim[k][0]);
+                assert_int_equal(y - cy, f.rim[k][1]);
+            }
+            ++checked;
+        }
+    }
+    force_kernel_isa(isa);
+    print_message("snapped rims: %d kernel splats, all exact\n", checked);
+    assert_true(checked > 500);
+}
+
 // ---- whole renders ------------------------------------------------------------
 
 static std::unique_ptr<Simulation> stepped(const char *preset, int steps) {
@@ -439,6 +480,7 @@ int main(void) {
         cmocka_unit_test(test_tile_borders),
         cmocka_unit_test(test_fallbacks),
         cmocka_unit_test(test_portable_kernel),
+        cmocka_unit_test(test_snapped_rim_exact),
         cmocka_unit_test(test_render_kernel_vs_triangles),
         cmocka_unit_test(test_threads_bit_identical),
         cmocka_unit_test(test_bins_bounded),

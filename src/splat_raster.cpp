@@ -256,6 +256,35 @@ __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
     const __m512 iota = _mm512_setr_ps(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
     const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f);
     const __m512 c0 = _mm512_set1_ps(py.c[0]), c1 = _mm512_set1_ps(py.c[1]), c2 = _mm512_set1_ps(py.c[2]);
+    const int32_t width = py.ix1 - py.ix0 + 1;
+    if (width <= lanes) {
+        // The splat's rows each fit one vector, at the same columns: the
+        // pixels' ux, the lanes and the edges' a ux are the same every row.
+        // The same operations as below, on one vector a row.
+        const __mmask16 in = static_cast<__mmask16>(width == lanes ? 0xFFFF : (1u << width) - 1u);
+        const __m512 ux = _mm512_add_ps(_mm512_add_ps(iota, _mm512_setzero_ps()), _mm512_set1_ps(py.ux0));
+        for (int32_t y = 0; y <= py.iy1 - py.iy0; ++y) {
+            const float uy = static_cast<float>(y) + py.uy0;
+            const Edges &E = py.row_edges(uy);
+            _mm512_store_ps(r, _mm512_fmadd_ps(_mm512_loadu_ps(E.b), _mm512_set1_ps(uy), one));
+            __m512 m0 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[0]), ux, _mm512_set1_ps(r[0]));
+            __m512 m1 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[1]), ux, _mm512_set1_ps(r[1]));
+            __m512 m2 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[2]), ux, _mm512_set1_ps(r[2]));
+            __m512 m3 = m2;
+            int k = 3;
+            for (; k + 2 <= E.n; k += 2) {
+                m3 = min16(m3, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k]), ux, _mm512_set1_ps(r[k])));
+                m0 = min16(m0, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k + 1]), ux, _mm512_set1_ps(r[k + 1])));
+            }
+            if (k < E.n) m1 = min16(m1, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k]), ux, _mm512_set1_ps(r[k])));
+            const __m512 v = max16(min16(min16(m0, m1), min16(m2, m3)), zero);
+            float *R = py.R + static_cast<size_t>(y) * py.row_step, *G = py.G + (R - py.R), *B = py.B + (R - py.R);
+            _mm512_mask_storeu_ps(R, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, R), _mm512_mul_ps(v, c0)));
+            _mm512_mask_storeu_ps(G, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, G), _mm512_mul_ps(v, c1)));
+            _mm512_mask_storeu_ps(B, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, B), _mm512_mul_ps(v, c2)));
+        }
+        return static_cast<uint64_t>(width) * static_cast<uint64_t>(py.iy1 - py.iy0 + 1);
+    }
     const __m512 lp = _mm512_loadu_ps(py.lp), lq = _mm512_loadu_ps(py.lq);
     const __m512 rp = _mm512_loadu_ps(py.rp), rq = _mm512_loadu_ps(py.rq);
     for (int32_t y = 0; y <= py.iy1 - py.iy0; ++y) {

@@ -61,6 +61,7 @@ set(FLAME_SOURCES
   ${FLAME_SCENES_CPP}
   src/simulation.cpp
   src/splat.cpp
+  src/splat_raster.cpp
   src/tasks.cpp
   src/vortex_field.cpp
   src/vortex_grid.cpp
@@ -127,6 +128,14 @@ if(FLAME_BUILD_BENCH)
   add_executable(bench_scaling bench/bench_scaling.cpp)
   target_link_libraries(bench_scaling PRIVATE flame3d)
   target_compile_options(bench_scaling PRIVATE ${FLAME_WARNINGS})
+  # The CPU renderer against llvmpipe on the same mesh (issue 7).
+  if(NOT TARGET PkgConfig::OSMESA)
+    pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+  endif()
+  add_executable(bench_render bench/bench_render.c)
+  # -lOSMesa alone, as the demo: with -lGL first, GL calls go to glvnd.
+  target_link_libraries(bench_render PRIVATE flame3d PkgConfig::OSMESA m)
+  target_compile_options(bench_render PRIVATE ${FLAME_WARNINGS})
 endif()
 
 # ---- tests ------------------------------------------------------------------

@@ -1,0 +1,533 @@
+#include "splat_raster.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+#include "camera.hpp"
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define FLAME_KERNEL_AVX512 1
+#include <immintrin.h>
+#endif
+
+namespace flame3d {
+
+void fan_vertices(const flame_camera &cam, const Fan &fan, const Splat &s, ClipVertex out[]) {
+    const Vec4 q = transform(cam.proj, s.e[0], s.e[1], s.e[2], 1.0);
+    const double c[4] = {q.x, q.y, q.z, q.w};
+    out[0] = {q.x, q.y, q.z, q.w, {s.c[0], s.c[1], s.c[2]}};
+    for (int k = 0; k < fan.triangles; ++k) {
+        double r[4];
+        fan.rim_clip(c, k, r);
+        out[k + 1] = {r[0], r[1], r[2], r[3], {0.0f, 0.0f, 0.0f}};
+    }
+}
+
+namespace {
+
+int64_t floor_div(int64_t a, int64_t b) { return a / b - ((a % b != 0) && (a < 0)); }
+int64_t ceil_div(int64_t a, int64_t b) { return -floor_div(-a, b); }
+
+// The splat's rim relative to its snapped centre (kernel kinds only, whose
+// every vertex snaps).
+void rim_offsets(const flame_camera &cam, const Fan &fan, const Splat &s, const FanSetup &f,
+                 int32_t width, int32_t height, int64_t dx[], int64_t dy[]) {
+    if (f.kind == FanSetup::kernel) {
+        for (int k = 0; k < fan.triangles; ++k) {
+            dx[k] = f.rim[k][0];
+            dy[k] = f.rim[k][1];
+        }
+        return;
+    }
+    ClipVertex v[max_kernel_rim + 1];
+    fan_vertices(cam, fan, s, v);
+    for (int k = 0; k < fan.triangles; ++k) {
+        int64_t x = 0, y = 0;
+        snap_vertex(v[k + 1], width, height, x, y);
+        dx[k] = x - f.cx;
+        dy[k] = y - f.cy;
+    }
+}
+
+}  // namespace
+
+void setup_fan(const flame_camera &cam, const Fan &fan, Splat &s, int32_t width, int32_t height,
+               bool kernel_allowed, FanSetup &out) {
+    out.kind = FanSetup::triangles;
+    const int K = fan.triangles;
+    if (!kernel_allowed || K < 3 || K > max_kernel_rim) return;
+    const Vec4 q = transform(cam.proj, s.e[0], s.e[1], s.e[2], 1.0);
+    const ClipVertex c0{q.x, q.y, q.z, q.w, {0.0f, 0.0f, 0.0f}};
+    const double c[4] = {q.x, q.y, q.z, q.w};
+    int64_t X0 = 0, Y0 = 0;
+    const double iw0 = 1.0 / c0.w;
+    if (!inside_clip_volume(c0) || !snap_vertex(c0, iw0, width, height, X0, Y0)) return;
+    // Every rim vertex lies within fan.clip_reach of the centre: a centre
+    // that far inside every plane (with room for rounding) has its whole fan
+    // inside, and the fan's w differs by at most the reach of w. Otherwise
+    // each vertex is tested as draw_triangle would.
+    const double *d = fan.clip_reach, g = clip_guard;
+    auto room = [](double side, double reach, double scale) { return side - reach > 1e-9 * (scale + reach); };
+    const bool all_inside =
+        room(c[2] + c[3], d[2] + d[3], std::fabs(c[2]) + std::fabs(c[3])) &&
+        room(c[3] - c[2], d[2] + d[3], std::fabs(c[2]) + std::fabs(c[3])) &&
+        room(c[0] + g * c[3], d[0] + g * d[3], std::fabs(c[0]) + g * std::fabs(c[3])) &&
+        room(g * c[3] - c[0], d[0] + g * d[3], std::fabs(c[0]) + g * std::fabs(c[3])) &&
+        room(c[1] + g * c[3], d[1] + g * d[3], std::fabs(c[1]) + g * std::fabs(c[3])) &&
+        room(g * c[3] - c[1], d[1] + g * d[3], std::fabs(c[1]) + g * std::fabs(c[3])) &&
+        d[3] * (1 + 1e-9) <= 1e-6 * c[3];
+    int64_t dx[max_kernel_rim], dy[max_kernel_rim];
+    for (int k = 0; k < K; ++k) {
+        double r[4];
+        fan.rim_clip(c, k, r);
+        const ClipVertex v{r[0], r[1], r[2], r[3], {0.0f, 0.0f, 0.0f}};
+        // The fan's plane faces the camera, so w differs only by the float
+        // camera's rounding; a projection whose w depends on x or y (an
+        // oblique one) makes the interpolation perspective: triangles.
+        if (!all_inside && (!inside_clip_volume(v) || !(std::fabs(v.w - c0.w) <= 1e-6 * c0.w))) return;
+        int64_t x = 0, y = 0;
+        // The same 1 / w as snap_vertex's own when w is the centre's.
+        if (!snap_vertex(v, v.w == c0.w ? iw0 : 1.0 / v.w, width, height, x, y)) return;
+        dx[k] = x - X0;
+        dy[k] = y - Y0;
+    }
+    // The snapped rim: S0 strictly inside every edge (no triangle of zero
+    // area), turning one way only (convex), around S0 once (it crosses the
+    // horizontal line through S0 twice).
+    int64_t sign = 0;
+    int crossings = 0;
+    int64_t minx = 0, maxx = 0, miny = 0, maxy = 0;  // relative to S0, which they include
+    for (int k = 0; k < K; ++k) {
+        const int k1 = k + 1 < K ? k + 1 : 0, k2 = k1 + 1 < K ? k1 + 1 : 0;
+        const int64_t ex = dx[k1] - dx[k], ey = dy[k1] - dy[k];
+        const int64_t e0 = ey * dx[k] - ex * dy[k];
+        if (e0 == 0) return;
+        if (sign == 0) sign = e0 > 0 ? 1 : -1;
+        if ((e0 > 0) != (sign > 0)) return;
+        const int64_t turn = ex * (dy[k2] - dy[k1]) - ey * (dx[k2] - dx[k1]);
+        if (turn * sign < 0) return;
+        crossings += (dy[k] < 0) != (dy[k1] < 0);
+        minx = std::min(minx, dx[k]);
+        maxx = std::max(maxx, dx[k]);
+        miny = std::min(miny, dy[k]);
+        maxy = std::max(maxy, dy[k]);
+    }
+    if (crossings != 2) return;
+    // The pixels whose centre lies within the fan's bounds, as the triangle
+    // path's per-triangle bounds cover them together.
+    const int64_t ix0 = std::max<int64_t>(0, ceil_div(X0 + minx - 128, 256));
+    const int64_t ix1 = std::min<int64_t>(width - 1, floor_div(X0 + maxx - 128, 256));
+    const int64_t iy0 = std::max<int64_t>(0, ceil_div(Y0 + miny - 128, 256));
+    const int64_t iy1 = std::min<int64_t>(height - 1, floor_div(Y0 + maxy - 128, 256));
+    if (ix0 > ix1 || iy0 > iy1) {
+        out.kind = FanSetup::none;
+        return;
+    }
+    s.x0 = static_cast<int32_t>(ix0);
+    s.x1 = static_cast<int32_t>(ix1);
+    s.y0 = static_cast<int32_t>(iy0);
+    s.y1 = static_cast<int32_t>(iy1);
+    // The guard band keeps window positions within 2^27 (1/256 pixel).
+    out.cx = static_cast<int32_t>(X0);
+    out.cy = static_cast<int32_t>(Y0);
+    const bool small = std::max({-minx, maxx, -miny, maxy}) <= INT16_MAX;
+    out.kind = small ? FanSetup::kernel : FanSetup::kernel_far;
+    if (small)
+        for (int k = 0; k < max_kernel_rim; ++k) {  // all of it: the vector code loads it whole
+            out.rim[k][0] = static_cast<int16_t>(k < K ? dx[k] : 0);
+            out.rim[k][1] = static_cast<int16_t>(k < K ? dy[k] : 0);
+        }
+}
+
+namespace {
+
+constexpr int lanes = 16;
+
+// A kernel splat's pyramid over its pixel rectangle in one tile: rim edge k's
+// ratio E_k(p) / E_k(S0) is 1 + a_k ux + b_k uy, (ux, uy) = p - S0 in pixels.
+// A row's span (where every ratio is positive) is bounded on the left by the
+// edges with a_k > 0 at ux = -(1 + b_k uy) / a_k = lp + lq uy, on the right by
+// those with a_k < 0 (rp, rq); unused lanes bound nothing. Pixel offsets are
+// multiples of 1/256 well within float's exact range, so a pixel's ux and uy
+// are exact, whichever tile it is reached from.
+struct Edges {
+    int n;  // at least 3 (repeated edges change no minimum)
+    float a[lanes], b[lanes];
+};
+struct Pyramid {
+    // The edges a row needs: a pixel lies in the wedge between two spokes and
+    // takes that wedge's rim edge's ratio, and a wedge reaches above S0 only
+    // if one of its spokes does. So the rows above S0 need only the edges of
+    // those wedges (about half), the rows below likewise; a row through S0
+    // takes them all.
+    Edges below, through, above;
+    const Edges &row_edges(float uy) const { return uy < 0.0f ? below : uy > 0.0f ? above : through; }
+    float lp[lanes], lq[lanes], rp[lanes], rq[lanes];
+    int32_t ix0, ix1, iy0, iy1;
+    float ux0, uy0;  // at pixel (ix0, iy0)
+    float c[3];
+    float *R, *G, *B;  // pixel (ix0, iy0) in the planes
+    size_t row_step;
+};
+
+// The row's span, relative to ix0; false when empty.
+inline bool row_span(const Pyramid &py, float uy, int32_t &from, int32_t &to) {
+    float lo = -INFINITY, hi = INFINITY;
+    for (int l = 0; l < lanes; ++l) {
+        lo = std::max(lo, py.lp[l] + py.lq[l] * uy);
+        hi = std::min(hi, py.rp[l] + py.rq[l] * uy);
+    }
+    // Widened by a pixel against rounding (pixels outside get 0 anyway).
+    const float f = std::max(0.0f, std::floor(lo - py.ux0) - 1.0f);
+    const float t = std::min(static_cast<float>(py.ix1 - py.ix0), std::ceil(hi - py.ux0) + 1.0f);
+    if (!(f <= t)) return false;
+    from = static_cast<int32_t>(f);
+    to = static_cast<int32_t>(t);
+    return true;
+}
+
+// The vector version fuses each ratio's multiply-add, the portable one
+// rounds twice: they may differ in the last bit (test_splat_raster compares
+// them), each the same for any thread count.
+uint64_t pyramid_portable(const Pyramid &py) {
+    uint64_t written = 0;
+    float r[lanes];
+    for (int32_t y = 0; y <= py.iy1 - py.iy0; ++y) {
+        const float uy = static_cast<float>(y) + py.uy0;
+        // A row of one vector needs no span: the pixels outside get 0.
+        int32_t from = 0, to = py.ix1 - py.ix0;
+        if (to >= lanes && !row_span(py, uy, from, to)) continue;
+        const Edges &E = py.row_edges(uy);
+        for (int k = 0; k < E.n; ++k) r[k] = 1.0f + E.b[k] * uy;
+        const size_t at = static_cast<size_t>(y) * py.row_step + static_cast<size_t>(from);
+        float *R = py.R + at, *G = py.G + at, *B = py.B + at;
+        const int32_t n = to - from + 1;
+        written += static_cast<uint64_t>(n);
+        for (int32_t xs = 0; xs < n; xs += lanes) {
+            float ux[lanes], v[lanes];
+            for (int l = 0; l < lanes; ++l) {
+                ux[l] = static_cast<float>(from + xs + l) + py.ux0;
+                v[l] = r[0] + E.a[0] * ux[l];
+            }
+            for (int k = 1; k < E.n; ++k)
+                for (int l = 0; l < lanes; ++l) {
+                    const float t = r[k] + E.a[k] * ux[l];
+                    v[l] = t < v[l] ? t : v[l];
+                }
+            // Lanes past the span add 0 (to the slack after the row, or to
+            // pixels outside the fan): no change.
+            for (int l = 0; l < lanes; ++l) {
+                const float x = v[l] > 0.0f && xs + l < n ? v[l] : 0.0f;
+                R[xs + l] += x * py.c[0];
+                G[xs + l] += x * py.c[1];
+                B[xs + l] += x * py.c[2];
+            }
+        }
+    }
+    return written;
+}
+
+#ifdef FLAME_KERNEL_AVX512
+// The masked forms throughout: GCC 12 warns of the plain ones' undefined
+// pass-through operand.
+__attribute__((target("avx512f"), always_inline)) inline __m512 min16(__m512 a, __m512 b) {
+    return _mm512_mask_min_ps(a, 0xFFFF, a, b);
+}
+__attribute__((target("avx512f"), always_inline)) inline __m512 max16(__m512 a, __m512 b) {
+    return _mm512_mask_max_ps(a, 0xFFFF, a, b);
+}
+// Every lane gets the minimum (max: the maximum) of all lanes.
+__attribute__((target("avx512f"), always_inline)) inline float reduce(__m512 v, bool max) {
+    __m512 t = _mm512_mask_shuffle_f32x4(v, 0xFFFF, v, v, _MM_SHUFFLE(1, 0, 3, 2));
+    v = max ? max16(v, t) : min16(v, t);
+    t = _mm512_mask_shuffle_f32x4(v, 0xFFFF, v, v, _MM_SHUFFLE(2, 3, 0, 1));
+    v = max ? max16(v, t) : min16(v, t);
+    t = _mm512_mask_permute_ps(v, 0xFFFF, v, _MM_SHUFFLE(1, 0, 3, 2));
+    v = max ? max16(v, t) : min16(v, t);
+    t = _mm512_mask_permute_ps(v, 0xFFFF, v, _MM_SHUFFLE(2, 3, 0, 1));
+    v = max ? max16(v, t) : min16(v, t);
+    return _mm512_cvtss_f32(v);
+}
+
+__attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
+    uint64_t written = 0;
+    alignas(64) float r[lanes];
+    const __m512 iota = _mm512_setr_ps(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f);
+    const __m512 c0 = _mm512_set1_ps(py.c[0]), c1 = _mm512_set1_ps(py.c[1]), c2 = _mm512_set1_ps(py.c[2]);
+    const int32_t width = py.ix1 - py.ix0 + 1;
+    if (width <= lanes) {
+        // The splat's rows each fit one vector, at the same columns: the
+        // pixels' ux, the lanes and the edges' a ux are the same every row.
+        // The same operations as below, on one vector a row.
+        const __mmask16 in = static_cast<__mmask16>(width == lanes ? 0xFFFF : (1u << width) - 1u);
+        const __m512 ux = _mm512_add_ps(_mm512_add_ps(iota, _mm512_setzero_ps()), _mm512_set1_ps(py.ux0));
+        for (int32_t y = 0; y <= py.iy1 - py.iy0; ++y) {
+            const float uy = static_cast<float>(y) + py.uy0;
+            const Edges &E = py.row_edges(uy);
+            _mm512_store_ps(r, _mm512_fmadd_ps(_mm512_loadu_ps(E.b), _mm512_set1_ps(uy), one));
+            __m512 m0 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[0]), ux, _mm512_set1_ps(r[0]));
+            __m512 m1 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[1]), ux, _mm512_set1_ps(r[1]));
+            __m512 m2 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[2]), ux, _mm512_set1_ps(r[2]));
+            __m512 m3 = m2;
+            int k = 3;
+            for (; k + 2 <= E.n; k += 2) {
+                m3 = min16(m3, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k]), ux, _mm512_set1_ps(r[k])));
+                m0 = min16(m0, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k + 1]), ux, _mm512_set1_ps(r[k + 1])));
+            }
+            if (k < E.n) m1 = min16(m1, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k]), ux, _mm512_set1_ps(r[k])));
+            const __m512 v = max16(min16(min16(m0, m1), min16(m2, m3)), zero);
+            float *R = py.R + static_cast<size_t>(y) * py.row_step, *G = py.G + (R - py.R), *B = py.B + (R - py.R);
+            _mm512_mask_storeu_ps(R, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, R), _mm512_mul_ps(v, c0)));
+            _mm512_mask_storeu_ps(G, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, G), _mm512_mul_ps(v, c1)));
+            _mm512_mask_storeu_ps(B, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, B), _mm512_mul_ps(v, c2)));
+        }
+        return static_cast<uint64_t>(width) * static_cast<uint64_t>(py.iy1 - py.iy0 + 1);
+    }
+    const __m512 lp = _mm512_loadu_ps(py.lp), lq = _mm512_loadu_ps(py.lq);
+    const __m512 rp = _mm512_loadu_ps(py.rp), rq = _mm512_loadu_ps(py.rq);
+    for (int32_t y = 0; y <= py.iy1 - py.iy0; ++y) {
+        const float uy = static_cast<float>(y) + py.uy0;
+        const __m512 vy = _mm512_set1_ps(uy);
+        int32_t from = 0, n = py.ix1 - py.ix0 + 1;
+        if (n > lanes) {
+            // row_span, its maximum and minimum over the lanes in vectors.
+            const float lo = reduce(_mm512_fmadd_ps(lq, vy, lp), true);
+            const float hi = reduce(_mm512_fmadd_ps(rq, vy, rp), false);
+            const float f = std::max(0.0f, std::floor(lo - py.ux0) - 1.0f);
+            const float t = std::min(static_cast<float>(py.ix1 - py.ix0), std::ceil(hi - py.ux0) + 1.0f);
+            if (!(f <= t)) continue;
+            from = static_cast<int32_t>(f);
+            n = static_cast<int32_t>(t) - from + 1;
+        }
+        const Edges &E = py.row_edges(uy);
+        _mm512_store_ps(r, _mm512_fmadd_ps(_mm512_loadu_ps(E.b), vy, one));
+        const size_t at = static_cast<size_t>(y) * py.row_step + static_cast<size_t>(from);
+        float *R = py.R + at, *G = py.G + at, *B = py.B + at;
+        for (int32_t xs = 0; xs < n; xs += lanes) {
+            const __m512 ux = _mm512_add_ps(
+                _mm512_add_ps(iota, _mm512_set1_ps(static_cast<float>(from + xs))), _mm512_set1_ps(py.ux0));
+            // Four independent chains of minima, then their minimum: the
+            // ratios are independent, and a single chain would wait on each.
+            __m512 m0 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[0]), ux, _mm512_set1_ps(r[0]));
+            __m512 m1 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[1]), ux, _mm512_set1_ps(r[1]));
+            __m512 m2 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[2]), ux, _mm512_set1_ps(r[2]));
+            __m512 m3 = m2;
+            int k = 3;
+            for (; k + 4 <= E.n; k += 4) {
+                m3 = min16(m3, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k]), ux, _mm512_set1_ps(r[k])));
+                m0 = min16(m0, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k + 1]), ux, _mm512_set1_ps(r[k + 1])));
+                m1 = min16(m1, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k + 2]), ux, _mm512_set1_ps(r[k + 2])));
+                m2 = min16(m2, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k + 3]), ux, _mm512_set1_ps(r[k + 3])));
+            }
+            for (; k < E.n; ++k)
+                m3 = min16(m3, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k]), ux, _mm512_set1_ps(r[k])));
+            __m512 v = min16(min16(m0, m1), min16(m2, m3));
+            const int32_t left = n - xs;
+            const __mmask16 in = left >= lanes ? static_cast<__mmask16>(0xFFFF)
+                                               : static_cast<__mmask16>((1u << left) - 1u);
+            v = max16(v, zero);
+            _mm512_mask_storeu_ps(R + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, R + xs), _mm512_mul_ps(v, c0)));
+            _mm512_mask_storeu_ps(G + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, G + xs), _mm512_mul_ps(v, c1)));
+            _mm512_mask_storeu_ps(B + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, B + xs), _mm512_mul_ps(v, c2)));
+        }
+        written += static_cast<uint64_t>(n);
+    }
+    return written;
+}
+#endif
+
+// The edges' ratios and span bounds from their terms (draw_fan_kernel):
+// a = -256 ey / e0, b = 256 ex / e0 in pixels; a left bound where a > 0, a
+// right one where a < 0, at ux = -1/a - (b/a) uy. Both versions round alike.
+void edges_portable(const float ex[], const float ey[], const float e0[], uint32_t below,
+                    uint32_t above, Pyramid &py) {
+    py.below.n = py.above.n = 0;
+    for (int l = 0; l < lanes; ++l) {
+        const float inv = 1.0f / e0[l];
+        const float a = -256.0f * ey[l] * inv, b = 256.0f * ex[l] * inv;
+        const float ia = 1.0f / a, nb_ia = -b * ia;
+        py.through.a[l] = a;
+        py.through.b[l] = b;
+        py.lp[l] = a > 0.0f ? -ia : -INFINITY;
+        py.lq[l] = a > 0.0f ? nb_ia : 0.0f;
+        py.rp[l] = a < 0.0f ? -ia : INFINITY;
+        py.rq[l] = a < 0.0f ? nb_ia : 0.0f;
+        if (below >> l & 1) {
+            py.below.a[py.below.n] = a;
+            py.below.b[py.below.n++] = b;
+        }
+        if (above >> l & 1) {
+            py.above.a[py.above.n] = a;
+            py.above.b[py.above.n++] = b;
+        }
+    }
+}
+
+#ifdef FLAME_KERNEL_AVX512
+__attribute__((target("avx512f"))) void edges_avx512(const float ex[], const float ey[],
+                                                      const float e0[], uint32_t below,
+                                                      uint32_t above, Pyramid &py) {
+    const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f);
+    const __m512 inv = _mm512_div_ps(one, _mm512_load_ps(e0));
+    const __m512 a = _mm512_mul_ps(_mm512_mul_ps(_mm512_set1_ps(-256.0f), _mm512_load_ps(ey)), inv);
+    const __m512 b = _mm512_mul_ps(_mm512_mul_ps(_mm512_set1_ps(256.0f), _mm512_load_ps(ex)), inv);
+    const __m512 ia = _mm512_div_ps(one, a);
+    const __m512 n_ia = _mm512_sub_ps(zero, ia), nb_ia = _mm512_mul_ps(_mm512_sub_ps(zero, b), ia);
+    const __mmask16 left = _mm512_cmp_ps_mask(a, zero, _CMP_GT_OQ);
+    const __mmask16 right = _mm512_cmp_ps_mask(a, zero, _CMP_LT_OQ);
+    _mm512_storeu_ps(py.through.a, a);
+    _mm512_storeu_ps(py.through.b, b);
+    _mm512_storeu_ps(py.lp, _mm512_mask_mov_ps(_mm512_set1_ps(-INFINITY), left, n_ia));
+    _mm512_storeu_ps(py.lq, _mm512_maskz_mov_ps(left, nb_ia));
+    _mm512_storeu_ps(py.rp, _mm512_mask_mov_ps(_mm512_set1_ps(INFINITY), right, n_ia));
+    _mm512_storeu_ps(py.rq, _mm512_maskz_mov_ps(right, nb_ia));
+    const __mmask16 mb = static_cast<__mmask16>(below), ma = static_cast<__mmask16>(above);
+    _mm512_storeu_ps(py.below.a, _mm512_maskz_compress_ps(mb, a));
+    _mm512_storeu_ps(py.below.b, _mm512_maskz_compress_ps(mb, b));
+    _mm512_storeu_ps(py.above.a, _mm512_maskz_compress_ps(ma, a));
+    _mm512_storeu_ps(py.above.b, _mm512_maskz_compress_ps(ma, b));
+    py.below.n = __builtin_popcount(below);
+    py.above.n = __builtin_popcount(above);
+}
+#endif
+
+// The same terms as draw_fan_kernel's loop, from a kernel splat's stored rim
+// in vectors: the offsets fit 16 bits, so the products fit 32 and are exact
+// in double; each term rounds to float once, as there.
+// Lane moves and conversions in their masked forms: GCC 12 warns of the
+// plain ones' undefined pass-through operand.
+#define FLAME_AVX512 __attribute__((target("avx512f"), always_inline)) inline
+FLAME_AVX512 __m256i low(__m512i v) { return _mm512_mask_extracti64x4_epi64(_mm256_setzero_si256(), 0xFF, v, 0); }
+FLAME_AVX512 __m256i high(__m512i v) { return _mm512_mask_extracti64x4_epi64(_mm256_setzero_si256(), 0xFF, v, 1); }
+FLAME_AVX512 __m512d to_pd(__m256i v) { return _mm512_mask_cvtepi32_pd(_mm512_setzero_pd(), 0xFF, v); }
+FLAME_AVX512 __m256 to_ps(__m512d v) { return _mm512_mask_cvtpd_ps(_mm256_setzero_ps(), 0xFF, v); }
+FLAME_AVX512 __m512 to_ps(__m512i v) { return _mm512_mask_cvtepi32_ps(_mm512_setzero_ps(), 0xFFFF, v); }
+FLAME_AVX512 __m512i permute(__m512i idx, __m512i v) {
+    return _mm512_mask_permutexvar_epi32(_mm512_setzero_si512(), 0xFFFF, idx, v);
+}
+#undef FLAME_AVX512
+
+__attribute__((target("avx512f"))) void terms_avx512(const FanSetup &f, int K, Pyramid &py) {
+    const __m512i pairs = _mm512_loadu_si512(f.rim);  // x0 y0 x1 y1 ... (16-bit)
+    const __m512i z = _mm512_setzero_si512();
+    const __m512i lo = _mm512_mask_cvtepi16_epi32(z, 0xFFFF, low(pairs));
+    const __m512i hi = _mm512_mask_cvtepi16_epi32(z, 0xFFFF, high(pairs));
+    const __m512i even = _mm512_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30);
+    const __m512i dx = _mm512_permutex2var_epi32(lo, even, hi);
+    const __m512i dy = _mm512_permutex2var_epi32(lo, _mm512_add_epi32(even, _mm512_set1_epi32(1)), hi);
+    // Lane k takes vertex k + 1, lane K - 1 vertex 0.
+    const __m512i iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    const __mmask16 used = static_cast<__mmask16>((1u << K) - 1u);
+    const __mmask16 last = static_cast<__mmask16>(1u << (K - 1));
+    const __m512i next = _mm512_mask_mov_epi32(_mm512_add_epi32(iota, _mm512_set1_epi32(1)), last,
+                                               _mm512_setzero_si512());
+    const __m512i dx1 = permute(next, dx), dy1 = permute(next, dy);
+    const __m512i ex = _mm512_maskz_sub_epi32(used, dx1, dx), ey = _mm512_maskz_sub_epi32(used, dy1, dy);
+    const __m512d p0 = _mm512_mul_pd(to_pd(low(ey)), to_pd(low(dx)));
+    const __m512d q0 = _mm512_mul_pd(to_pd(low(ex)), to_pd(low(dy)));
+    const __m512d p1 = _mm512_mul_pd(to_pd(high(ey)), to_pd(high(dx)));
+    const __m512d q1 = _mm512_mul_pd(to_pd(high(ex)), to_pd(high(dy)));
+    alignas(64) float fex[lanes], fey[lanes], fe0[lanes];
+    _mm256_store_ps(fe0, to_ps(_mm512_sub_pd(p0, q0)));
+    _mm256_store_ps(fe0 + 8, to_ps(_mm512_sub_pd(p1, q1)));
+    __m512 e0 = _mm512_load_ps(fe0);
+    e0 = _mm512_mask_mov_ps(_mm512_set1_ps(1.0f), used, e0);
+    _mm512_store_ps(fex, to_ps(ex));
+    _mm512_store_ps(fey, to_ps(ey));
+    _mm512_store_ps(fe0, e0);
+    const uint32_t below = used & (_mm512_cmplt_epi32_mask(dy, z) | _mm512_cmplt_epi32_mask(dy1, z));
+    const uint32_t above = used & (_mm512_cmpgt_epi32_mask(dy, z) | _mm512_cmpgt_epi32_mask(dy1, z));
+    edges_avx512(fex, fey, fe0, below, above, py);
+}
+
+bool cpu_has_avx512() {
+#ifdef FLAME_KERNEL_AVX512
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f");
+#else
+    return false;
+#endif
+}
+
+KernelIsa &chosen_isa() {
+    static KernelIsa isa = cpu_has_avx512() ? KernelIsa::avx512 : KernelIsa::portable;
+    return isa;
+}
+
+}  // namespace
+
+KernelIsa kernel_isa() { return chosen_isa(); }
+
+void force_kernel_isa(KernelIsa isa) {
+    chosen_isa() = isa == KernelIsa::avx512 && !cpu_has_avx512() ? KernelIsa::portable : isa;
+}
+
+uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s,
+                         const FanSetup &setup, int32_t width, int32_t height, const Planes &p) {
+    Pyramid py;
+    py.ix0 = std::max(s.x0, p.x0);
+    py.ix1 = std::min(s.x1, p.x0 + p.w - 1);
+    py.iy0 = std::max(s.y0, p.y0);
+    py.iy1 = std::min(s.y1, p.y0 + p.h - 1);
+    if (py.ix0 > py.ix1 || py.iy0 > py.iy1) return 0;
+    const int K = fan.triangles;
+    py.through.n = K;
+#ifdef FLAME_KERNEL_AVX512
+    if (chosen_isa() == KernelIsa::avx512 && setup.kind == FanSetup::kernel) {
+        terms_avx512(setup, K, py);
+    } else
+#endif
+    {
+        int64_t dx[max_kernel_rim], dy[max_kernel_rim];
+        rim_offsets(cam, fan, s, setup, width, height, dx, dy);
+        // Each rim edge's terms exactly in integers, then in float; the
+        // ratios and span bounds from them in 16 lanes at once (lanes past
+        // K bound nothing).
+        alignas(64) float ex[lanes], ey[lanes], e0[lanes];
+        uint32_t below = 0, above = 0;
+        for (int k = 0; k < lanes; ++k) {
+            if (k >= K) {
+                ex[k] = ey[k] = 0.0f;
+                e0[k] = 1.0f;
+                continue;
+            }
+            const int k1 = k + 1 < K ? k + 1 : 0;
+            const int64_t x = dx[k1] - dx[k], y = dy[k1] - dy[k];
+            ex[k] = static_cast<float>(x);
+            ey[k] = static_cast<float>(y);
+            e0[k] = static_cast<float>(y * dx[k] - x * dy[k]);
+            below |= uint32_t{dy[k] < 0 || dy[k1] < 0} << k;
+            above |= uint32_t{dy[k] > 0 || dy[k1] > 0} << k;
+        }
+#ifdef FLAME_KERNEL_AVX512
+        if (chosen_isa() == KernelIsa::avx512) edges_avx512(ex, ey, e0, below, above, py);
+        else
+#endif
+            edges_portable(ex, ey, e0, below, above, py);
+    }
+    for (Edges *e : {&py.below, &py.above})
+        for (; e->n < 3; ++e->n) {
+            e->a[e->n] = e->a[0];
+            e->b[e->n] = e->b[0];
+        }
+    auto offset = [](int32_t i, int64_t c) {
+        return static_cast<float>(static_cast<double>(int64_t{i} * 256 + 128 - c) / 256.0);
+    };
+    py.ux0 = offset(py.ix0, setup.cx);
+    py.uy0 = offset(py.iy0, setup.cy);
+    for (int c = 0; c < 3; ++c) py.c[c] = s.c[c];
+    const size_t at = static_cast<size_t>(py.iy0 - p.y0) * static_cast<size_t>(p.row_step) +
+                      static_cast<size_t>(py.ix0 - p.x0);
+    py.R = p.r + at;
+    py.G = p.g + at;
+    py.B = p.b + at;
+    py.row_step = static_cast<size_t>(p.row_step);
+#ifdef FLAME_KERNEL_AVX512
+    if (chosen_isa() == KernelIsa::avx512) return pyramid_avx512(py);
+#endif
+    return pyramid_portable(py);
+}
+
+}  // namespace flame3d

@@ -52,6 +52,8 @@ set(FLAME_SOURCES
   src/camera.cpp
   src/emitter.cpp
   src/interaction.cpp
+  src/interaction_avx512.cpp
+  src/interaction_kernel.cpp
   src/message.cpp
   src/params.cpp
   src/presets.cpp
@@ -65,6 +67,10 @@ set(FLAME_SOURCES
   src/vortex_field.cpp
   src/vortex_grid.cpp
 )
+
+# The portable interaction kernel vectorises only when sqrt need not set errno
+# (its argument is never negative).
+set_source_files_properties(src/interaction_kernel.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 
 # One object library, linked into both the shared and the static library.
 add_library(flame3d_objects OBJECT ${FLAME_SOURCES})

@@ -1,6 +1,9 @@
 #include "interaction.hpp"
 
+#include <algorithm>
 #include <cmath>
+
+#include "interaction_kernel.hpp"
 
 namespace flame3d {
 
@@ -23,6 +26,49 @@ void add_interaction_exact(const double *x, const double *y, const double *z, ui
         vy[i] += k * sy;
         vz[i] += k * sz;
     }
+}
+
+void ExactInteraction::reserve(uint32_t n) {
+    x_.resize(n);
+    y_.resize(n);
+    z_.resize(n);
+}
+
+void ExactInteraction::add(const double *x, const double *y, const double *z, uint32_t n,
+                           double k, double eps, double *vx, double *vy, double *vz,
+                           const TaskSystem &tasks) {
+    if (n == 0) return;
+    double lo[3] = {x[0], y[0], z[0]}, hi[3] = {x[0], y[0], z[0]};
+    for (uint32_t i = 1; i < n; ++i) {
+        const double p[3] = {x[i], y[i], z[i]};
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], p[a]);
+            hi[a] = std::max(hi[a], p[a]);
+        }
+    }
+    const FloatFrame f = FloatFrame::of_bounds(lo, hi, eps);
+    for (uint32_t i = 0; i < n; ++i) {
+        x_[i] = f.to_float(x[i], 0);
+        y_[i] = f.to_float(y[i], 1);
+        z_[i] = f.to_float(z[i], 2);
+    }
+    const FloatPoints all{x_.data(), y_.data(), z_.data(), nullptr, n};
+    // A range of targets is a few hundred thousand pairs at least: worth a task.
+    const uint32_t min_range = std::max<uint32_t>(64, (1u << 18) / n);
+    tasks.parallel_for(n, min_range, [&](uint32_t b, uint32_t e, uint32_t) {
+        constexpr uint32_t chunk = 64;
+        for (uint32_t c = b; c < e; c += chunk) {
+            const uint32_t m = std::min(chunk, e - c);
+            double fx[chunk] = {}, fy[chunk] = {}, fz[chunk] = {};
+            const FloatPoints targets{x_.data() + c, y_.data() + c, z_.data() + c, nullptr, m};
+            interaction_sum(targets, all, f.eps2, fx, fy, fz);
+            for (uint32_t j = 0; j < m; ++j) {
+                vx[c + j] += k * fx[j];
+                vy[c + j] += k * fy[j];
+                vz[c + j] += k * fz[j];
+            }
+        }
+    });
 }
 
 }  // namespace flame3d

@@ -5,12 +5,30 @@
 // nothing, so coincident particles are a normal case, never a NaN.
 #pragma once
 #include <cstdint>
+#include <vector>
+
+#include "tasks.hpp"
 
 namespace flame3d {
 
 // Add k * sum of unit vectors to (vx, vy, vz)[0..n) by the exact all-pairs sum,
-// O(n^2), in the order m = 0 .. n-1 for every n.
+// O(n^2), in the order m = 0 .. n-1 for every n. In double: the reference.
 void add_interaction_exact(const double *x, const double *y, const double *z, uint32_t n,
                            double k, double eps, double *vx, double *vy, double *vz);
+
+// The same sum by the float kernel (interaction_kernel.hpp), in parallel over
+// the targets: relative error ~1e-7 against the reference, bit for bit the
+// same for any thread count.
+class ExactInteraction {
+public:
+    // Float positions for n particles. Allocates.
+    void reserve(uint32_t n);
+    // n <= the reserved count. Allocates nothing.
+    void add(const double *x, const double *y, const double *z, uint32_t n, double k, double eps,
+             double *vx, double *vy, double *vz, const TaskSystem &tasks);
+
+private:
+    std::vector<float> x_, y_, z_;
+};
 
 }  // namespace flame3d

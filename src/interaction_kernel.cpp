@@ -1,0 +1,108 @@
+// The portable kernel (plain C++ the compiler vectorises: IEEE sqrt and
+// division, so its vector and scalar code agree) and the run-time choice.
+#include "interaction_kernel.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cfloat>
+#include <cmath>
+
+namespace flame3d {
+
+FloatFrame FloatFrame::of_bounds(const double lo[3], const double hi[3], double eps) {
+    FloatFrame f;
+    double half = 0;
+    for (int a = 0; a < 3; ++a) {
+        f.origin[a] = 0.5 * (lo[a] + hi[a]);
+        half = std::max(half, 0.5 * (hi[a] - lo[a]));
+    }
+    // The power of two at or above the half extent; a point cloud keeps 1.
+    int e = 0;
+    if (half > 0 && std::isfinite(half)) std::frexp(half, &e);
+    f.inv_scale = std::ldexp(1.0, -e);
+    const double e2 = eps * f.inv_scale * eps * f.inv_scale;
+    f.eps2 = static_cast<float>(std::min(std::max(e2, double{FLT_MIN}), double{FLT_MAX}));
+    return f;
+}
+
+namespace {
+
+constexpr uint32_t lanes = 16;
+
+// Up to 16 targets, padded to 16: every target takes this one path.
+void sum_chunk(const float *tx, const float *ty, const float *tz, uint32_t nt,
+               const FloatPoints &s, float eps2, double *ox, double *oy, double *oz) {
+    float x[lanes] = {}, y[lanes] = {}, z[lanes] = {};
+    std::copy_n(tx, nt, x);
+    std::copy_n(ty, nt, y);
+    std::copy_n(tz, nt, z);
+    double sx[lanes] = {}, sy[lanes] = {}, sz[lanes] = {};
+    for (uint32_t b0 = 0; b0 < s.n; b0 += source_block) {
+        const uint32_t b1 = std::min(s.n, b0 + source_block);
+        float ax[lanes] = {}, ay[lanes] = {}, az[lanes] = {};
+        for (uint32_t m = b0; m < b1; ++m) {
+            const float px = s.x[m], py = s.y[m], pz = s.z[m], w = s.w ? s.w[m] : 1.0f;
+            for (uint32_t l = 0; l < lanes; ++l) {
+                const float dx = px - x[l], dy = py - y[l], dz = pz - z[l];
+                const float d2 = dx * dx + dy * dy + dz * dz;
+                // Itself and coincident pairs: w / inf = 0. Selecting d2
+                // rather than the quotient leaves no division to make
+                // conditional, which would stop the vectoriser.
+                const float r = w / std::sqrt(d2 > eps2 ? d2 : INFINITY);
+                ax[l] += dx * r;
+                ay[l] += dy * r;
+                az[l] += dz * r;
+            }
+        }
+        for (uint32_t l = 0; l < lanes; ++l) {
+            sx[l] += ax[l];
+            sy[l] += ay[l];
+            sz[l] += az[l];
+        }
+    }
+    // The sums are of (s - t): the force is their negative.
+    for (uint32_t l = 0; l < nt; ++l) {
+        ox[l] -= sx[l];
+        oy[l] -= sy[l];
+        oz[l] -= sz[l];
+    }
+}
+
+Kernel best_kernel() { return avx512_kernel_available() ? Kernel::avx512 : Kernel::portable; }
+
+std::atomic<Kernel> &kernel_in_use() {
+    static std::atomic<Kernel> k{best_kernel()};
+    return k;
+}
+
+}  // namespace
+
+void interaction_sum_portable(const FloatPoints &t, const FloatPoints &s, float eps2, double *ox,
+                              double *oy, double *oz) {
+    for (uint32_t b = 0; b < t.n; b += lanes) {
+        const uint32_t n = std::min(lanes, t.n - b);
+        sum_chunk(t.x + b, t.y + b, t.z + b, n, s, eps2, ox + b, oy + b, oz + b);
+    }
+}
+
+void interaction_sum(const FloatPoints &t, const FloatPoints &s, float eps2, double *ox,
+                     double *oy, double *oz) {
+    if (kernel_in_use().load(std::memory_order_relaxed) == Kernel::avx512)
+        interaction_sum_avx512(t, s, eps2, ox, oy, oz);
+    else
+        interaction_sum_portable(t, s, eps2, ox, oy, oz);
+}
+
+void set_interaction_kernel(Kernel k) {
+    if (k == Kernel::automatic || (k == Kernel::avx512 && !avx512_kernel_available()))
+        k = best_kernel();
+    kernel_in_use().store(k, std::memory_order_relaxed);
+}
+
+Kernel interaction_kernel() { return kernel_in_use().load(std::memory_order_relaxed); }
+
+const char *interaction_kernel_name() {
+    return interaction_kernel() == Kernel::avx512 ? "avx512" : "portable";
+}
+
+}  // namespace flame3d

@@ -29,9 +29,7 @@ void add_interaction_exact(const double *x, const double *y, const double *z, ui
 }
 
 void ExactInteraction::reserve(uint32_t n) {
-    x_.resize(n);
-    y_.resize(n);
-    z_.resize(n);
+    f_.resize(n);
 }
 
 void ExactInteraction::add(const double *x, const double *y, const double *z, uint32_t n,
@@ -47,12 +45,8 @@ void ExactInteraction::add(const double *x, const double *y, const double *z, ui
         }
     }
     const FloatFrame f = FloatFrame::of_bounds(lo, hi, eps);
-    for (uint32_t i = 0; i < n; ++i) {
-        x_[i] = f.to_float(x[i], 0);
-        y_[i] = f.to_float(y[i], 1);
-        z_[i] = f.to_float(z[i], 2);
-    }
-    const FloatPoints all{x_.data(), y_.data(), z_.data(), nullptr, n};
+    for (uint32_t i = 0; i < n; ++i) f_.set(i, f, x[i], y[i], z[i]);
+    const FloatPoints all = f_.points(0, n);
     // A range of targets is a few hundred thousand pairs at least: worth a task.
     const uint32_t min_range = std::max<uint32_t>(64, (1u << 18) / n);
     tasks.parallel_for(n, min_range, [&](uint32_t b, uint32_t e, uint32_t) {
@@ -60,8 +54,7 @@ void ExactInteraction::add(const double *x, const double *y, const double *z, ui
         for (uint32_t c = b; c < e; c += chunk) {
             const uint32_t m = std::min(chunk, e - c);
             double fx[chunk] = {}, fy[chunk] = {}, fz[chunk] = {};
-            const FloatPoints targets{x_.data() + c, y_.data() + c, z_.data() + c, nullptr, m};
-            interaction_sum(targets, all, f.eps2, fx, fy, fz);
+            interaction_sum(f_.points(c, m), all, f.eps2, fx, fy, fz);
             for (uint32_t j = 0; j < m; ++j) {
                 vx[c + j] += k * fx[j];
                 vy[c + j] += k * fy[j];

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "interaction_kernel.hpp"
 #include "tasks.hpp"
 
 namespace flame3d {
@@ -15,6 +16,25 @@ namespace flame3d {
 // O(n^2), in the order m = 0 .. n-1 for every n. In double: the reference.
 void add_interaction_exact(const double *x, const double *y, const double *z, uint32_t n,
                            double k, double eps, double *vx, double *vy, double *vz);
+
+// Positions in a FloatFrame, hi and lo parts, for the kernel.
+struct FloatCloud {
+    std::vector<float> x, y, z, xl, yl, zl;
+
+    void resize(uint32_t n) {
+        for (auto *v : {&x, &y, &z, &xl, &yl, &zl}) v->resize(n);
+    }
+    void set(uint32_t j, const FloatFrame &f, double px, double py, double pz) {
+        f.split(px, 0, &x[j], &xl[j]);
+        f.split(py, 1, &y[j], &yl[j]);
+        f.split(pz, 2, &z[j], &zl[j]);
+    }
+    // [b, b + n), with weights w (null: 1).
+    FloatPoints points(uint32_t b, uint32_t n, const float *w = nullptr) const {
+        return {x.data() + b, y.data() + b, z.data() + b, xl.data() + b, yl.data() + b,
+                zl.data() + b, w, n};
+    }
+};
 
 // The same sum by the float kernel (interaction_kernel.hpp), in parallel over
 // the targets: relative error ~1e-7 against the reference, bit for bit the
@@ -28,7 +48,7 @@ public:
              double *vx, double *vy, double *vz, const TaskSystem &tasks);
 
 private:
-    std::vector<float> x_, y_, z_;
+    FloatCloud f_;
 };
 
 }  // namespace flame3d

@@ -38,12 +38,16 @@ template <int V, bool Weighted>
 FLAME_AVX512 inline void tile(const FloatPoints &t, uint32_t b, __mmask16 last,
                               const FloatPoints &s, float eps2, double *ox, double *oy,
                               double *oz) {
-    __m512 x[V], y[V], z[V];
+    __m512 x[V], y[V], z[V], xl[V], yl[V], zl[V];
     for (int v = 0; v < V; ++v) {
         const __mmask16 m = v == V - 1 ? last : static_cast<__mmask16>(0xffff);
-        x[v] = _mm512_maskz_loadu_ps(m, t.x + b + 16 * v);
-        y[v] = _mm512_maskz_loadu_ps(m, t.y + b + 16 * v);
-        z[v] = _mm512_maskz_loadu_ps(m, t.z + b + 16 * v);
+        const uint32_t o = b + 16 * static_cast<uint32_t>(v);
+        x[v] = _mm512_maskz_loadu_ps(m, t.x + o);
+        y[v] = _mm512_maskz_loadu_ps(m, t.y + o);
+        z[v] = _mm512_maskz_loadu_ps(m, t.z + o);
+        xl[v] = _mm512_maskz_loadu_ps(m, t.xl + o);
+        yl[v] = _mm512_maskz_loadu_ps(m, t.yl + o);
+        zl[v] = _mm512_maskz_loadu_ps(m, t.zl + o);
     }
     const __m512 three = _mm512_set1_ps(3.0f), e2 = _mm512_set1_ps(eps2);
     for (uint32_t b0 = 0; b0 < s.n; b0 += source_block) {
@@ -53,10 +57,13 @@ FLAME_AVX512 inline void tile(const FloatPoints &t, uint32_t b, __mmask16 last,
         for (uint32_t m = b0; m < b1; ++m) {
             const __m512 px = _mm512_set1_ps(s.x[m]), py = _mm512_set1_ps(s.y[m]),
                          pz = _mm512_set1_ps(s.z[m]);
+            const __m512 pxl = _mm512_set1_ps(s.xl[m]), pyl = _mm512_set1_ps(s.yl[m]),
+                         pzl = _mm512_set1_ps(s.zl[m]);
             const __m512 w = Weighted ? _mm512_set1_ps(s.w[m]) : three;
             for (int v = 0; v < V; ++v) {
-                const __m512 dx = _mm512_sub_ps(px, x[v]), dy = _mm512_sub_ps(py, y[v]),
-                             dz = _mm512_sub_ps(pz, z[v]);
+                const __m512 dx = _mm512_add_ps(_mm512_sub_ps(px, x[v]), _mm512_sub_ps(pxl, xl[v]));
+                const __m512 dy = _mm512_add_ps(_mm512_sub_ps(py, y[v]), _mm512_sub_ps(pyl, yl[v]));
+                const __m512 dz = _mm512_add_ps(_mm512_sub_ps(pz, z[v]), _mm512_sub_ps(pzl, zl[v]));
                 const __m512 d2 =
                     _mm512_fmadd_ps(dz, dz, _mm512_fmadd_ps(dy, dy, _mm512_mul_ps(dx, dx)));
                 // Itself and coincident pairs: r = 0, so they add nothing.
@@ -91,7 +98,8 @@ FLAME_AVX512 void sum_all(const FloatPoints &t, const FloatPoints &s, float eps2
     switch ((left + 15) / 16) {
     case 1: tile<1, Weighted>(t, b, last, s, eps2, ox, oy, oz); break;
     case 2: tile<2, Weighted>(t, b, last, s, eps2, ox, oy, oz); break;
-    default: tile<3, Weighted>(t, b, last, s, eps2, ox, oy, oz); break;
+    case 3: tile<3, Weighted>(t, b, last, s, eps2, ox, oy, oz); break;
+    default: tile<4, Weighted>(t, b, last, s, eps2, ox, oy, oz); break;
     }
 }
 

@@ -21,7 +21,8 @@ FloatFrame FloatFrame::of_bounds(const double lo[3], const double hi[3], double 
     if (half > 0 && std::isfinite(half)) std::frexp(half, &e);
     f.inv_scale = std::ldexp(1.0, -e);
     const double e2 = eps * f.inv_scale * eps * f.inv_scale;
-    f.eps2 = static_cast<float>(std::min(std::max(e2, double{FLT_MIN}), double{FLT_MAX}));
+    const double floor2 = resolution * resolution;
+    f.eps2 = static_cast<float>(std::min(std::max(e2, floor2), double{FLT_MAX}));
     return f;
 }
 
@@ -30,20 +31,27 @@ namespace {
 constexpr uint32_t lanes = 16;
 
 // Up to 16 targets, padded to 16: every target takes this one path.
-void sum_chunk(const float *tx, const float *ty, const float *tz, uint32_t nt,
-               const FloatPoints &s, float eps2, double *ox, double *oy, double *oz) {
-    float x[lanes] = {}, y[lanes] = {}, z[lanes] = {};
-    std::copy_n(tx, nt, x);
-    std::copy_n(ty, nt, y);
-    std::copy_n(tz, nt, z);
+void sum_chunk(const FloatPoints &t, uint32_t b, uint32_t nt, const FloatPoints &s, float eps2,
+               double *ox, double *oy, double *oz) {
+    float x[lanes] = {}, y[lanes] = {}, z[lanes] = {}, xl[lanes] = {}, yl[lanes] = {},
+          zl[lanes] = {};
+    std::copy_n(t.x + b, nt, x);
+    std::copy_n(t.y + b, nt, y);
+    std::copy_n(t.z + b, nt, z);
+    std::copy_n(t.xl + b, nt, xl);
+    std::copy_n(t.yl + b, nt, yl);
+    std::copy_n(t.zl + b, nt, zl);
     double sx[lanes] = {}, sy[lanes] = {}, sz[lanes] = {};
     for (uint32_t b0 = 0; b0 < s.n; b0 += source_block) {
         const uint32_t b1 = std::min(s.n, b0 + source_block);
         float ax[lanes] = {}, ay[lanes] = {}, az[lanes] = {};
         for (uint32_t m = b0; m < b1; ++m) {
             const float px = s.x[m], py = s.y[m], pz = s.z[m], w = s.w ? s.w[m] : 1.0f;
+            const float pxl = s.xl[m], pyl = s.yl[m], pzl = s.zl[m];
             for (uint32_t l = 0; l < lanes; ++l) {
-                const float dx = px - x[l], dy = py - y[l], dz = pz - z[l];
+                const float dx = (px - x[l]) + (pxl - xl[l]);
+                const float dy = (py - y[l]) + (pyl - yl[l]);
+                const float dz = (pz - z[l]) + (pzl - zl[l]);
                 const float d2 = dx * dx + dy * dy + dz * dz;
                 // Itself and coincident pairs: w / inf = 0. Selecting d2
                 // rather than the quotient leaves no division to make
@@ -81,7 +89,7 @@ void interaction_sum_portable(const FloatPoints &t, const FloatPoints &s, float 
                               double *oy, double *oz) {
     for (uint32_t b = 0; b < t.n; b += lanes) {
         const uint32_t n = std::min(lanes, t.n - b);
-        sum_chunk(t.x + b, t.y + b, t.z + b, n, s, eps2, ox + b, oy + b, oz + b);
+        sum_chunk(t, b, n, s, eps2, ox + b, oy + b, oz + b);
     }
 }
 

@@ -4,6 +4,14 @@
 // that puts the cloud in [-1, 1]^3: the unit vectors are scale free, so the
 // frame only buys float its best resolution and rules out overflow.
 //
+// Each coordinate is two floats, hi + lo. One float resolves 2^-24 of the
+// cloud: a tall flame (1e4 high, from a point emitter) has its newborns far
+// closer than that, and their pairs then point wherever rounding sends them
+// (dy rounded to 0 turns a vertical pair horizontal, at full strength). The
+// difference (hi_s - hi_t) + (lo_s - lo_t) is exact in its first part for
+// nearby points, so it keeps ~48 bits where it matters, for 6 more
+// operations a pair.
+//
 // Each target's sum depends on its position and the source list alone: the
 // same float partial sums over fixed blocks of sources, added into double in
 // the same order, whichever targets share its call. So results are bit for
@@ -13,9 +21,11 @@
 
 namespace flame3d {
 
-// Float positions in the kernel's frame; w null: every weight is 1.
+// Positions in the kernel's frame, hi and lo parts; w null: every weight is 1.
 struct FloatPoints {
-    const float *x, *y, *z, *w;
+    const float *x, *y, *z;
+    const float *xl, *yl, *zl;
+    const float *w;
     uint32_t n;
 };
 
@@ -23,11 +33,18 @@ struct FloatPoints {
 struct FloatFrame {
     double origin[3];
     double inv_scale;  // a power of two: exact
-    float eps2;        // eps^2 in the frame, at least FLT_MIN (no denormal d2)
+    float eps2;        // eps^2 in the frame, at least resolution^2
+    // Pairs closer than this (in the frame) count as coincident: hi + lo
+    // tells points apart to ~2^-48, so their direction is still good to
+    // 1/256 here; closer, a push in a direction of rounding would be worse
+    // than none. Far below the model's eps in practice (1e-9 of the scene).
+    static constexpr double resolution = 0x1p-40;
 
     static FloatFrame of_bounds(const double lo[3], const double hi[3], double eps);
-    float to_float(double p, int axis) const {
-        return static_cast<float>((p - origin[axis]) * inv_scale);
+    void split(double p, int axis, float *hi, float *lo) const {
+        const double f = (p - origin[axis]) * inv_scale;
+        *hi = static_cast<float>(f);
+        *lo = static_cast<float>(f - static_cast<double>(*hi));
     }
 };
 

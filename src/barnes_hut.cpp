@@ -2,27 +2,95 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace flame3d {
 
+namespace {
+// The depth limit only guards the recursion (the tight bounds halve each
+// level); the walks' stacks hold at most 7 pending siblings a level.
+constexpr int max_depth = 200;
+}  // namespace
+
 void InteractionTree::reserve(uint32_t n) {
     cells_.resize(2 * static_cast<size_t>(n) + 1);
-    order_.resize(n);
-    scratch_.resize(n);
+    groups_.resize(n);
+    for (auto *v : {&order_, &order_tmp_}) v->resize(n);
+    for (auto *v : {&px_, &py_, &pz_, &qx_, &qy_, &qz_}) v->resize(n);
+    points_.resize(n);
     octant_.resize(n);
+    reserve_workers(1);
+}
+
+void InteractionTree::reserve_workers(uint32_t workers) {
+    if (lists_.size() >= workers) return;
+    // Built aside, so that a failed allocation leaves the tree as it was.
+    std::vector<Lists> lists(workers);
+    for (Lists &l : lists) {
+        l.near_points.resize(list_size);
+        l.far_points.resize(list_size);
+        l.far_w.resize(list_size);
+    }
+    lists_.swap(lists);
 }
 
 void InteractionTree::build(const double *x, const double *y, const double *z, uint32_t n,
                             double eps) {
-    x_ = x; y_ = y; z_ = z; n_ = n; eps_ = eps;
-    used_ = 0;
+    n_ = n; eps_ = eps;
+    used_ = groups_used_ = 0;
     if (n == 0) return;
-    for (uint32_t i = 0; i < n; ++i) order_[i] = i;
+    double lo[3] = {x[0], y[0], z[0]}, hi[3] = {x[0], y[0], z[0]};
+    for (uint32_t i = 0; i < n; ++i) {
+        order_[i] = i;
+        px_[i] = x[i]; py_[i] = y[i]; pz_[i] = z[i];
+        const double p[3] = {x[i], y[i], z[i]};
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], p[a]);
+            hi[a] = std::max(hi[a], p[a]);
+        }
+    }
+    frame_ = FloatFrame::of_bounds(lo, hi, eps);
     used_ = 1;
-    build_cell(0, 0, n, 0);
+    build_cell(0, 0, n, 0, false);
+    for (uint32_t j = 0; j < n; ++j) points_.set(j, frame_, px_[j], py_[j], pz_[j]);
 }
 
-uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t end, int depth) {
+// The walk's targets: at most group_size each, so a leaf of coincident
+// points larger than that is cut into several groups of the same cell.
+void InteractionTree::add_groups(uint32_t cell, uint32_t begin, uint32_t end) {
+    for (uint32_t b = begin; b < end; b += group_size)
+        groups_[groups_used_++] = {cell, b, std::min(end, b + group_size)};
+}
+
+// Points [begin, end) of tree order by octant around the bounds' centre, kept
+// in their order within an octant; counts[o] the points of octant o. The
+// positions move with their indices, so every pass reads memory in order.
+void InteractionTree::partition(Cell &cell, uint32_t counts[8]) {
+    double mid[3];
+    for (int a = 0; a < 3; ++a) mid[a] = 0.5 * (cell.lo[a] + cell.hi[a]);
+    std::fill_n(counts, 8, 0u);
+    for (uint32_t j = cell.begin; j < cell.end; ++j) {
+        const uint8_t o = static_cast<uint8_t>((px_[j] >= mid[0]) | ((py_[j] >= mid[1]) << 1) |
+                                               ((pz_[j] >= mid[2]) << 2));
+        octant_[j] = o;
+        ++counts[o];
+    }
+    uint32_t fill[8], at = cell.begin;
+    for (int o = 0; o < 8; ++o) { fill[o] = at; at += counts[o]; }
+    for (uint32_t j = cell.begin; j < cell.end; ++j) {
+        const uint32_t to = fill[octant_[j]]++;
+        order_tmp_[to] = order_[j];
+        qx_[to] = px_[j]; qy_[to] = py_[j]; qz_[to] = pz_[j];
+    }
+    const uint32_t b = cell.begin, e = cell.end;
+    std::copy(order_tmp_.begin() + b, order_tmp_.begin() + e, order_.begin() + b);
+    std::copy(qx_.begin() + b, qx_.begin() + e, px_.begin() + b);
+    std::copy(qy_.begin() + b, qy_.begin() + e, py_.begin() + b);
+    std::copy(qz_.begin() + b, qz_.begin() + e, pz_.begin() + b);
+}
+
+uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t end, int depth,
+                                     bool grouped) {
     Cell cell;
     cell.begin = begin;
     cell.end = end;
@@ -31,8 +99,7 @@ uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t en
     double sum[3] = {0, 0, 0};
     for (int a = 0; a < 3; ++a) { cell.lo[a] = INFINITY; cell.hi[a] = -INFINITY; }
     for (uint32_t j = begin; j < end; ++j) {
-        const uint32_t i = order_[j];
-        const double p[3] = {x_[i], y_[i], z_[i]};
+        const double p[3] = {px_[j], py_[j], pz_[j]};
         for (int a = 0; a < 3; ++a) {
             sum[a] += p[a];
             cell.lo[a] = std::min(cell.lo[a], p[a]);
@@ -44,89 +111,132 @@ uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t en
     for (int a = 0; a < 3; ++a) {
         cell.c[a] = sum[a] / count;
         cell.size = std::max(cell.size, cell.hi[a] - cell.lo[a]);
+        frame_.split(cell.c[a], a, &cell.fc[a], &cell.fcl[a]);
     }
-    // A leaf: few points, or points that cannot be told apart; the depth
-    // limit only guards the recursion (the tight bounds halve each level).
-    if (end - begin <= leaf_size || cell.size <= eps_ || depth >= 200) {
+    cell.count = static_cast<float>(end - begin);
+    // A leaf: few points, or points that cannot be told apart.
+    if (end - begin <= leaf_size || cell.size <= eps_ || depth >= max_depth) {
         cells_[index] = cell;
+        if (!grouped) add_groups(index, begin, end);
         return index;
+    }
+    if (!grouped && end - begin <= group_size) {
+        add_groups(index, begin, end);
+        grouped = true;
     }
     // Split at the centre of the bounds: the points at both ends of the
     // longest side fall on different sides, so there are at least two children.
-    double mid[3];
-    for (int a = 0; a < 3; ++a) mid[a] = 0.5 * (cell.lo[a] + cell.hi[a]);
-    uint32_t counts[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-    for (uint32_t j = begin; j < end; ++j) {
-        const uint32_t i = order_[j];
-        const uint8_t o = static_cast<uint8_t>((x_[i] >= mid[0]) | ((y_[i] >= mid[1]) << 1) |
-                                               ((z_[i] >= mid[2]) << 2));
-        octant_[j] = o;
-        ++counts[o];
-    }
-    uint32_t start[8], at = begin;
-    for (int o = 0; o < 8; ++o) { start[o] = at; at += counts[o]; }
-    uint32_t fill[8];
-    std::copy(start, start + 8, fill);
-    for (uint32_t j = begin; j < end; ++j) scratch_[fill[octant_[j]]++] = order_[j];
-    std::copy(scratch_.begin() + begin, scratch_.begin() + end, order_.begin() + begin);
+    uint32_t counts[8];
+    partition(cell, counts);
     uint32_t children = 0;
     for (int o = 0; o < 8; ++o) children += counts[o] > 0;
     cell.first_child = used_;
     cell.children = children;
     used_ += children;
     cells_[index] = cell;
-    uint32_t child = cell.first_child;
-    for (int o = 0; o < 8; ++o)
-        if (counts[o] > 0) build_cell(child++, start[o], start[o] + counts[o], depth + 1);
+    uint32_t child = cell.first_child, at = begin;
+    for (int o = 0; o < 8; ++o) {
+        if (counts[o] == 0) continue;
+        build_cell(child++, at, at + counts[o], depth + 1, grouped);
+        at += counts[o];
+    }
     return index;
 }
 
-uint64_t InteractionTree::add_forces(const double *x, const double *y, const double *z, double k,
-                                     double theta, double eps, double *vx, double *vy,
-                                     double *vz, uint64_t *pairs) const {
-    if (n_ == 0) return 0;
-    const double eps2 = eps * eps, theta2 = theta * theta;
-    uint64_t visited = 0;
-    // Depth-first, children in order: at most 7 pending siblings a level.
-    uint32_t stack[8 * 202];
-    uint64_t leaf_pairs = 0;
-    for (uint32_t i = 0; i < n_; ++i) {
-        const double p[3] = {x[i], y[i], z[i]};
-        double s[3] = {0, 0, 0};
-        int top = 0;
-        stack[top++] = 0;
-        while (top > 0) {
-            const Cell &c = cells_[stack[--top]];
-            ++visited;
-            if (c.children == 0) {
-                leaf_pairs += c.end - c.begin;
-                for (uint32_t j = c.begin; j < c.end; ++j) {
-                    const uint32_t m = order_[j];
-                    const double dx = p[0] - x[m], dy = p[1] - y[m], dz = p[2] - z[m];
-                    const double d2 = dx * dx + dy * dy + dz * dz;
-                    if (d2 <= eps2) continue;  // itself, and coincident pairs
-                    const double inv = 1.0 / std::sqrt(d2);
-                    s[0] += dx * inv; s[1] += dy * inv; s[2] += dz * inv;
-                }
-                continue;
-            }
-            const double dx = p[0] - c.c[0], dy = p[1] - c.c[1], dz = p[2] - c.c[2];
-            const double d2 = dx * dx + dy * dy + dz * dz;
-            const bool inside = p[0] >= c.lo[0] && p[0] <= c.hi[0] && p[1] >= c.lo[1] &&
-                                p[1] <= c.hi[1] && p[2] >= c.lo[2] && p[2] <= c.hi[2];
-            if (!inside && d2 > eps2 && c.size * c.size < theta2 * d2) {
-                // The far cell as its particle count at its centroid.
-                const double w = static_cast<double>(c.end - c.begin) / std::sqrt(d2);
-                s[0] += dx * w; s[1] += dy * w; s[2] += dz * w;
-                continue;
-            }
-            for (uint32_t ch = c.children; ch-- > 0;) stack[top++] = c.first_child + ch;
-        }
-        vx[i] += k * s[0];
-        vy[i] += k * s[1];
-        vz[i] += k * s[2];
+// The cell as a monopole for every point of group cell g: g's bounds apart
+// from c's, and c small against the distance from its centroid to g's
+// bounds (the nearest any target can be).
+bool InteractionTree::far_enough(const Cell &c, const Cell &g, double theta2) const {
+    double d2 = 0;
+    bool apart = false;
+    for (int a = 0; a < 3; ++a) {
+        const double t = std::max({g.lo[a] - c.c[a], c.c[a] - g.hi[a], 0.0});
+        d2 += t * t;
+        apart = apart || c.lo[a] > g.hi[a] || c.hi[a] < g.lo[a];
     }
-    *pairs += leaf_pairs;
+    return apart && d2 > eps_ * eps_ && c.size * c.size < theta2 * d2;
+}
+
+// Sum the lists into the group's targets and empty them.
+void InteractionTree::flush(const Group &g, Lists &l, double *ox, double *oy, double *oz) const {
+    const FloatPoints targets = points_.points(g.begin, g.end - g.begin);
+    if (l.near > 0)
+        interaction_sum(targets, l.near_points.points(0, l.near), frame_.eps2, ox, oy, oz);
+    if (l.far > 0)
+        interaction_sum(targets, l.far_points.points(0, l.far, l.far_w.data()), frame_.eps2, ox,
+                        oy, oz);
+    l.near = l.far = 0;
+}
+
+// Particles [b, e) of tree order onto the near list, flushing it when full.
+void InteractionTree::add_near(const Group &g, uint32_t b, uint32_t e, Lists &l, double *ox,
+                               double *oy, double *oz) const {
+    FloatCloud &n = l.near_points;
+    const FloatCloud &p = points_;
+    while (b < e) {
+        if (l.near == list_size) flush(g, l, ox, oy, oz);
+        const uint32_t m = std::min(e - b, list_size - l.near);
+        for (auto [to, from] : {std::pair{&n.x, &p.x}, {&n.y, &p.y}, {&n.z, &p.z},
+                                {&n.xl, &p.xl}, {&n.yl, &p.yl}, {&n.zl, &p.zl}})
+            std::copy_n(from->begin() + b, m, to->begin() + l.near);
+        l.near += m;
+        b += m;
+    }
+}
+
+void InteractionTree::force_on_group(const Group &g, double theta2, Lists &l, double *ox,
+                                     double *oy, double *oz) {
+    const Cell &gc = cells_[g.cell];
+    const uint32_t nt = g.end - g.begin;
+    uint32_t stack[8 * (max_depth + 2)];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+        const Cell &c = cells_[stack[--top]];
+        ++l.visited;
+        if (far_enough(c, gc, theta2)) {
+            if (l.far == list_size) flush(g, l, ox, oy, oz);
+            FloatCloud &f = l.far_points;
+            f.x[l.far] = c.fc[0]; f.y[l.far] = c.fc[1]; f.z[l.far] = c.fc[2];
+            f.xl[l.far] = c.fcl[0]; f.yl[l.far] = c.fcl[1]; f.zl[l.far] = c.fcl[2];
+            l.far_w[l.far++] = c.count;
+            continue;
+        }
+        if (c.children == 0) {
+            l.pairs += uint64_t{nt} * (c.end - c.begin);
+            add_near(g, c.begin, c.end, l, ox, oy, oz);
+            continue;
+        }
+        for (uint32_t ch = c.children; ch-- > 0;) stack[top++] = c.first_child + ch;
+    }
+    flush(g, l, ox, oy, oz);
+}
+
+uint64_t InteractionTree::add_forces(double k, double theta, double *vx, double *vy, double *vz,
+                                     uint64_t *pairs, const TaskSystem &tasks) {
+    if (n_ == 0) return 0;
+    const double theta2 = theta * theta;
+    for (Lists &l : lists_) l.visited = l.pairs = 0;
+    // A group's walk and sums are tens of microseconds: a few make a task.
+    tasks.parallel_for(groups_used_, 4, [&](uint32_t b, uint32_t e, uint32_t worker) {
+        Lists &l = lists_[worker];
+        for (uint32_t i = b; i < e; ++i) {
+            const Group &g = groups_[i];
+            double ox[group_size] = {}, oy[group_size] = {}, oz[group_size] = {};
+            force_on_group(g, theta2, l, ox, oy, oz);
+            for (uint32_t j = g.begin; j < g.end; ++j) {
+                const uint32_t p = order_[j];
+                vx[p] += k * ox[j - g.begin];
+                vy[p] += k * oy[j - g.begin];
+                vz[p] += k * oz[j - g.begin];
+            }
+        }
+    });
+    uint64_t visited = 0;
+    for (const Lists &l : lists_) {
+        visited += l.visited;
+        *pairs += l.pairs;
+    }
     return visited;
 }
 

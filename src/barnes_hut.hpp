@@ -1,48 +1,92 @@
 // Barnes-Hut for the interaction force (MODEL.md section 3): F_r is the
 // gradient of sum |x - P_m|, whose far field is well approximated by a cell's
 // particle count at its centroid. An octree over the particles; a cell of
-// size s at distance d from the particle acts as a monopole when s < theta d
-// and the particle is outside it. theta -> 0 opens every cell: the exact sum
-// in another order.
+// size s acts as a monopole on a group of targets when s < theta d for d the
+// distance from its centroid to the group's bounds, and the bounds are apart
+// from the cell's: the per-particle rule for the group's nearest point, so
+// no target gets a looser approximation than it would alone. theta -> 0
+// opens every cell: the exact sum in another order.
+//
+// The targets of a group (a cell of at most group_size particles) share one
+// walk: its far cells (weighted) and the particles of its near leaves (unit
+// weight) are listed, then summed by the float kernel (interaction_kernel.hpp).
+// Groups run in parallel; each group's result depends on the positions alone.
 #pragma once
 #include <cstdint>
 #include <vector>
+
+#include "interaction.hpp"
+#include "interaction_kernel.hpp"
+#include "tasks.hpp"
 
 namespace flame3d {
 
 class InteractionTree {
 public:
-    static constexpr uint32_t leaf_size = 8;
+    static constexpr uint32_t leaf_size = 16;   // most points in a leaf
+    static constexpr uint32_t group_size = 64;  // most targets sharing a walk
+    // Sources a list holds before it is summed and emptied: where that
+    // happens depends on the walk alone, so results do not change with it.
+    static constexpr uint32_t list_size = 4096;
 
-    // Room for n particles: at most 2n - 1 cells (each inner cell is split
-    // until its points part, so it has at least two children). Allocates.
+    // Room for n particles, and the lists of one worker. Allocates.
     void reserve(uint32_t n);
+    // Lists for `workers` workers (only grows). Allocates.
+    void reserve_workers(uint32_t workers);
     // Build over positions [0, n): deterministic for the same positions.
     // Points closer than eps are not told apart. Allocates nothing.
     void build(const double *x, const double *y, const double *z, uint32_t n, double eps);
-    // Add k * (the tree's sum of unit vectors) to v for every particle;
-    // returns the cells visited and adds the particle pairs of the leaves to
-    // *pairs.
-    uint64_t add_forces(const double *x, const double *y, const double *z, double k, double theta,
-                        double eps, double *vx, double *vy, double *vz, uint64_t *pairs) const;
+    // Add k * (the tree's sum of unit vectors) to v for every particle, on
+    // `tasks` (reserve_workers(tasks.workers()) first); returns the cells the
+    // walks visited and adds the particle pairs summed to *pairs. Both are
+    // the same for any number of workers.
+    uint64_t add_forces(double k, double theta, double *vx, double *vy, double *vz,
+                        uint64_t *pairs, const TaskSystem &tasks = TaskSystem::serial());
 
 private:
     struct Cell {
         double c[3];            // centroid
         double lo[3], hi[3];    // bounds of its points
         double size;            // the largest side of the bounds
-        uint32_t begin, end;    // its points: order_[begin .. end)
+        float fc[3], fcl[3];    // centroid in the kernel's frame, hi and lo
+        float count;
+        uint32_t begin, end;    // its points: [begin, end) in tree order
         uint32_t first_child;   // children are cells[first_child .. + children)
         uint32_t children;      // 0: a leaf
     };
-    uint32_t build_cell(uint32_t index, uint32_t begin, uint32_t end, int depth);
+    // Targets [begin, end) of tree order sharing the walk of `cell`.
+    struct Group {
+        uint32_t cell, begin, end;
+    };
+    // One worker's interaction lists and counts.
+    struct Lists {
+        FloatCloud near_points;  // particles of near leaves, weight 1
+        FloatCloud far_points;   // centroids of far cells
+        std::vector<float> far_w;  // their particle counts
+        uint32_t near = 0, far = 0;
+        uint64_t visited = 0, pairs = 0;
+    };
+    uint32_t build_cell(uint32_t index, uint32_t begin, uint32_t end, int depth, bool grouped);
+    void add_groups(uint32_t cell, uint32_t begin, uint32_t end);
+    void partition(Cell &cell, uint32_t counts[8]);
+    bool far_enough(const Cell &c, const Cell &g, double theta2) const;
+    void force_on_group(const Group &g, double theta2, Lists &l, double *ox, double *oy,
+                        double *oz);
+    void add_near(const Group &g, uint32_t b, uint32_t e, Lists &l, double *ox, double *oy,
+                  double *oz) const;
+    void flush(const Group &g, Lists &l, double *ox, double *oy, double *oz) const;
 
-    const double *x_ = nullptr, *y_ = nullptr, *z_ = nullptr;
     double eps_ = 0;
-    uint32_t n_ = 0, used_ = 0;
+    FloatFrame frame_{};
+    uint32_t n_ = 0, used_ = 0, groups_used_ = 0;
     std::vector<Cell> cells_;
-    std::vector<uint32_t> order_, scratch_;
+    std::vector<Group> groups_;
+    std::vector<uint32_t> order_, order_tmp_;  // original index of each tree slot
+    std::vector<double> px_, py_, pz_;         // positions in tree order
+    std::vector<double> qx_, qy_, qz_;         // partition scratch
     std::vector<uint8_t> octant_;
+    FloatCloud points_;                        // tree order, kernel frame
+    std::vector<Lists> lists_;
 };
 
 }  // namespace flame3d

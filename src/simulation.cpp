@@ -24,6 +24,7 @@ Simulation::Simulation(const Scene &scene, uint64_t seed, uint32_t capacity)
     bounds_.resize(max_vortices);
     grid_.reserve(max_vortices);
     tree_.reserve(capacity);
+    exact_.reserve(capacity);
     emitters_.resize(scene_.emitters.size());
     set_transform(nullptr, nullptr);
     set_effects(effects_ | (scene_.params[FLAME_PARAM_TEMPERATURE_CURVE] == 1.0
@@ -59,7 +60,7 @@ void Simulation::set_param(int id, double value) {
 }
 
 void Simulation::reserve_workers(uint32_t workers) {
-    (void)workers;  // no per-worker scratch yet
+    tree_.reserve_workers(workers);
 }
 
 void Simulation::set_effects(uint32_t mask) {
@@ -276,12 +277,12 @@ void Simulation::interaction_term(const Stage &g) {
     const double theta = scene_.params[FLAME_PARAM_INTERACTION_THETA];
     if (theta > 0.0) {
         tree_.build(g.x, g.y, g.z, s.count, coincidence_distance());
-        counters_.nodes += tree_.add_forces(g.x, g.y, g.z, k, theta, coincidence_distance(),
-                                            s.vx.data(), s.vy.data(), s.vz.data(), &counters_.pairs);
+        counters_.nodes += tree_.add_forces(k, theta, s.vx.data(), s.vy.data(), s.vz.data(),
+                                            &counters_.pairs, *tasks_);
         return;
     }
-    add_interaction_exact(g.x, g.y, g.z, s.count, k, coincidence_distance(), s.vx.data(),
-                          s.vy.data(), s.vz.data());
+    exact_.add(g.x, g.y, g.z, s.count, k, coincidence_distance(), s.vx.data(), s.vy.data(),
+               s.vz.data(), *tasks_);
     counters_.pairs += s.count > 0 ? uint64_t{s.count} * (s.count - 1) : 0;
 }
 

@@ -8,6 +8,7 @@
 
 #include "barnes_hut.hpp"
 #include "emitter.hpp"
+#include "interaction.hpp"
 #include "particles.hpp"
 #include "scene.hpp"
 #include "tasks.hpp"
@@ -114,6 +115,7 @@ private:
     std::vector<Box> bounds_;          // scratch, room for every vortex
     VortexGrid grid_;
     InteractionTree tree_;
+    ExactInteraction exact_;
     const TaskSystem *tasks_ = &TaskSystem::serial();
     int grid_mode_ = -1;               // -1 automatic, 0 never, 1 always
     bool grid_built_ = false;          // the grid indexes this substep's vortices

@@ -100,8 +100,7 @@ static double bh_error(const Cloud &c, double theta, uint64_t *visited = nullptr
     tree.reserve(n);
     tree.build(c.x.data(), c.y.data(), c.z.data(), n, 1e-9);
     uint64_t pairs = 0;
-    const uint64_t v = tree.add_forces(c.x.data(), c.y.data(), c.z.data(), 1.0, theta, 1e-9, bx.data(),
-                                       by.data(), bz.data(), &pairs);
+    const uint64_t v = tree.add_forces(1.0, theta, bx.data(), by.data(), bz.data(), &pairs);
     if (visited) *visited = v;
     double sum = 0;
     for (uint32_t i = 0; i < n; ++i) {
@@ -113,12 +112,15 @@ static double bh_error(const Cloud &c, double theta, uint64_t *visited = nullptr
 }
 
 // theta -> 0 is the exact sum to rounding; the error falls with theta. On
-// this 3,000-particle flame-like cloud the RMS relative force error is 0.0067
-// at theta = 0.5 (asserted below 0.0075) and 0.031 at 1.2, the bonfire's
-// setting (asserted below 0.035), measured.
+// this 3,000-particle flame-like cloud the RMS relative force error is 0.0053
+// at theta = 0.5 (asserted below 0.006) and 0.019 at 1.2, the bonfire's
+// setting (asserted below 0.021), measured. (The acceptance test against a
+// group's bounds, issue 7, is stricter than the former per-particle one,
+// which gave 0.0067 and 0.031.)
 static void test_barnes_hut(void **) {
     const Cloud c = cloud(3000);
-    assert_true(bh_error(c, 1e-6) < 1e-12);
+    // The kernel sums in float (relative error ~1e-7 against double).
+    assert_true(bh_error(c, 1e-6) < 1e-6);
     double last = 1.0;
     for (double theta : {1.5, 1.2, 1.0, 0.7, 0.5, 0.3, 0.2}) {
         uint64_t visited = 0;
@@ -128,8 +130,8 @@ static void test_barnes_hut(void **) {
         assert_true(e < last);
         last = e;
     }
-    assert_true(bh_error(c, 0.5) < 0.0075);
-    assert_true(bh_error(c, 1.2) < 0.035);
+    assert_true(bh_error(c, 0.5) < 0.006);
+    assert_true(bh_error(c, 1.2) < 0.021);
     // Deterministic: the same positions give the same forces bit for bit.
     std::vector<double> a(3000), b(3000), zero(3000);
     InteractionTree t;
@@ -138,7 +140,7 @@ static void test_barnes_hut(void **) {
         std::vector<double> vy(3000), vz(3000);
         uint64_t p = 0;
         t.build(c.x.data(), c.y.data(), c.z.data(), 3000, 1e-9);
-        t.add_forces(c.x.data(), c.y.data(), c.z.data(), 1.0, 0.5, 1e-9, out->data(), vy.data(), vz.data(), &p);
+        t.add_forces(1.0, 0.5, out->data(), vy.data(), vz.data(), &p);
     }
     assert_memory_equal(a.data(), b.data(), 3000 * sizeof(double));
     // Coincident points (a point emitter) are a normal case.
@@ -149,7 +151,7 @@ static void test_barnes_hut(void **) {
     ts.build(same.x.data(), same.y.data(), same.z.data(), 500, 1e-9);
     std::vector<double> vx(500), vy(500), vz(500);
     uint64_t p = 0;
-    ts.add_forces(same.x.data(), same.y.data(), same.z.data(), 1.0, 0.5, 1e-9, vx.data(), vy.data(), vz.data(), &p);
+    ts.add_forces(1.0, 0.5, vx.data(), vy.data(), vz.data(), &p);
     for (double v : vx) assert_true(v == 0.0);
 }
 

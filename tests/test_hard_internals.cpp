@@ -341,7 +341,7 @@ static void test_barnes_hut_bounded(void **) {
         tree.build(x.data(), y.data(), z.data(), n, 1e-9);
         std::vector<double> vx(n), vy(n), vz(n);
         uint64_t pairs = 0;
-        tree.add_forces(x.data(), y.data(), z.data(), -3.0, theta, 1e-9, vx.data(), vy.data(), vz.data(), &pairs);
+        tree.add_forces(-3.0, theta, vx.data(), vy.data(), vz.data(), &pairs);
         for (uint32_t i = 0; i < n; ++i) {
             const double m = std::sqrt(vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
             assert_true(std::isfinite(m) && m <= 3.0 * (n - 1) * (1 + 1e-12));

@@ -14,6 +14,7 @@ constexpr int max_depth = 200;
 
 void InteractionTree::reserve(uint32_t n) {
     cells_.resize(2 * static_cast<size_t>(n) + 1);
+    nodes_.resize(cells_.size());
     groups_.resize(n);
     for (auto *v : {&order_, &order_tmp_}) v->resize(n);
     for (auto *v : {&px_, &py_, &pz_, &qx_, &qy_, &qz_}) v->resize(n);
@@ -111,12 +112,10 @@ uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t en
     for (int a = 0; a < 3; ++a) {
         cell.c[a] = sum[a] / count;
         cell.size = std::max(cell.size, cell.hi[a] - cell.lo[a]);
-        frame_.split(cell.c[a], a, &cell.fc[a], &cell.fcl[a]);
     }
-    cell.count = static_cast<float>(end - begin);
     // A leaf: few points, or points that cannot be told apart.
     if (end - begin <= leaf_size || cell.size <= eps_ || depth >= max_depth) {
-        cells_[index] = cell;
+        store(index, cell);
         if (!grouped) add_groups(index, begin, end);
         return index;
     }
@@ -133,7 +132,7 @@ uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t en
     cell.first_child = used_;
     cell.children = children;
     used_ += children;
-    cells_[index] = cell;
+    store(index, cell);
     uint32_t child = cell.first_child, at = begin;
     for (int o = 0; o < 8; ++o) {
         if (counts[o] == 0) continue;
@@ -143,19 +142,40 @@ uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t en
     return index;
 }
 
+void InteractionTree::store(uint32_t index, const Cell &cell) {
+    cells_[index] = cell;
+    Node &n = nodes_[index];
+    for (int a = 0; a < 3; ++a) {
+        frame_.split(cell.c[a], a, &n.c[a], &n.cl[a]);
+        float unused;
+        frame_.split(cell.lo[a], a, &n.lo[a], &unused);
+        frame_.split(cell.hi[a], a, &n.hi[a], &unused);
+    }
+    const double s = cell.size * frame_.inv_scale;
+    n.size2 = static_cast<float>(s * s);
+    n.count = static_cast<float>(cell.end - cell.begin);
+    n.first_child = cell.first_child;
+    n.children = cell.children;
+    n.begin = cell.begin;
+    n.end = cell.end;
+}
+
+namespace {
 // The cell as a monopole for every point of group cell g: g's bounds apart
 // from c's, and c small against the distance from its centroid to g's
 // bounds (the nearest any target can be).
-bool InteractionTree::far_enough(const Cell &c, const Cell &g, double theta2) const {
-    double d2 = 0;
+template <class Node>
+inline bool far_enough(const Node &c, const Node &g, float theta2, float eps2) {
+    float d2 = 0;
     bool apart = false;
     for (int a = 0; a < 3; ++a) {
-        const double t = std::max({g.lo[a] - c.c[a], c.c[a] - g.hi[a], 0.0});
+        const float t = std::max(std::max(g.lo[a] - c.c[a], c.c[a] - g.hi[a]), 0.0f);
         d2 += t * t;
         apart = apart || c.lo[a] > g.hi[a] || c.hi[a] < g.lo[a];
     }
-    return apart && d2 > eps_ * eps_ && c.size * c.size < theta2 * d2;
+    return apart && d2 > eps2 && c.size2 < theta2 * d2;
 }
+}  // namespace
 
 // Sum the lists into the group's targets and empty them.
 void InteractionTree::flush(const Group &g, Lists &l, double *ox, double *oy, double *oz) const {
@@ -186,28 +206,35 @@ void InteractionTree::add_near(const Group &g, uint32_t b, uint32_t e, Lists &l,
 
 void InteractionTree::force_on_group(const Group &g, double theta2, Lists &l, double *ox,
                                      double *oy, double *oz) {
-    const Cell &gc = cells_[g.cell];
+    const Node &gn = nodes_[g.cell];
     const uint32_t nt = g.end - g.begin;
+    const float th2 = static_cast<float>(theta2), eps2 = frame_.eps2;
+    // The stack holds cells to open; their children are tested together
+    // (they lie side by side in memory).
     uint32_t stack[8 * (max_depth + 2)];
     int top = 0;
-    stack[top++] = 0;
+    ++l.visited;
+    if (nodes_[0].children == 0) add_near(g, nodes_[0].begin, nodes_[0].end, l, ox, oy, oz);
+    else stack[top++] = 0;
+    if (nodes_[0].children == 0) l.pairs += uint64_t{nt} * (nodes_[0].end - nodes_[0].begin);
     while (top > 0) {
-        const Cell &c = cells_[stack[--top]];
-        ++l.visited;
-        if (far_enough(c, gc, theta2)) {
-            if (l.far == list_size) flush(g, l, ox, oy, oz);
-            FloatCloud &f = l.far_points;
-            f.x[l.far] = c.fc[0]; f.y[l.far] = c.fc[1]; f.z[l.far] = c.fc[2];
-            f.xl[l.far] = c.fcl[0]; f.yl[l.far] = c.fcl[1]; f.zl[l.far] = c.fcl[2];
-            l.far_w[l.far++] = c.count;
-            continue;
+        const Node &parent = nodes_[stack[--top]];
+        for (uint32_t i = parent.first_child; i < parent.first_child + parent.children; ++i) {
+            const Node &c = nodes_[i];
+            ++l.visited;
+            if (far_enough(c, gn, th2, eps2)) {
+                if (l.far == list_size) flush(g, l, ox, oy, oz);
+                FloatCloud &f = l.far_points;
+                f.x[l.far] = c.c[0]; f.y[l.far] = c.c[1]; f.z[l.far] = c.c[2];
+                f.xl[l.far] = c.cl[0]; f.yl[l.far] = c.cl[1]; f.zl[l.far] = c.cl[2];
+                l.far_w[l.far++] = c.count;
+            } else if (c.children == 0) {
+                l.pairs += uint64_t{nt} * (c.end - c.begin);
+                add_near(g, c.begin, c.end, l, ox, oy, oz);
+            } else {
+                stack[top++] = i;
+            }
         }
-        if (c.children == 0) {
-            l.pairs += uint64_t{nt} * (c.end - c.begin);
-            add_near(g, c.begin, c.end, l, ox, oy, oz);
-            continue;
-        }
-        for (uint32_t ch = c.children; ch-- > 0;) stack[top++] = c.first_child + ch;
     }
     flush(g, l, ox, oy, oz);
 }

@@ -23,8 +23,11 @@ namespace flame3d {
 
 class InteractionTree {
 public:
-    static constexpr uint32_t leaf_size = 16;   // most points in a leaf
-    static constexpr uint32_t group_size = 64;  // most targets sharing a walk
+    // Measured at 1e6 particles, theta 0.5: groups of 256 walk a third as
+    // often as groups of 64 and fill the 16-lane vectors, for ~1.5x the
+    // pairs a target sums; 0.9 s against 1.5 s on one core.
+    static constexpr uint32_t leaf_size = 16;    // most points in a leaf
+    static constexpr uint32_t group_size = 256;  // most targets sharing a walk
     // Sources a list holds before it is summed and emptied: where that
     // happens depends on the walk alone, so results do not change with it.
     static constexpr uint32_t list_size = 4096;
@@ -48,11 +51,18 @@ private:
         double c[3];            // centroid
         double lo[3], hi[3];    // bounds of its points
         double size;            // the largest side of the bounds
-        float fc[3], fcl[3];    // centroid in the kernel's frame, hi and lo
-        float count;
         uint32_t begin, end;    // its points: [begin, end) in tree order
         uint32_t first_child;   // children are cells[first_child .. + children)
         uint32_t children;      // 0: a leaf
+    };
+    // What the walks read of a cell, in the kernel's frame: compact, so that
+    // a visit is a few cache lines at most. The acceptance test in float
+    // differs from double only for cells within rounding of theta d.
+    struct Node {
+        float c[3], lo[3], hi[3];  // centroid (hi part), bounds
+        float cl[3];               // centroid, lo part
+        float size2, count;
+        uint32_t first_child, children, begin, end;
     };
     // Targets [begin, end) of tree order sharing the walk of `cell`.
     struct Group {
@@ -69,7 +79,7 @@ private:
     uint32_t build_cell(uint32_t index, uint32_t begin, uint32_t end, int depth, bool grouped);
     void add_groups(uint32_t cell, uint32_t begin, uint32_t end);
     void partition(Cell &cell, uint32_t counts[8]);
-    bool far_enough(const Cell &c, const Cell &g, double theta2) const;
+    void store(uint32_t index, const Cell &cell);
     void force_on_group(const Group &g, double theta2, Lists &l, double *ox, double *oy,
                         double *oz);
     void add_near(const Group &g, uint32_t b, uint32_t e, Lists &l, double *ox, double *oy,
@@ -80,6 +90,7 @@ private:
     FloatFrame frame_{};
     uint32_t n_ = 0, used_ = 0, groups_used_ = 0;
     std::vector<Cell> cells_;
+    std::vector<Node> nodes_;
     std::vector<Group> groups_;
     std::vector<uint32_t> order_, order_tmp_;  // original index of each tree slot
     std::vector<double> px_, py_, pz_;         // positions in tree order

@@ -112,11 +112,11 @@ static double bh_error(const Cloud &c, double theta, uint64_t *visited = nullptr
 }
 
 // theta -> 0 is the exact sum to rounding; the error falls with theta. On
-// this 3,000-particle flame-like cloud the RMS relative force error is 0.0053
-// at theta = 0.5 (asserted below 0.006) and 0.019 at 1.2, the bonfire's
-// setting (asserted below 0.021), measured. (The acceptance test against a
-// group's bounds, issue 7, is stricter than the former per-particle one,
-// which gave 0.0067 and 0.031.)
+// this 3,000-particle flame-like cloud the RMS relative force error is 0.0045
+// at theta = 0.5 (asserted below 0.005) and 0.0145 at 1.2, the bonfire's
+// setting (asserted below 0.016), measured. (The acceptance test against the
+// bounds of a group of up to 256 targets, issue 7, is stricter than the
+// former per-particle one, which gave 0.0067 and 0.031.)
 static void test_barnes_hut(void **) {
     const Cloud c = cloud(3000);
     // The kernel sums in float (relative error ~1e-7 against double).
@@ -130,8 +130,8 @@ static void test_barnes_hut(void **) {
         assert_true(e < last);
         last = e;
     }
-    assert_true(bh_error(c, 0.5) < 0.006);
-    assert_true(bh_error(c, 1.2) < 0.021);
+    assert_true(bh_error(c, 0.5) < 0.005);
+    assert_true(bh_error(c, 1.2) < 0.016);
     // Deterministic: the same positions give the same forces bit for bit.
     std::vector<double> a(3000), b(3000), zero(3000);
     InteractionTree t;

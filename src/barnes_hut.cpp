@@ -15,6 +15,7 @@ constexpr int max_depth = 200;
 void InteractionTree::reserve(uint32_t n) {
     cells_.resize(2 * static_cast<size_t>(n) + 1);
     nodes_.resize(cells_.size());
+    centroid_lo_.resize(3 * cells_.size());
     groups_.resize(n);
     for (auto *v : {&order_, &order_tmp_}) v->resize(n);
     for (auto *v : {&px_, &py_, &pz_, &qx_, &qy_, &qz_}) v->resize(n);
@@ -31,6 +32,7 @@ void InteractionTree::reserve_workers(uint32_t workers) {
         l.near_points.resize(list_size);
         l.far_points.resize(list_size);
         l.far_w.resize(list_size);
+        for (auto *v : {&l.dx, &l.dy, &l.dz, &l.dw}) v->resize(list_size);
     }
     lists_.swap(lists);
 }
@@ -146,7 +148,7 @@ void InteractionTree::store(uint32_t index, const Cell &cell) {
     cells_[index] = cell;
     Node &n = nodes_[index];
     for (int a = 0; a < 3; ++a) {
-        frame_.split(cell.c[a], a, &n.c[a], &n.cl[a]);
+        frame_.split(cell.c[a], a, &n.c[a], &centroid_lo_[3 * size_t{index} + a]);
         float unused;
         frame_.split(cell.lo[a], a, &n.lo[a], &unused);
         frame_.split(cell.hi[a], a, &n.hi[a], &unused);
@@ -164,16 +166,18 @@ namespace {
 // The cell as a monopole for every point of group cell g: g's bounds apart
 // from c's, and c small against the distance from its centroid to g's
 // bounds (the nearest any target can be).
+// Returns d^2 if so, else 0.
 template <class Node>
-inline bool far_enough(const Node &c, const Node &g, float theta2, float eps2) {
+inline float far_enough(const Node &c, const Node &g, float theta2, float eps2) {
     float d2 = 0;
     bool apart = false;
     for (int a = 0; a < 3; ++a) {
         const float t = std::max(std::max(g.lo[a] - c.c[a], c.c[a] - g.hi[a]), 0.0f);
         d2 += t * t;
-        apart = apart || c.lo[a] > g.hi[a] || c.hi[a] < g.lo[a];
+        // | rather than ||: no branches to mispredict.
+        apart = apart | (c.lo[a] > g.hi[a]) | (c.hi[a] < g.lo[a]);
     }
-    return apart && d2 > eps2 && c.size2 < theta2 * d2;
+    return apart & (d2 > eps2) & (c.size2 < theta2 * d2) ? d2 : 0.0f;
 }
 }  // namespace
 
@@ -185,7 +189,12 @@ void InteractionTree::flush(const Group &g, Lists &l, double *ox, double *oy, do
     if (l.far > 0)
         interaction_sum(targets, l.far_points.points(0, l.far, l.far_w.data()), frame_.eps2, ox,
                         oy, oz);
-    l.near = l.far = 0;
+    if (l.distant > 0) {
+        const FloatPoints d{l.dx.data(), l.dy.data(), l.dz.data(), nullptr, nullptr, nullptr,
+                            l.dw.data(), l.distant};
+        interaction_sum(targets, d, frame_.eps2, ox, oy, oz);
+    }
+    l.near = l.far = l.distant = 0;
 }
 
 // Particles [b, e) of tree order onto the near list, flushing it when full.
@@ -222,16 +231,25 @@ void InteractionTree::force_on_group(const Group &g, double theta2, Lists &l, do
         for (uint32_t i = parent.first_child; i < parent.first_child + parent.children; ++i) {
             const Node &c = nodes_[i];
             ++l.visited;
-            if (far_enough(c, gn, th2, eps2)) {
+            const float d2 = far_enough(c, gn, th2, eps2);
+            if (d2 >= distant_distance * distant_distance) {
+                if (l.distant == list_size) flush(g, l, ox, oy, oz);
+                l.dx[l.distant] = c.c[0]; l.dy[l.distant] = c.c[1]; l.dz[l.distant] = c.c[2];
+                l.dw[l.distant++] = c.count;
+            } else if (d2 > 0) {
                 if (l.far == list_size) flush(g, l, ox, oy, oz);
                 FloatCloud &f = l.far_points;
+                const float *lo = &centroid_lo_[3 * size_t{i}];
                 f.x[l.far] = c.c[0]; f.y[l.far] = c.c[1]; f.z[l.far] = c.c[2];
-                f.xl[l.far] = c.cl[0]; f.yl[l.far] = c.cl[1]; f.zl[l.far] = c.cl[2];
+                f.xl[l.far] = lo[0]; f.yl[l.far] = lo[1]; f.zl[l.far] = lo[2];
                 l.far_w[l.far++] = c.count;
             } else if (c.children == 0) {
                 l.pairs += uint64_t{nt} * (c.end - c.begin);
                 add_near(g, c.begin, c.end, l, ox, oy, oz);
             } else {
+                // Its children are read when it is popped: fetch them now.
+                __builtin_prefetch(&nodes_[c.first_child]);
+                __builtin_prefetch(&nodes_[c.first_child] + 4);
                 stack[top++] = i;
             }
         }

@@ -31,6 +31,10 @@ public:
     // Sources a list holds before it is summed and emptied: where that
     // happens depends on the walk alone, so results do not change with it.
     static constexpr uint32_t list_size = 4096;
+    // Far cells at least this far (in the kernel's frame, where the cloud's
+    // half extent is 1) are summed from one float a coordinate: rounding
+    // moves their direction by < 2^-24 sqrt(3) / d = 1.6e-6 at most.
+    static constexpr float distant_distance = 0.0625f;
 
     // Room for n particles, and the lists of one worker. Allocates.
     void reserve(uint32_t n);
@@ -58,9 +62,8 @@ private:
     // What the walks read of a cell, in the kernel's frame: compact, so that
     // a visit is a few cache lines at most. The acceptance test in float
     // differs from double only for cells within rounding of theta d.
-    struct Node {
+    struct alignas(64) Node {
         float c[3], lo[3], hi[3];  // centroid (hi part), bounds
-        float cl[3];               // centroid, lo part
         float size2, count;
         uint32_t first_child, children, begin, end;
     };
@@ -73,7 +76,9 @@ private:
         FloatCloud near_points;  // particles of near leaves, weight 1
         FloatCloud far_points;   // centroids of far cells
         std::vector<float> far_w;  // their particle counts
-        uint32_t near = 0, far = 0;
+        // Far cells beyond distant_distance: hi parts alone.
+        std::vector<float> dx, dy, dz, dw;
+        uint32_t near = 0, far = 0, distant = 0;
         uint64_t visited = 0, pairs = 0;
     };
     uint32_t build_cell(uint32_t index, uint32_t begin, uint32_t end, int depth, bool grouped);
@@ -91,6 +96,7 @@ private:
     uint32_t n_ = 0, used_ = 0, groups_used_ = 0;
     std::vector<Cell> cells_;
     std::vector<Node> nodes_;
+    std::vector<float> centroid_lo_;           // 3 a cell, read for far cells only
     std::vector<Group> groups_;
     std::vector<uint32_t> order_, order_tmp_;  // original index of each tree slot
     std::vector<double> px_, py_, pz_;         // positions in tree order

@@ -34,7 +34,7 @@ FLAME_AVX512 inline void add_to_double(__m512 a, __mmask16 mask, double *o) {
 // V vectors of targets from b, the last one's lanes in `last`, against every
 // source. Each lane sums w (s - t) r (3 - d2 r^2) = -2 w (t - s) / |t - s|:
 // the Newton step without its factor 0.5, which add_to_double applies.
-template <int V, bool Weighted>
+template <int V, bool Weighted, bool Split>
 FLAME_AVX512 inline void tile(const FloatPoints &t, uint32_t b, __mmask16 last,
                               const FloatPoints &s, float eps2, double *ox, double *oy,
                               double *oz) {
@@ -45,9 +45,11 @@ FLAME_AVX512 inline void tile(const FloatPoints &t, uint32_t b, __mmask16 last,
         x[v] = _mm512_maskz_loadu_ps(m, t.x + o);
         y[v] = _mm512_maskz_loadu_ps(m, t.y + o);
         z[v] = _mm512_maskz_loadu_ps(m, t.z + o);
-        xl[v] = _mm512_maskz_loadu_ps(m, t.xl + o);
-        yl[v] = _mm512_maskz_loadu_ps(m, t.yl + o);
-        zl[v] = _mm512_maskz_loadu_ps(m, t.zl + o);
+        if (Split) {
+            xl[v] = _mm512_maskz_loadu_ps(m, t.xl + o);
+            yl[v] = _mm512_maskz_loadu_ps(m, t.yl + o);
+            zl[v] = _mm512_maskz_loadu_ps(m, t.zl + o);
+        }
     }
     const __m512 three = _mm512_set1_ps(3.0f), e2 = _mm512_set1_ps(eps2);
     for (uint32_t b0 = 0; b0 < s.n; b0 += source_block) {
@@ -57,13 +59,18 @@ FLAME_AVX512 inline void tile(const FloatPoints &t, uint32_t b, __mmask16 last,
         for (uint32_t m = b0; m < b1; ++m) {
             const __m512 px = _mm512_set1_ps(s.x[m]), py = _mm512_set1_ps(s.y[m]),
                          pz = _mm512_set1_ps(s.z[m]);
-            const __m512 pxl = _mm512_set1_ps(s.xl[m]), pyl = _mm512_set1_ps(s.yl[m]),
-                         pzl = _mm512_set1_ps(s.zl[m]);
+            const __m512 pxl = Split ? _mm512_set1_ps(s.xl[m]) : three,
+                         pyl = Split ? _mm512_set1_ps(s.yl[m]) : three,
+                         pzl = Split ? _mm512_set1_ps(s.zl[m]) : three;
             const __m512 w = Weighted ? _mm512_set1_ps(s.w[m]) : three;
             for (int v = 0; v < V; ++v) {
-                const __m512 dx = _mm512_add_ps(_mm512_sub_ps(px, x[v]), _mm512_sub_ps(pxl, xl[v]));
-                const __m512 dy = _mm512_add_ps(_mm512_sub_ps(py, y[v]), _mm512_sub_ps(pyl, yl[v]));
-                const __m512 dz = _mm512_add_ps(_mm512_sub_ps(pz, z[v]), _mm512_sub_ps(pzl, zl[v]));
+                __m512 dx = _mm512_sub_ps(px, x[v]), dy = _mm512_sub_ps(py, y[v]),
+                       dz = _mm512_sub_ps(pz, z[v]);
+                if (Split) {
+                    dx = _mm512_add_ps(dx, _mm512_sub_ps(pxl, xl[v]));
+                    dy = _mm512_add_ps(dy, _mm512_sub_ps(pyl, yl[v]));
+                    dz = _mm512_add_ps(dz, _mm512_sub_ps(pzl, zl[v]));
+                }
                 const __m512 d2 =
                     _mm512_fmadd_ps(dz, dz, _mm512_fmadd_ps(dy, dy, _mm512_mul_ps(dx, dx)));
                 // Itself and coincident pairs: r = 0, so they add nothing.
@@ -87,19 +94,19 @@ FLAME_AVX512 inline void tile(const FloatPoints &t, uint32_t b, __mmask16 last,
     }
 }
 
-template <bool Weighted>
+template <bool Weighted, bool Split>
 FLAME_AVX512 void sum_all(const FloatPoints &t, const FloatPoints &s, float eps2, double *ox,
                           double *oy, double *oz) {
     uint32_t b = 0;
-    for (; t.n - b >= 64; b += 64) tile<4, Weighted>(t, b, 0xffff, s, eps2, ox, oy, oz);
+    for (; t.n - b >= 64; b += 64) tile<4, Weighted, Split>(t, b, 0xffff, s, eps2, ox, oy, oz);
     const uint32_t left = t.n - b;
     if (left == 0) return;
     const auto last = static_cast<__mmask16>(left % 16 == 0 ? 0xffffu : (1u << (left % 16)) - 1);
     switch ((left + 15) / 16) {
-    case 1: tile<1, Weighted>(t, b, last, s, eps2, ox, oy, oz); break;
-    case 2: tile<2, Weighted>(t, b, last, s, eps2, ox, oy, oz); break;
-    case 3: tile<3, Weighted>(t, b, last, s, eps2, ox, oy, oz); break;
-    default: tile<4, Weighted>(t, b, last, s, eps2, ox, oy, oz); break;
+    case 1: tile<1, Weighted, Split>(t, b, last, s, eps2, ox, oy, oz); break;
+    case 2: tile<2, Weighted, Split>(t, b, last, s, eps2, ox, oy, oz); break;
+    case 3: tile<3, Weighted, Split>(t, b, last, s, eps2, ox, oy, oz); break;
+    default: tile<4, Weighted, Split>(t, b, last, s, eps2, ox, oy, oz); break;
     }
 }
 
@@ -107,10 +114,14 @@ FLAME_AVX512 void sum_all(const FloatPoints &t, const FloatPoints &s, float eps2
 
 FLAME_AVX512 void interaction_sum_avx512(const FloatPoints &t, const FloatPoints &s, float eps2,
                                          double *ox, double *oy, double *oz) {
-    if (s.w)
-        sum_all<true>(t, s, eps2, ox, oy, oz);
+    if (s.w && s.xl)
+        sum_all<true, true>(t, s, eps2, ox, oy, oz);
+    else if (s.w)
+        sum_all<true, false>(t, s, eps2, ox, oy, oz);
+    else if (s.xl)
+        sum_all<false, true>(t, s, eps2, ox, oy, oz);
     else
-        sum_all<false>(t, s, eps2, ox, oy, oz);
+        sum_all<false, false>(t, s, eps2, ox, oy, oz);
 }
 
 bool avx512_kernel_available() { return __builtin_cpu_supports("avx512f"); }

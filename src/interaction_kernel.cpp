@@ -38,16 +38,20 @@ void sum_chunk(const FloatPoints &t, uint32_t b, uint32_t nt, const FloatPoints 
     std::copy_n(t.x + b, nt, x);
     std::copy_n(t.y + b, nt, y);
     std::copy_n(t.z + b, nt, z);
-    std::copy_n(t.xl + b, nt, xl);
-    std::copy_n(t.yl + b, nt, yl);
-    std::copy_n(t.zl + b, nt, zl);
+    // Sources without lo parts (distant ones): the targets' are left out too.
+    if (s.xl) {
+        std::copy_n(t.xl + b, nt, xl);
+        std::copy_n(t.yl + b, nt, yl);
+        std::copy_n(t.zl + b, nt, zl);
+    }
     double sx[lanes] = {}, sy[lanes] = {}, sz[lanes] = {};
     for (uint32_t b0 = 0; b0 < s.n; b0 += source_block) {
         const uint32_t b1 = std::min(s.n, b0 + source_block);
         float ax[lanes] = {}, ay[lanes] = {}, az[lanes] = {};
         for (uint32_t m = b0; m < b1; ++m) {
             const float px = s.x[m], py = s.y[m], pz = s.z[m], w = s.w ? s.w[m] : 1.0f;
-            const float pxl = s.xl[m], pyl = s.yl[m], pzl = s.zl[m];
+            const float pxl = s.xl ? s.xl[m] : 0.0f, pyl = s.xl ? s.yl[m] : 0.0f,
+                        pzl = s.xl ? s.zl[m] : 0.0f;
             for (uint32_t l = 0; l < lanes; ++l) {
                 const float dx = (px - x[l]) + (pxl - xl[l]);
                 const float dy = (py - y[l]) + (pyl - yl[l]);

@@ -22,6 +22,8 @@
 namespace flame3d {
 
 // Positions in the kernel's frame, hi and lo parts; w null: every weight is 1.
+// Sources with xl null have no lo parts (distant ones, whose direction one
+// float gets right): both sides then use hi alone, 6 operations less a pair.
 struct FloatPoints {
     const float *x, *y, *z;
     const float *xl, *yl, *zl;

@@ -13,9 +13,9 @@ constexpr int max_depth = 200;
 }  // namespace
 
 void InteractionTree::reserve(uint32_t n) {
-    cells_.resize(2 * static_cast<size_t>(n) + 1);
-    nodes_.resize(cells_.size());
-    centroid_lo_.resize(3 * cells_.size());
+    const size_t cells = 2 * static_cast<size_t>(n) + 1;
+    nodes_.resize(cells);
+    centroid_lo_.resize(3 * cells);
     groups_.resize(n);
     for (auto *v : {&order_, &order_tmp_}) v->resize(n);
     for (auto *v : {&px_, &py_, &pz_, &qx_, &qy_, &qz_}) v->resize(n);
@@ -145,7 +145,6 @@ uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t en
 }
 
 void InteractionTree::store(uint32_t index, const Cell &cell) {
-    cells_[index] = cell;
     Node &n = nodes_[index];
     for (int a = 0; a < 3; ++a) {
         frame_.split(cell.c[a], a, &n.c[a], &centroid_lo_[3 * size_t{index} + a]);

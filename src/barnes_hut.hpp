@@ -51,6 +51,7 @@ public:
                         uint64_t *pairs, const TaskSystem &tasks = TaskSystem::serial());
 
 private:
+    // A cell while it is built (in double); what is kept of it is a Node.
     struct Cell {
         double c[3];            // centroid
         double lo[3], hi[3];    // bounds of its points
@@ -59,9 +60,9 @@ private:
         uint32_t first_child;   // children are cells[first_child .. + children)
         uint32_t children;      // 0: a leaf
     };
-    // What the walks read of a cell, in the kernel's frame: compact, so that
-    // a visit is a few cache lines at most. The acceptance test in float
-    // differs from double only for cells within rounding of theta d.
+    // What the walks read of a cell, in the kernel's frame: one cache line a
+    // visit. The acceptance test in float differs from double only for cells
+    // within rounding of theta d.
     struct alignas(64) Node {
         float c[3], lo[3], hi[3];  // centroid (hi part), bounds
         float size2, count;
@@ -94,7 +95,6 @@ private:
     double eps_ = 0;
     FloatFrame frame_{};
     uint32_t n_ = 0, used_ = 0, groups_used_ = 0;
-    std::vector<Cell> cells_;
     std::vector<Node> nodes_;
     std::vector<float> centroid_lo_;           // 3 a cell, read for far cells only
     std::vector<Group> groups_;

@@ -176,7 +176,8 @@ inline float far_enough(const Node &c, const Node &g, float theta2, float eps2) 
         // | rather than ||: no branches to mispredict.
         apart = apart | (c.lo[a] > g.hi[a]) | (c.hi[a] < g.lo[a]);
     }
-    return apart & (d2 > eps2) & (c.size2 < theta2 * d2) ? d2 : 0.0f;
+    const bool far = apart & (d2 > eps2) & (c.size2 < theta2 * d2);
+    return far ? d2 : 0.0f;
 }
 }  // namespace
 

@@ -12,9 +12,10 @@ namespace flame3d {
 FloatFrame FloatFrame::of_bounds(const double lo[3], const double hi[3], double eps) {
     FloatFrame f;
     double half = 0;
+    // Halves first: bounds near +-DBL_MAX must not overflow.
     for (int a = 0; a < 3; ++a) {
-        f.origin[a] = 0.5 * (lo[a] + hi[a]);
-        half = std::max(half, 0.5 * (hi[a] - lo[a]));
+        f.origin[a] = 0.5 * lo[a] + 0.5 * hi[a];
+        half = std::max(half, 0.5 * hi[a] - 0.5 * lo[a]);
     }
     // The power of two at or above the half extent; a point cloud keeps 1.
     int e = 0;

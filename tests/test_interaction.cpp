@@ -234,6 +234,13 @@ static void test_kernels_finite(void **) {
                 assert_true(std::hypot(c.vx[i], c.vy[i], c.vz[i]) <= 199 * (1 + 1e-6));
             }
         }
+        // Bounds whose difference overflows a double.
+        Cloud wide = shaped(100, uniform, 4);
+        wide.x[0] = -1.7e308;
+        wide.x[1] = 1.7e308;
+        add_float(wide);
+        for (size_t i = 0; i < 100; ++i) assert_true(std::isfinite(wide.vx[i]) && std::isfinite(wide.vy[i]));
+        assert_near(wide.vx[1], 99.0, 1e-4);  // everything else lies one way
     }
     set_interaction_kernel(Kernel::automatic);
 }

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include "barnes_hut.hpp"
@@ -126,6 +127,23 @@ BhTiming bh_time(const Cloud &c, double theta, uint32_t threads, int reps, Force
     return t;
 }
 
+// On a shared machine the second core may be someone else's: the speed-up
+// of two busy loops over one, printed with the figures, says whether the
+// two-thread ones mean anything (2: a free second core; 1: none).
+double second_core_probe() {
+    auto spin = [] {
+        volatile double s = 0;
+        for (int i = 0; i < 100000000; ++i) s = s + 1e-9;
+    };
+    const double one = median_time(1, spin);
+    const double two = median_time(1, [&] {
+        std::thread t(spin);
+        spin();
+        t.join();
+    });
+    return 2.0 * one / two;
+}
+
 int reps_for(double work) { return work > 3e9 ? 3 : 5; }
 
 void exact_section() {
@@ -188,7 +206,10 @@ void bh_section() {
             const BhTiming t = bh_time(c, 0.5, threads, 5, &f);
             double nr = 0, mr = 0;
             if (check) errors(f, ref, &nr, &mr);
-            std::printf("%8u %8u %10.2f %10.2f %12.3g\n", n, threads, t.total * 1e3, t.build * 1e3, nr);
+            if (check)
+                std::printf("%8u %8u %10.2f %10.2f %12.3g\n", n, threads, t.total * 1e3, t.build * 1e3, nr);
+            else
+                std::printf("%8u %8u %10.2f %10.2f %12s\n", n, threads, t.total * 1e3, t.build * 1e3, "-");
             std::printf("csv,bh,%u,%u,%.4g,%.4g,%.3g\n", n, threads, t.total * 1e3, t.build * 1e3, nr);
         }
     }
@@ -214,10 +235,15 @@ void crossover_section() {
 }  // namespace
 
 int main() {
-    std::printf("interaction kernel in use: %s\n\n", interaction_kernel_name());
+    std::printf("interaction kernel in use: %s\n", interaction_kernel_name());
+    const double before = second_core_probe();
+    std::printf("second core probe: two threads do %.2fx the work of one\n\n", before);
     exact_section();
     error_section();
     bh_section();
     crossover_section();
+    const double after = second_core_probe();
+    std::printf("\nsecond core probe at the end: %.2fx\n", after);
+    std::printf("csv,probe,%.3g,%.3g\n", before, after);
     return 0;
 }

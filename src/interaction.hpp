@@ -17,7 +17,9 @@ namespace flame3d {
 void add_interaction_exact(const double *x, const double *y, const double *z, uint32_t n,
                            double k, double eps, double *vx, double *vy, double *vz);
 
-// Positions in a FloatFrame, hi and lo parts, for the kernel.
+// Positions in a FloatFrame, hi and lo parts, for the kernel. Here rather
+// than in interaction_kernel.hpp, which the AVX-512 unit includes: that one
+// must instantiate nothing (see interaction_avx512.cpp).
 struct FloatCloud {
     std::vector<float> x, y, z, xl, yl, zl;
 

@@ -47,8 +47,9 @@ void ExactInteraction::add(const double *x, const double *y, const double *z, ui
     const FloatFrame f = FloatFrame::of_bounds(lo, hi, eps);
     for (uint32_t i = 0; i < n; ++i) f_.set(i, f, x[i], y[i], z[i]);
     const FloatPoints all = f_.points(0, n);
-    // A range of targets is a few hundred thousand pairs at least: worth a task.
-    const uint32_t min_range = std::max<uint32_t>(64, (1u << 18) / n);
+    // A range of targets is a million pairs at least (0.1 ms): worth waking a
+    // worker for. At 1,000 particles two threads were slower than one.
+    const uint32_t min_range = std::max<uint32_t>(64, (1u << 20) / n);
     tasks.parallel_for(n, min_range, [&](uint32_t b, uint32_t e, uint32_t) {
         constexpr uint32_t chunk = 64;
         for (uint32_t c = b; c < e; c += chunk) {

@@ -124,7 +124,12 @@ FLAME_AVX512 void interaction_sum_avx512(const FloatPoints &t, const FloatPoints
         sum_all<false, false>(t, s, eps2, ox, oy, oz);
 }
 
-bool avx512_kernel_available() { return __builtin_cpu_supports("avx512f"); }
+// The CPU and the OS (which must save the zmm registers): libgcc and
+// compiler-rt check both. The init makes it safe before static constructors.
+bool avx512_kernel_available() {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f");
+}
 
 }  // namespace flame3d
 

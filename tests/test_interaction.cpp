@@ -197,16 +197,19 @@ static void test_kernels_split_identical(void **) {
                             split.data() + n + a, split.data() + 2 * n + a);
             assert_memory_equal(whole.data(), split.data(), 3 * n * sizeof(double));
         }
-        Cloud one = c;
+        // Enough particles that the work is cut into ranges.
+        const uint32_t big = 3000;
+        Cloud one = shaped(big, coincident, 8);
+        const Cloud start = one;
         add_float(one);
         for (uint32_t workers : {2u, 3u}) {
             TaskSystem tasks;
             tasks.use_pool(workers);
-            Cloud many = c;
+            Cloud many = start;
             add_float(many, tasks);
-            assert_memory_equal(one.vx.data(), many.vx.data(), n * sizeof(double));
-            assert_memory_equal(one.vy.data(), many.vy.data(), n * sizeof(double));
-            assert_memory_equal(one.vz.data(), many.vz.data(), n * sizeof(double));
+            assert_memory_equal(one.vx.data(), many.vx.data(), big * sizeof(double));
+            assert_memory_equal(one.vy.data(), many.vy.data(), big * sizeof(double));
+            assert_memory_equal(one.vz.data(), many.vz.data(), big * sizeof(double));
         }
     }
     set_interaction_kernel(Kernel::automatic);
@@ -330,10 +333,11 @@ static void test_simulation_workers(void **) {
                 tasks.use_pool(3);
                 sim.set_tasks(tasks);
             }
-            for (int i = 0; i < 12; ++i) sim.step(1.0 / 24);
+            for (int i = 0; i < 24; ++i) sim.step(1.0 / 24);
             hash[run] = sim.state_hash();
             counts[run] = sim.counters();
-            assert_true(sim.particles().count > 500);
+            // Enough that the exact sum is cut into ranges (interaction.cpp).
+            assert_true(sim.particles().count > 1500);
         }
         assert_true(hash[0] == hash[1]);
         assert_true(counts[0].pairs == counts[1].pairs && counts[0].nodes == counts[1].nodes);

@@ -52,6 +52,8 @@ set(FLAME_SOURCES
   src/camera.cpp
   src/emitter.cpp
   src/interaction.cpp
+  src/interaction_avx512.cpp
+  src/interaction_kernel.cpp
   src/message.cpp
   src/params.cpp
   src/presets.cpp
@@ -66,6 +68,10 @@ set(FLAME_SOURCES
   src/vortex_field.cpp
   src/vortex_grid.cpp
 )
+
+# The portable interaction kernel vectorises only when sqrt need not set errno
+# (its argument is never negative).
+set_source_files_properties(src/interaction_kernel.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 
 # One object library, linked into both the shared and the static library.
 add_library(flame3d_objects OBJECT ${FLAME_SOURCES})
@@ -119,6 +125,11 @@ if(FLAME_BUILD_BENCH)
   target_link_libraries(bench_effects PRIVATE flame3d_static)
   target_include_directories(bench_effects PRIVATE src ${RANDOM123_INCLUDE_DIR})
   target_compile_options(bench_effects PRIVATE ${FLAME_WARNINGS})
+  # The interaction's kernels: exact sum and Barnes-Hut (issue 7).
+  add_executable(bench_interaction bench/bench_interaction.cpp)
+  target_link_libraries(bench_interaction PRIVATE flame3d_static)
+  target_include_directories(bench_interaction PRIVATE src)
+  target_compile_options(bench_interaction PRIVATE ${FLAME_WARNINGS})
   # make bench-accuracy: what accuracy costs (docs/accuracy.md)
   add_executable(bench_accuracy bench/accuracy.cpp)
   target_link_libraries(bench_accuracy PRIVATE flame3d_static Threads::Threads)

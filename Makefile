@@ -101,6 +101,8 @@ bench: deps
 .PHONY: bench-performance
 bench-performance: deps
 	$(MAKE) build
+	$(BUILD)/bench_interaction
+	$(BUILD)/bench_render
 	$(BUILD)/bench_scaling --csv docs/performance.csv
 	gnuplot bench/performance.gp
 

@@ -226,9 +226,12 @@ void crossover_section() {
         const double tb = bh_time(c, 0.5, 2, 5, nullptr).total;
         std::printf("%8u %10.3f %10.3f\n", n, te * 1e3, tb * 1e3);
         std::printf("csv,crossover,%u,%.4g,%.4g\n", n, te * 1e3, tb * 1e3);
-        if (!first && tb < te) first = n;
+        // The crossover: from here on Barnes-Hut stays faster (a single
+        // faster size below a slower one is noise around the crossing).
+        if (tb >= te) first = 0;
+        else if (!first) first = n;
     }
-    std::printf("Barnes-Hut first faster at N = %u (of those tried)\n", first);
+    std::printf("Barnes-Hut faster from N = %u on (of those tried)\n", first);
     std::printf("csv,crossover_n,%u\n", first);
 }
 

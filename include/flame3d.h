@@ -132,7 +132,9 @@ FLAME_API flame_result flame_reset(flame_t *f);
 /**
  * Advance the simulation by dt >= 0 seconds (finite). The interval is split
  * into equal substeps of at most sim.max_substep seconds (and at most the
- * shortest vortex lifetime), each an explicit Euler step of the paper.
+ * shortest vortex lifetime), each integrated by sim.integrator (explicit
+ * Euler as in the paper, the midpoint rule (the default) or RK4). Runs on
+ * the flame's threads (flame_set_threads) and allocates nothing.
  * Particles are born and die at their exact times inside a substep. dt = 0
  * does nothing. Usually 1/24 s (one step of the paper) or one frame.
  */

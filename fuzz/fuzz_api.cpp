@@ -13,8 +13,9 @@
 //     positions, temperatures and mesh vertices must be finite;
 //   - the counters stay consistent (particles = count, emitted >= particles +
 //     dropped);
-//   - the same calls give the same flame: the sequence is run twice and the
-//     final state hashes must agree.
+//   - the same calls give the same flame: the sequence is run twice, on one
+//     thread and on two or three (flame_set_threads), and the final state
+//     hashes must agree.
 //
 // Built with clang -fsanitize=fuzzer,address,undefined in build-fuzz (make
 // fuzz, make test); fuzz/replay.cpp replays the corpus in every ctest build.
@@ -174,7 +175,7 @@ bool make_camera(Reader &r, const flame_t *f, flame_camera &cam) {
 
 // One pass over the input: create, then a sequence of calls. Returns the
 // final state hash (0 when creation was refused).
-uint64_t run(const uint8_t *data, size_t size) {
+uint64_t run(const uint8_t *data, size_t size, uint32_t threads) {
     Reader r{data, size};
 
     // ---- creation: a random config, good or bad -------------------------
@@ -203,6 +204,14 @@ uint64_t run(const uint8_t *data, size_t size) {
     }
     CHECK(f != nullptr);
     if (null_cfg) capacity = 16384;  // the defaults
+    {
+        // The second run splits the work over threads: the same flame.
+        Keep k(f);
+        CHECK(flame_set_threads(f, 0) == FLAME_ERR_INVALID_ARGUMENT);
+        CHECK(flame_set_threads(f, 65) == FLAME_ERR_INVALID_ARGUMENT);
+        k.check();
+        CHECK(flame_set_threads(f, threads) == FLAME_OK);
+    }
     std::vector<float> pos(3 * static_cast<size_t>(capacity)), temp(capacity);
     std::vector<uint8_t> image;
     std::vector<flame_vertex> mesh;
@@ -407,8 +416,8 @@ uint64_t run(const uint8_t *data, size_t size) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
-    const uint64_t a = run(data, size);
-    const uint64_t b = run(data, size);
-    CHECK(a == b);  // the same calls, the same flame
+    const uint64_t a = run(data, size, 1);
+    const uint64_t b = run(data, size, 2 + static_cast<uint32_t>(size % 2));
+    CHECK(a == b);  // the same calls, the same flame, on one thread or on several
     return 0;
 }

@@ -84,6 +84,40 @@ flame_t *full_flame(uint64_t n, int integrator, double theta, uint32_t threads) 
     return f;
 }
 
+// Resident memory of this process in KB (Linux), 0 where unknown.
+long rss_kb() {
+    FILE *f = std::fopen("/proc/self/status", "r");
+    if (!f) return 0;
+    char line[256];
+    long v = 0;
+    while (std::fgets(line, sizeof line, f))
+        if (!std::strncmp(line, "VmRSS:", 6)) std::sscanf(line + 6, "%ld", &v);
+    std::fclose(f);
+    return v;
+}
+
+// What a flame reserves: the resident memory flame_create adds at 2^20
+// particles of capacity, and what a second worker adds.
+void memory_section(FILE *csv) {
+    const long before = rss_kb();
+    flame_config cfg;
+    flame_config_init(&cfg);
+    cfg.max_particles = 1u << 20;
+    flame_t *f = nullptr;
+    require(flame_create(&cfg, &f), nullptr, "flame_create");
+    const long created = rss_kb();
+    require(flame_set_threads(f, 2), f, "flame_set_threads");
+    const long two = rss_kb();
+    flame_destroy(f);
+    const double per = static_cast<double>(created - before) * 1024.0 / static_cast<double>(1u << 20);
+    std::printf("memory: %.0f bytes a particle of capacity (flame_create at 2^20), %ld KB more for "
+                "a second worker\n\n", per, two - created);
+    if (csv) {
+        std::fprintf(csv, "memory_bytes_per_particle,1,%u,%.1f\n", 1u << 20, per);
+        std::fprintf(csv, "memory_kb_second_worker,2,%u,%ld\n", 1u << 20, two - created);
+    }
+}
+
 int reps_for(uint64_t n, double quick) {
     const int r = n <= 1000 ? 101 : n <= 10000 ? 31 : n <= 100000 ? 9 : 3;
     return std::max(1, static_cast<int>(r * quick));
@@ -116,6 +150,7 @@ int main(int argc, char **argv) {
         return 1;
     }
     if (csv) std::fprintf(csv, "part,threads,n,ms\n");
+    memory_section(csv);
 
     const Part parts[] = {
         {"update", 0, 0.0},

@@ -36,7 +36,8 @@ public:
 
     // fn(begin, end, worker, context) over ranges covering [0, count) once,
     // each of at least min_range items (but the last); returns when all ran.
-    // Allocates nothing.
+    // Allocates nothing. Not reentrant: fn must not call run() (no part of
+    // the library nests them), and fn must not throw.
     void run(RangeFn fn, void *context, uint32_t count, uint32_t min_range) const;
 
     template <class F>

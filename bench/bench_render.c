@@ -202,6 +202,46 @@ static double ours(flame_t *f, const flame_camera *cam, uint32_t threads, uint8_
     return median(t, REPS);
 }
 
+/* The candle's camera sees 2.2 tan(15 deg) units above the centre over 256
+   px: radius 0.1 is 43.4 px, and this radius 8 px. */
+static const double small_radius = 8.0 / 256.0 * 2.2 * 0.26794919243112270;
+enum { candle_frames = 1000 };
+
+/* Median microseconds of a candle frame on one thread after a warm-up:
+   what = 1 step, 2 render, 3 both; radius > 0 sets render.radius. */
+static double candle_frame(uint8_t *rgba, double radius, int what)
+{
+    flame_config cfg;
+    flame_t *f = NULL;
+    flame_camera cam;
+    static double t[candle_frames];
+    int i;
+    flame_config_init(&cfg);
+    cfg.preset = "candle";
+    cfg.seed = 3;
+    check(flame_create(&cfg, &f), "flame_create");
+    if (radius > 0)
+        check(flame_set_param(f, FLAME_PARAM_RENDER_RADIUS, radius), "render.radius");
+    check(flame_default_camera(f, 1.0f, &cam), "flame_default_camera");
+    for (i = 0; i < 100; i++) { /* warm-up: the flame grows to its size */
+        check(flame_step(f, 1.0 / 24), "flame_step");
+        check(flame_render_rgba(f, &cam, rgba, W, H, 4 * W), "flame_render_rgba");
+    }
+    for (i = 0; i < candle_frames; i++) {
+        double t0;
+        if (what == 2) /* the flame moves on, untimed */
+            check(flame_step(f, 1.0 / 24), "flame_step");
+        t0 = now_ms();
+        if (what & 1)
+            check(flame_step(f, 1.0 / 24), "flame_step");
+        if (what & 2)
+            check(flame_render_rgba(f, &cam, rgba, W, H, 4 * W), "flame_render_rgba");
+        t[i] = now_ms() - t0;
+    }
+    flame_destroy(f);
+    return 1e3 * median(t, candle_frames);
+}
+
 int main(void)
 {
     static const uint32_t sizes[3] = {1000, 10000, 100000};
@@ -239,33 +279,21 @@ int main(void)
         flame_destroy(f);
     }
 
-    /* The candle on one thread: step + render a frame, median of 1000. */
+    /* The candle on one thread: step + render a frame, median of 1000; then
+       the step and the render apart, and the same with the splats 8 px in
+       radius (the size of the llvmpipe comparison) instead of the candle's
+       43 px. */
+    candle_us = candle_frame(cpu, 0.0, 3);
     {
-        flame_config cfg;
-        flame_t *f = NULL;
-        flame_camera cam;
-        enum { FRAMES = 1000 };
-        static double t[FRAMES];
-        int i;
-        flame_config_init(&cfg);
-        cfg.preset = "candle";
-        cfg.seed = 3;
-        check(flame_create(&cfg, &f), "flame_create");
-        check(flame_default_camera(f, 1.0f, &cam), "flame_default_camera");
-        for (i = 0; i < 100; i++) { /* warm-up: the flame grows to its size */
-            check(flame_step(f, 1.0 / 24), "flame_step");
-            check(flame_render_rgba(f, &cam, cpu, W, H, 4 * W), "flame_render_rgba");
-        }
-        for (i = 0; i < FRAMES; i++) {
-            const double t0 = now_ms();
-            check(flame_step(f, 1.0 / 24), "flame_step");
-            check(flame_render_rgba(f, &cam, cpu, W, H, 4 * W), "flame_render_rgba");
-            t[i] = now_ms() - t0;
-        }
-        candle_us = 1e3 * median(t, FRAMES);
-        printf("candle: %u particles, step + 512x512 render on 1 thread: %.1f us a frame (median of %d)\n",
-               (unsigned)flame_particle_count(f), candle_us, FRAMES);
-        flame_destroy(f);
+        const double step_us = candle_frame(cpu, 0.0, 1), render_us = candle_frame(cpu, 0.0, 2);
+        const double small_us = candle_frame(cpu, small_radius, 3);
+        const double small_render_us = candle_frame(cpu, small_radius, 2);
+        printf("candle, 1 thread, median of %d frames: step + 512x512 render %.1f us (step alone "
+               "%.1f, render alone %.1f); with splats of 8 px (render.radius %.4g): %.1f us "
+               "(render alone %.1f)\n",
+               candle_frames, candle_us, step_us, render_us, small_radius, small_us, small_render_us);
+        printf("csv,candle_step_us,%.2f\ncsv,candle_render_us,%.2f\ncsv,candle_8px_step_render_us,%.2f\n"
+               "csv,candle_8px_render_us,%.2f\n", step_us, render_us, small_us, small_render_us);
     }
 
     printf("\n%9s %8s %12s %13s %10s %10s %10s %10s\n", "particles", "alive", "gl draw ms",

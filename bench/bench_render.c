@@ -7,7 +7,8 @@
  * saturate): median milliseconds a frame of llvmpipe on 2 threads
  * (LP_NUM_THREADS=2) and of flame_render_rgba on 1 and 2 threads, their
  * ratio, and the largest 8-bit difference. Then the candle's step + render
- * per frame on one thread. A table, then CSV lines ("csv,...").
+ * per frame on one thread, the two apart, and the same with splats of 8 px
+ * (the candle's are 43 px). A table, then CSV lines ("csv,...").
  *
  * llvmpipe is timed two ways: "gl draw" is glClear + glDrawArrays + glFinish
  * alone (what the ratio uses: the harder comparison), "gl frame" adds what the

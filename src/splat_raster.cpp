@@ -1,6 +1,7 @@
 #include "splat_raster.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdlib>
 
@@ -451,17 +452,22 @@ bool cpu_has_avx512() {
 #endif
 }
 
-KernelIsa &chosen_isa() {
-    static KernelIsa isa = cpu_has_avx512() ? KernelIsa::avx512 : KernelIsa::portable;
+// The process's choice (the CPU's, or a test's force_kernel_isa): atomic,
+// since flames on other threads read it while a test may set it.
+std::atomic<KernelIsa> &isa_in_use() {
+    static std::atomic<KernelIsa> isa{cpu_has_avx512() ? KernelIsa::avx512 : KernelIsa::portable};
     return isa;
 }
+
+KernelIsa chosen_isa() { return isa_in_use().load(std::memory_order_relaxed); }
 
 }  // namespace
 
 KernelIsa kernel_isa() { return chosen_isa(); }
 
 void force_kernel_isa(KernelIsa isa) {
-    chosen_isa() = isa == KernelIsa::avx512 && !cpu_has_avx512() ? KernelIsa::portable : isa;
+    isa_in_use().store(isa == KernelIsa::avx512 && !cpu_has_avx512() ? KernelIsa::portable : isa,
+                       std::memory_order_relaxed);
 }
 
 uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s,

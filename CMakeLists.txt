@@ -146,6 +146,7 @@ if(FLAME_BUILD_BENCH)
   add_executable(bench_render bench/bench_render.c)
   # -lOSMesa alone, as the demo: with -lGL first, GL calls go to glvnd.
   target_link_libraries(bench_render PRIVATE flame3d PkgConfig::OSMESA m)
+  target_include_directories(bench_render PRIVATE demo)
   target_compile_options(bench_render PRIVATE ${FLAME_WARNINGS})
 endif()
 

@@ -23,6 +23,8 @@
 #include <GL/gl.h>
 #include <GL/glext.h>
 
+#include "gl_additive.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -65,12 +67,6 @@ static void set(flame_t *f, const char *name, double v)
     check(flame_set_param(f, id, v), name);
 }
 
-static uint8_t to_byte(float v)
-{
-    float c = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;
-    return (uint8_t)(c * 255.0f + 0.5f);
-}
-
 /* ---- the OSMesa side, as demo/flame_demo.c draws ---------------------------- */
 
 static OSMesaContext g_ctx;
@@ -87,20 +83,10 @@ static void gl_open(void)
         fprintf(stderr, "bench_render: OSMesa setup failed\n");
         exit(1);
     }
-    glClampColor(GL_CLAMP_VERTEX_COLOR, GL_FALSE);
-    glClampColor(GL_CLAMP_FRAGMENT_COLOR, GL_FALSE);
-    glClampColor(GL_CLAMP_READ_COLOR, GL_FALSE);
-    glDisable(GL_DEPTH_TEST);
-    glDisable(GL_CULL_FACE);
-    glDisable(GL_LIGHTING);
-    glDisable(GL_DITHER);
-    glEnable(GL_BLEND);
-    glBlendFunc(GL_ONE, GL_ONE);
-    glShadeModel(GL_SMOOTH);
-    glViewport(0, 0, W, H);
-    glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
-    glEnableClientState(GL_VERTEX_ARRAY);
-    glEnableClientState(GL_COLOR_ARRAY);
+    if (flame_gl_additive_state(W, H) != 0) {
+        fprintf(stderr, "bench_render: OpenGL setup failed\n");
+        exit(1);
+    }
 }
 
 /* One llvmpipe frame of f's mesh into rgba (8 bits, top row first); *draw_ms
@@ -135,7 +121,7 @@ static double gl_frame(flame_t *f, const flame_camera *cam, flame_vertex **mesh,
         const float *src = g_buffer + (size_t)(H - 1 - y) * W * 4;
         uint8_t *dst = rgba + (size_t)y * W * 4;
         for (x = 0; x < W; x++) {
-            uint8_t r = to_byte(src[4 * x]), g = to_byte(src[4 * x + 1]), b = to_byte(src[4 * x + 2]);
+            uint8_t r = flame_gl_to_byte(src[4 * x]), g = flame_gl_to_byte(src[4 * x + 1]), b = flame_gl_to_byte(src[4 * x + 2]);
             uint8_t a = r > g ? r : g;
             dst[4 * x] = r;
             dst[4 * x + 1] = g;

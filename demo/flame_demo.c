@@ -20,6 +20,8 @@
 #include <GL/gl.h>
 #include <GL/glext.h>
 
+#include "gl_additive.h"
+
 #include <errno.h>
 #include <limits.h>
 #include <math.h>
@@ -340,21 +342,7 @@ static int gl_open(gl_renderer *g, int32_t width, int32_t height)
                 width, height);
         return -1;
     }
-    glClampColor(GL_CLAMP_VERTEX_COLOR, GL_FALSE);
-    glClampColor(GL_CLAMP_FRAGMENT_COLOR, GL_FALSE);
-    glClampColor(GL_CLAMP_READ_COLOR, GL_FALSE);
-    glDisable(GL_DEPTH_TEST);
-    glDisable(GL_CULL_FACE);
-    glDisable(GL_LIGHTING);
-    glDisable(GL_DITHER);
-    glEnable(GL_BLEND);
-    glBlendFunc(GL_ONE, GL_ONE);
-    glShadeModel(GL_SMOOTH);
-    glViewport(0, 0, width, height);
-    glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
-    glEnableClientState(GL_VERTEX_ARRAY);
-    glEnableClientState(GL_COLOR_ARRAY);
-    if (glGetError() != GL_NO_ERROR) {
+    if (flame_gl_additive_state(width, height) != 0) {
         fprintf(stderr, "flame_demo: OpenGL setup failed\n");
         return -1;
     }
@@ -368,13 +356,6 @@ static void gl_close(gl_renderer *g)
     free(g->buffer);
     free(g->mesh);
     memset(g, 0, sizeof *g);
-}
-
-/* One float channel to 8 bits exactly as flame_render_rgba does. */
-static uint8_t to_byte(float v)
-{
-    float c = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f; /* NaN -> 0 */
-    return (uint8_t)(c * 255.0f + 0.5f);
 }
 
 /* Draw f's mesh for cam; rgba gets 8-bit RGBA, top row first, 4*width stride.
@@ -448,9 +429,9 @@ static int gl_render(gl_renderer *g, flame_t *f, const flame_camera *cam, uint8_
         const float *src = g->buffer + (size_t)(g->height - 1 - y) * (size_t)g->width * 4;
         uint8_t *dst = rgba + (size_t)y * (size_t)g->width * 4;
         for (x = 0; x < g->width; x++) {
-            uint8_t rr = to_byte(src[4 * x + 0]);
-            uint8_t gg = to_byte(src[4 * x + 1]);
-            uint8_t bb = to_byte(src[4 * x + 2]);
+            uint8_t rr = flame_gl_to_byte(src[4 * x + 0]);
+            uint8_t gg = flame_gl_to_byte(src[4 * x + 1]);
+            uint8_t bb = flame_gl_to_byte(src[4 * x + 2]);
             uint8_t a = rr > gg ? rr : gg;
             dst[4 * x + 0] = rr;
             dst[4 * x + 1] = gg;

@@ -18,11 +18,12 @@ add_test(NAME scene COMMAND test_scene ${CMAKE_SOURCE_DIR}/docs/scenes.md)
 pkg_check_modules(OSMESA_T REQUIRED IMPORTED_TARGET osmesa)
 add_executable(test_oracle test_oracle.c)
 target_link_libraries(test_oracle PRIVATE flame3d PkgConfig::CMOCKA PkgConfig::OSMESA_T m)
+target_include_directories(test_oracle PRIVATE ${CMAKE_SOURCE_DIR}/demo)
 target_compile_options(test_oracle PRIVATE ${FLAME_WARNINGS})
 add_test(NAME oracle COMMAND test_oracle)
 
 # Tests of the internals (C++), against the static library.
-foreach(t vortex particles interaction raster splat_raster effects accuracy)
+foreach(t vortex particles interaction raster splat_raster effects accuracy tasks)
   add_executable(test_${t} test_${t}.cpp)
   target_link_libraries(test_${t} PRIVATE flame3d_static PkgConfig::CMOCKA)
   target_include_directories(test_${t} PRIVATE ${CMAKE_SOURCE_DIR}/src ${RANDOM123_INCLUDE_DIR})

@@ -22,6 +22,8 @@
 #include <GL/gl.h>
 #include <GL/glext.h>
 
+#include "gl_additive.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -29,33 +31,13 @@
 
 static OSMesaContext g_ctx;
 
-/* ---- the GL side, as in demo/flame_demo.c --------------------------------- */
+/* ---- the GL side: demo/gl_additive.h, as the demo draws ------------------- */
 
 /* Make a float RGBA buffer of w x h current and set up additive drawing. */
 static void gl_setup(float *buffer, int32_t w, int32_t h)
 {
     assert_true(OSMesaMakeCurrent(g_ctx, buffer, GL_FLOAT, w, h));
-    glClampColor(GL_CLAMP_VERTEX_COLOR, GL_FALSE);
-    glClampColor(GL_CLAMP_FRAGMENT_COLOR, GL_FALSE);
-    glClampColor(GL_CLAMP_READ_COLOR, GL_FALSE);
-    glDisable(GL_DEPTH_TEST);
-    glDisable(GL_CULL_FACE);
-    glDisable(GL_LIGHTING);
-    glDisable(GL_DITHER);
-    glEnable(GL_BLEND);
-    glBlendFunc(GL_ONE, GL_ONE);
-    glShadeModel(GL_SMOOTH);
-    glViewport(0, 0, w, h);
-    glClearColor(0.0f, 0.0f, 0.0f, 0.0f);
-    glEnableClientState(GL_VERTEX_ARRAY);
-    glEnableClientState(GL_COLOR_ARRAY);
-    assert_int_equal(glGetError(), GL_NO_ERROR);
-}
-
-static uint8_t to_byte(float v)
-{
-    float c = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;
-    return (uint8_t)(c * 255.0f + 0.5f);
+    assert_int_equal(flame_gl_additive_state(w, h), 0);
 }
 
 /* OSMesa's render of f's mesh for cam, as 8-bit RGBA, top row first. */
@@ -97,8 +79,8 @@ static void gl_render(flame_t *f, const flame_camera *cam, int32_t w, int32_t h,
         const float *src = buffer + (size_t)(h - 1 - y) * (size_t)w * 4;
         uint8_t *dst = out + (size_t)y * (size_t)w * 4;
         for (x = 0; x < w; x++) {
-            uint8_t r = to_byte(src[4 * x]), g = to_byte(src[4 * x + 1]),
-                    b = to_byte(src[4 * x + 2]), a = r > g ? r : g;
+            uint8_t r = flame_gl_to_byte(src[4 * x]), g = flame_gl_to_byte(src[4 * x + 1]),
+                    b = flame_gl_to_byte(src[4 * x + 2]), a = r > g ? r : g;
             dst[4 * x] = r;
             dst[4 * x + 1] = g;
             dst[4 * x + 2] = b;

@@ -1,0 +1,108 @@
+// The task system (src/tasks.hpp): the pool really runs ranges at once on
+// distinct workers, every item exactly once in ranges of at least min_range,
+// and one worker (or a count within min_range) runs inline on the caller.
+// The other thread tests compare results only, which a pool that ran
+// everything on the caller would pass too. Inside a task nothing asserts
+// (cmocka's failure would jump on another thread): what a task finds wrong
+// is counted and asserted after.
+#include <atomic>
+#include <chrono>
+#include <thread>
+#include <vector>
+
+extern "C" {
+#include "check.h"
+}
+#include "tasks.hpp"
+
+using namespace flame3d;
+
+namespace {
+
+// Every worker of a pool of n holds a range at the same time: each range
+// waits until all n worker numbers have been seen (or 10 s pass, which a
+// working pool never needs).
+void expect_all_workers_at_once(uint32_t n) {
+    TaskSystem tasks;
+    tasks.use_pool(n);
+    assert_int_equal(tasks.workers(), n);
+    std::atomic<uint32_t> seen{0};
+    std::atomic<int> bad{0};
+    const uint32_t all = (1u << n) - 1;
+    tasks.parallel_for(8 * n, 1, [&](uint32_t, uint32_t, uint32_t worker) {
+        if (worker >= n) {
+            bad.fetch_add(1);
+            return;
+        }
+        seen.fetch_or(1u << worker);
+        const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+        while (seen.load() != all && std::chrono::steady_clock::now() < deadline)
+            std::this_thread::yield();
+    });
+    assert_int_equal(bad.load(), 0);
+    assert_int_equal(seen.load(), all);
+}
+
+void test_pool_runs_workers_at_once(void **) {
+    expect_all_workers_at_once(2);
+    expect_all_workers_at_once(3);
+}
+
+void test_every_item_once(void **) {
+    TaskSystem tasks;
+    tasks.use_pool(3);
+    for (uint32_t count : {1u, 7u, 100u, 4097u, 100000u}) {
+        for (uint32_t min_range : {1u, 64u, 5000u}) {
+            std::vector<std::atomic<int>> hits(count);
+            std::atomic<int> short_ranges{0}, bad{0};
+            tasks.parallel_for(count, min_range, [&](uint32_t b, uint32_t e, uint32_t) {
+                if (!(b < e && e <= count)) {
+                    bad.fetch_add(1);
+                    return;
+                }
+                if (e - b < min_range && e != count) short_ranges.fetch_add(1);
+                for (uint32_t i = b; i < e; ++i) hits[i].fetch_add(1);
+            });
+            assert_int_equal(bad.load(), 0);
+            for (uint32_t i = 0; i < count; ++i) assert_int_equal(hits[i].load(), 1);
+            assert_int_equal(short_ranges.load(), 0);
+        }
+    }
+}
+
+// Each call records whether it was one range [0, count) on worker 0 on the
+// calling thread.
+struct Inline {
+    std::thread::id caller = std::this_thread::get_id();
+    std::atomic<int> calls{0}, off{0};
+    void operator()(uint32_t b, uint32_t e, uint32_t w, uint32_t count) {
+        calls.fetch_add(1);
+        if (b != 0 || e != count || w != 0 || std::this_thread::get_id() != caller) off.fetch_add(1);
+    }
+};
+
+void test_one_worker_inline(void **) {
+    Inline one;
+    TaskSystem::serial().parallel_for(1000, 1, [&](uint32_t b, uint32_t e, uint32_t w) { one(b, e, w, 1000); });
+    assert_int_equal(one.calls.load(), 1);
+    assert_int_equal(one.off.load(), 0);
+    // Within min_range: inline too, even with a pool; nothing for 0 items.
+    TaskSystem tasks;
+    tasks.use_pool(2);
+    Inline small;
+    tasks.parallel_for(100, 100, [&](uint32_t b, uint32_t e, uint32_t w) { small(b, e, w, 100); });
+    tasks.parallel_for(0, 1, [&](uint32_t b, uint32_t e, uint32_t w) { small(b, e, w, 0); });
+    assert_int_equal(small.calls.load(), 1);
+    assert_int_equal(small.off.load(), 0);
+}
+
+}  // namespace
+
+int main() {
+    const CMUnitTest tests[] = {
+        cmocka_unit_test(test_pool_runs_workers_at_once),
+        cmocka_unit_test(test_every_item_once),
+        cmocka_unit_test(test_one_worker_inline),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}

@@ -238,19 +238,12 @@ __attribute__((target("avx512f"), always_inline)) inline __m512 min16(__m512 a, 
 __attribute__((target("avx512f"), always_inline)) inline __m512 max16(__m512 a, __m512 b) {
     return _mm512_mask_max_ps(a, 0xFFFF, a, b);
 }
-// Every lane gets the minimum (max: the maximum) of all lanes.
-__attribute__((target("avx512f"), always_inline)) inline float reduce(__m512 v, bool max) {
-    __m512 t = _mm512_mask_shuffle_f32x4(v, 0xFFFF, v, v, _MM_SHUFFLE(1, 0, 3, 2));
-    v = max ? max16(v, t) : min16(v, t);
-    t = _mm512_mask_shuffle_f32x4(v, 0xFFFF, v, v, _MM_SHUFFLE(2, 3, 0, 1));
-    v = max ? max16(v, t) : min16(v, t);
-    t = _mm512_mask_permute_ps(v, 0xFFFF, v, _MM_SHUFFLE(1, 0, 3, 2));
-    v = max ? max16(v, t) : min16(v, t);
-    t = _mm512_mask_permute_ps(v, 0xFFFF, v, _MM_SHUFFLE(2, 3, 0, 1));
-    v = max ? max16(v, t) : min16(v, t);
-    return _mm512_cvtss_f32(v);
+__attribute__((target("avx512f"), always_inline)) inline __m512 floor16(__m512 a) {
+    return _mm512_mask_roundscale_ps(a, 0xFFFF, a, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
 }
-
+__attribute__((target("avx512f"), always_inline)) inline __m512 ceil16(__m512 a) {
+    return _mm512_mask_roundscale_ps(a, 0xFFFF, a, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
+}
 __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
     uint64_t written = 0;
     alignas(64) float r[lanes];
@@ -286,54 +279,67 @@ __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
         }
         return static_cast<uint64_t>(width) * static_cast<uint64_t>(py.iy1 - py.iy0 + 1);
     }
-    const __m512 lp = _mm512_loadu_ps(py.lp), lq = _mm512_loadu_ps(py.lq);
-    const __m512 rp = _mm512_loadu_ps(py.rp), rq = _mm512_loadu_ps(py.rq);
-    for (int32_t y = 0; y <= py.iy1 - py.iy0; ++y) {
-        const float uy = static_cast<float>(y) + py.uy0;
-        const __m512 vy = _mm512_set1_ps(uy);
-        int32_t from = 0, n = py.ix1 - py.ix0 + 1;
-        if (n > lanes) {
-            // row_span, its maximum and minimum over the lanes in vectors.
-            const float lo = reduce(_mm512_fmadd_ps(lq, vy, lp), true);
-            const float hi = reduce(_mm512_fmadd_ps(rq, vy, rp), false);
-            const float f = std::max(0.0f, std::floor(lo - py.ux0) - 1.0f);
-            const float t = std::min(static_cast<float>(py.ix1 - py.ix0), std::ceil(hi - py.ux0) + 1.0f);
-            if (!(f <= t)) continue;
-            from = static_cast<int32_t>(f);
-            n = static_cast<int32_t>(t) - from + 1;
+    // The spans of 16 rows at a time, each row in a lane (the same values as
+    // row_span's, with fused multiply-adds): the per-row reductions over the
+    // edges would be a chain of shuffles every row.
+    const __m512 full = _mm512_set1_ps(static_cast<float>(py.ix1 - py.ix0));
+    const __m512 ux0 = _mm512_set1_ps(py.ux0), one_px = _mm512_set1_ps(1.0f);
+    for (int32_t y16 = 0; y16 <= py.iy1 - py.iy0; y16 += lanes) {
+        const __m512 vys = _mm512_add_ps(_mm512_add_ps(iota, _mm512_set1_ps(static_cast<float>(y16))),
+                                         _mm512_set1_ps(py.uy0));
+        __m512 lo = _mm512_set1_ps(-INFINITY), hi = _mm512_set1_ps(INFINITY);
+        for (int l = 0; l < lanes; ++l) {
+            lo = max16(lo, _mm512_fmadd_ps(_mm512_set1_ps(py.lq[l]), vys, _mm512_set1_ps(py.lp[l])));
+            hi = min16(hi, _mm512_fmadd_ps(_mm512_set1_ps(py.rq[l]), vys, _mm512_set1_ps(py.rp[l])));
         }
-        const Edges &E = py.row_edges(uy);
-        _mm512_store_ps(r, _mm512_fmadd_ps(_mm512_loadu_ps(E.b), vy, one));
-        const size_t at = static_cast<size_t>(y) * py.row_step + static_cast<size_t>(from);
-        float *R = py.R + at, *G = py.G + at, *B = py.B + at;
-        for (int32_t xs = 0; xs < n; xs += lanes) {
-            const __m512 ux = _mm512_add_ps(
-                _mm512_add_ps(iota, _mm512_set1_ps(static_cast<float>(from + xs))), _mm512_set1_ps(py.ux0));
-            // Four independent chains of minima, then their minimum: the
-            // ratios are independent, and a single chain would wait on each.
-            __m512 m0 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[0]), ux, _mm512_set1_ps(r[0]));
-            __m512 m1 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[1]), ux, _mm512_set1_ps(r[1]));
-            __m512 m2 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[2]), ux, _mm512_set1_ps(r[2]));
-            __m512 m3 = m2;
-            int k = 3;
-            for (; k + 4 <= E.n; k += 4) {
-                m3 = min16(m3, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k]), ux, _mm512_set1_ps(r[k])));
-                m0 = min16(m0, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k + 1]), ux, _mm512_set1_ps(r[k + 1])));
-                m1 = min16(m1, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k + 2]), ux, _mm512_set1_ps(r[k + 2])));
-                m2 = min16(m2, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k + 3]), ux, _mm512_set1_ps(r[k + 3])));
+        const __m512 f = max16(zero, _mm512_sub_ps(floor16(_mm512_sub_ps(lo, ux0)), one_px));
+        const __m512 t = min16(full, _mm512_add_ps(ceil16(_mm512_sub_ps(hi, ux0)), one_px));
+        // !(f <= t): an empty row (NaN bounds too).
+        const __mmask16 some = _mm512_cmp_ps_mask(f, t, _CMP_LE_OQ);
+        alignas(64) int32_t from_at[lanes], count_at[lanes];
+        const __m512i fi = _mm512_mask_cvttps_epi32(_mm512_setzero_si512(), some, f);
+        const __m512i ti = _mm512_mask_cvttps_epi32(_mm512_set1_epi32(-1), some, t);
+        _mm512_store_si512(from_at, fi);
+        _mm512_store_si512(count_at, _mm512_add_epi32(_mm512_sub_epi32(ti, fi), _mm512_set1_epi32(1)));
+        const int32_t y_end = std::min(py.iy1 - py.iy0 + 1, y16 + lanes);
+        for (int32_t y = y16; y < y_end; ++y) {
+            const int32_t from = from_at[y - y16], n = count_at[y - y16];
+            if (n <= 0) continue;
+            const float uy = static_cast<float>(y) + py.uy0;
+            const __m512 vy = _mm512_set1_ps(uy);
+            const Edges &E = py.row_edges(uy);
+            _mm512_store_ps(r, _mm512_fmadd_ps(_mm512_loadu_ps(E.b), vy, one));
+            const size_t at = static_cast<size_t>(y) * py.row_step + static_cast<size_t>(from);
+            float *R = py.R + at, *G = py.G + at, *B = py.B + at;
+            for (int32_t xs = 0; xs < n; xs += lanes) {
+                const __m512 ux = _mm512_add_ps(
+                    _mm512_add_ps(iota, _mm512_set1_ps(static_cast<float>(from + xs))), _mm512_set1_ps(py.ux0));
+                // Four independent chains of minima, then their minimum: the
+                // ratios are independent, and a single chain would wait on each.
+                __m512 m0 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[0]), ux, _mm512_set1_ps(r[0]));
+                __m512 m1 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[1]), ux, _mm512_set1_ps(r[1]));
+                __m512 m2 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[2]), ux, _mm512_set1_ps(r[2]));
+                __m512 m3 = m2;
+                int k = 3;
+                for (; k + 4 <= E.n; k += 4) {
+                    m3 = min16(m3, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k]), ux, _mm512_set1_ps(r[k])));
+                    m0 = min16(m0, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k + 1]), ux, _mm512_set1_ps(r[k + 1])));
+                    m1 = min16(m1, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k + 2]), ux, _mm512_set1_ps(r[k + 2])));
+                    m2 = min16(m2, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k + 3]), ux, _mm512_set1_ps(r[k + 3])));
+                }
+                for (; k < E.n; ++k)
+                    m3 = min16(m3, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k]), ux, _mm512_set1_ps(r[k])));
+                __m512 v = min16(min16(m0, m1), min16(m2, m3));
+                const int32_t left = n - xs;
+                const __mmask16 in = left >= lanes ? static_cast<__mmask16>(0xFFFF)
+                                                   : static_cast<__mmask16>((1u << left) - 1u);
+                v = max16(v, zero);
+                _mm512_mask_storeu_ps(R + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, R + xs), _mm512_mul_ps(v, c0)));
+                _mm512_mask_storeu_ps(G + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, G + xs), _mm512_mul_ps(v, c1)));
+                _mm512_mask_storeu_ps(B + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, B + xs), _mm512_mul_ps(v, c2)));
             }
-            for (; k < E.n; ++k)
-                m3 = min16(m3, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k]), ux, _mm512_set1_ps(r[k])));
-            __m512 v = min16(min16(m0, m1), min16(m2, m3));
-            const int32_t left = n - xs;
-            const __mmask16 in = left >= lanes ? static_cast<__mmask16>(0xFFFF)
-                                               : static_cast<__mmask16>((1u << left) - 1u);
-            v = max16(v, zero);
-            _mm512_mask_storeu_ps(R + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, R + xs), _mm512_mul_ps(v, c0)));
-            _mm512_mask_storeu_ps(G + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, G + xs), _mm512_mul_ps(v, c1)));
-            _mm512_mask_storeu_ps(B + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, B + xs), _mm512_mul_ps(v, c2)));
+            written += static_cast<uint64_t>(n);
         }
-        written += static_cast<uint64_t>(n);
     }
     return written;
 }

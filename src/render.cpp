@@ -5,6 +5,10 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define FLAME_RENDER_AVX512 1
+#include <immintrin.h>
+#endif
 
 #include "rasterizer.hpp"
 #include "simulation.hpp"
@@ -137,8 +141,13 @@ void bin_splats(RenderScratch &sc, uint32_t n, const Bins &bins, uint32_t &big_c
         });
 }
 
-// Rasterise every tile and hand each to write(planes, tile) or, when no splat
-// touched it, to clear(tile): the one driver of both outputs.
+// Pixels [x0, x1] x [y0, y1], window coordinates.
+struct Rect {
+    int32_t x0, y0, x1, y1;
+};
+
+// Rasterise every tile and hand the part its splats cover to write(planes,
+// rect) and the rest to clear(x0, y0, w, h): the one driver of both outputs.
 template <class Write, class Clear>
 void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width, int32_t height,
                   RenderScratch &sc, Write write, Clear clear) {
@@ -183,23 +192,41 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
         t.replace = replace;
         t.samples = samples;
         uint64_t kernel_triangles = 0, kernel_pixels = 0;
-        bool touched = false;
         // The bin's entries and the big list, merged in splat order.
-        const uint32_t *a = sc.entries.data() + sc.bin_start[bin], *a_end = sc.entries.data() + sc.bin_start[bin + 1];
-        const uint32_t *g = sc.big.data(), *g_end = g + big_count;
-        while (a != a_end || g != g_end) {
-            const uint32_t i = (g == g_end || (a != a_end && *a < *g)) ? *a++ : *g++;
-            const Splat &s = sc.splats[i];
-            if (s.x1 < x0 || s.x0 >= x0 + planes.w || s.y1 < y0 || s.y0 >= y0 + planes.h) continue;
-            if (!touched) {
-                std::fill_n(acc, 3 * RenderScratch::plane_floats, 0.0f);
-                touched = true;
+        auto each_splat = [&](auto &&f) {
+            const uint32_t *a = sc.entries.data() + sc.bin_start[bin], *a_end = sc.entries.data() + sc.bin_start[bin + 1];
+            const uint32_t *g = sc.big.data(), *g_end = g + big_count;
+            while (a != a_end || g != g_end) {
+                const uint32_t i = (g == g_end || (a != a_end && *a < *g)) ? *a++ : *g++;
+                const Splat &s = sc.splats[i];
+                if (s.x1 < x0 || s.x0 >= x0 + planes.w || s.y1 < y0 || s.y0 >= y0 + planes.h) continue;
+                f(i, s);
             }
+        };
+        // The part of the tile the splats' pixel bounds cover: only it is
+        // cleared, drawn and converted (neither path writes outside a
+        // splat's bounds); the rest of the tile is background.
+        Rect r{x0 + planes.w, y0 + planes.h, x0 - 1, y0 - 1};
+        each_splat([&](uint32_t, const Splat &s) {
+            r.x0 = std::min(r.x0, std::max(s.x0, x0));
+            r.y0 = std::min(r.y0, std::max(s.y0, y0));
+            r.x1 = std::max(r.x1, std::min(s.x1, x0 + planes.w - 1));
+            r.y1 = std::max(r.y1, std::min(s.y1, y0 + planes.h - 1));
+        });
+        if (r.x1 < r.x0) {
+            clear(x0, y0, planes.w, planes.h);
+            return;
+        }
+        for (float *plane : {planes.r, planes.g, planes.b})
+            for (int32_t y = r.y0; y <= r.y1; ++y)
+                std::fill_n(plane + static_cast<size_t>(y - y0) * RenderScratch::row_step + (r.x0 - x0),
+                            r.x1 - r.x0 + 1, 0.0f);
+        each_splat([&](uint32_t i, const Splat &s) {
             const FanSetup &f = sc.setups[i];
             if (f.kind == FanSetup::kernel || f.kind == FanSetup::kernel_far) {
                 kernel_triangles += static_cast<uint64_t>(fan.triangles);
                 kernel_pixels += draw_fan_kernel(cam, fan, s, f, width, height, planes);
-                continue;
+                return;
             }
             ClipVertex v[max_fan_triangles + 1];
             fan_vertices(cam, fan, s, v);
@@ -207,12 +234,17 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
                 const ClipVertex tri[3] = {v[0], v[1 + k], v[k + 1 < fan.triangles ? k + 2 : 1]};
                 draw_triangle(tri, t);
             }
-        }
+        });
         RenderScratch::Work &w = sc.work[worker];
         w.triangles += t.triangles + kernel_triangles;
         w.pixels += t.pixels + kernel_pixels;
-        if (touched) write(planes);
-        else clear(x0, y0, planes.w, planes.h);
+        write(planes, r);
+        // The background around r: below, above, left, right.
+        const int32_t xe = x0 + planes.w, ye = y0 + planes.h;
+        if (r.y0 > y0) clear(x0, y0, planes.w, r.y0 - y0);
+        if (r.y1 + 1 < ye) clear(x0, r.y1 + 1, planes.w, ye - r.y1 - 1);
+        if (r.x0 > x0) clear(x0, r.y0, r.x0 - x0, r.y1 - r.y0 + 1);
+        if (r.x1 + 1 < xe) clear(r.x1 + 1, r.y0, xe - r.x1 - 1, r.y1 - r.y0 + 1);
     };
     // Items visit the bins in a scattered order, so that a range of items
     // (the task system's chunk) is not one dense row of the flame and the
@@ -235,15 +267,17 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
 
 // One row of planes to RGBA bytes: a channel clamped to [0, 1] in 8 bits, NaN
 // as 0, alpha the byte of the largest (clamped) channel, which is the largest
-// byte as the conversion is monotonic. Reads a whole tile row (the planes'
-// rows are that long), writes n pixels. SSE2 is every x86-64's; GCC does not
-// vectorise the clamps of the plain loop (the selects stay branches).
-void row_to_rgba(const float *R, const float *G, const float *B, int32_t n, uint8_t *dst) {
-    uint32_t px[RenderScratch::tile_size];
+// byte as the conversion is monotonic. Writes n pixels; reads up to 15 floats
+// past them (the planes' rows have kernel_pad of slack). SSE2 is every
+// x86-64's; GCC does not vectorise the clamps of the plain loop (the selects
+// stay branches). The AVX-512 version does the same operations on 16 pixels.
+static_assert(kernel_pad >= 15, "planes_to_rgba reads whole vectors");
+void row_to_rgba_sse(const float *R, const float *G, const float *B, int32_t n, uint8_t *dst) {
+    uint32_t px[RenderScratch::tile_size + 4];
 #if defined(__SSE2__)
     const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
     const __m128 scale = _mm_set1_ps(255.0f), half = _mm_set1_ps(0.5f);
-    for (int32_t x = 0; x < RenderScratch::tile_size; x += 4) {
+    for (int32_t x = 0; x < n; x += 4) {
         // max(v, 0) gives 0 for NaN (the second operand).
         const __m128 r = _mm_min_ps(_mm_max_ps(_mm_loadu_ps(R + x), zero), one);
         const __m128 g = _mm_min_ps(_mm_max_ps(_mm_loadu_ps(G + x), zero), one);
@@ -268,7 +302,49 @@ void row_to_rgba(const float *R, const float *G, const float *B, int32_t n, uint
     std::memcpy(dst, px, static_cast<size_t>(n) * 4);
 }
 
+#ifdef FLAME_RENDER_AVX512
+// The masked forms throughout: GCC 12 warns of the plain ones' undefined
+// pass-through operand.
+#define FLAME_AVX512 __attribute__((target("avx512f"), always_inline)) inline
+FLAME_AVX512 __m512 clamp01(const float *p) {
+    const __m512 v = _mm512_loadu_ps(p);
+    return _mm512_mask_min_ps(v, 0xFFFF, _mm512_mask_max_ps(v, 0xFFFF, v, _mm512_setzero_ps()),
+                              _mm512_set1_ps(1.0f));
+}
+FLAME_AVX512 __m512i to8(__m512 v) {
+    return _mm512_mask_cvttps_epi32(
+        _mm512_setzero_si512(), 0xFFFF,
+        _mm512_add_ps(_mm512_mul_ps(v, _mm512_set1_ps(255.0f)), _mm512_set1_ps(0.5f)));
+}
+#undef FLAME_AVX512
+__attribute__((target("avx512f"))) void row_to_rgba_avx512(const float *R, const float *G, const float *B,
+                                                           int32_t n, uint8_t *dst) {
+    for (int32_t x = 0; x < n; x += 16) {
+        const __m512 r = clamp01(R + x), g = clamp01(G + x), b = clamp01(B + x);
+        const __m512 a = _mm512_mask_max_ps(r, 0xFFFF, _mm512_mask_max_ps(r, 0xFFFF, r, g), b);
+        const __m512i w = _mm512_or_si512(_mm512_or_si512(to8(r), _mm512_maskz_slli_epi32(0xFFFF, to8(g), 8)),
+                                          _mm512_or_si512(_mm512_maskz_slli_epi32(0xFFFF, to8(b), 16), _mm512_maskz_slli_epi32(0xFFFF, to8(a), 24)));
+        const int32_t left = n - x;
+        const __mmask16 in = left >= 16 ? static_cast<__mmask16>(0xFFFF) : static_cast<__mmask16>((1u << left) - 1u);
+        _mm512_mask_storeu_epi32(dst + 4 * static_cast<size_t>(x), in, w);
+    }
+}
+#endif
+
 }  // namespace
+
+void planes_to_rgba(const float *r, const float *g, const float *b, int32_t n, uint8_t *rgba, KernelIsa isa) {
+#ifdef FLAME_RENDER_AVX512
+    if (isa == KernelIsa::avx512) return row_to_rgba_avx512(r, g, b, n, rgba);
+#else
+    (void)isa;
+#endif
+    row_to_rgba_sse(r, g, b, n, rgba);
+}
+
+void planes_to_rgba(const float *r, const float *g, const float *b, int32_t n, uint8_t *rgba) {
+    planes_to_rgba(r, g, b, n, rgba, kernel_isa());
+}
 
 void render_rgba(const Simulation &sim, const flame_camera &cam, uint8_t *rgba, int32_t width,
                  int32_t height, int32_t stride_bytes, RenderScratch &scratch) {
@@ -279,12 +355,11 @@ void render_rgba(const Simulation &sim, const flame_camera &cam, uint8_t *rgba, 
     };
     render_tiles(
         sim, cam, width, height, scratch,
-        [&](const Planes &p) {
-            for (int32_t y = 0; y < p.h; ++y) {
-                uint8_t *dst = row(p.x0, p.y0 + y);
-                const size_t at = static_cast<size_t>(y) * static_cast<size_t>(p.row_step);
-                const float *R = p.r + at, *G = p.g + at, *B = p.b + at;
-                row_to_rgba(R, G, B, p.w, dst);
+        [&](const Planes &p, const Rect &r) {
+            for (int32_t y = r.y0; y <= r.y1; ++y) {
+                const size_t at = static_cast<size_t>(y - p.y0) * static_cast<size_t>(p.row_step) +
+                                  static_cast<size_t>(r.x0 - p.x0);
+                planes_to_rgba(p.r + at, p.g + at, p.b + at, r.x1 - r.x0 + 1, row(r.x0, y));
             }
         },
         [&](int32_t x0, int32_t y0, int32_t w, int32_t h) {
@@ -301,12 +376,13 @@ void render_float(const Simulation &sim, const flame_camera &cam, float *rgba, i
     };
     render_tiles(
         sim, cam, width, height, scratch,
-        [&](const Planes &p) {
-            for (int32_t y = 0; y < p.h; ++y) {
-                float *dst = row(p.x0, p.y0 + y);
-                const size_t at = static_cast<size_t>(y) * static_cast<size_t>(p.row_step);
+        [&](const Planes &p, const Rect &r) {
+            for (int32_t y = r.y0; y <= r.y1; ++y) {
+                float *dst = row(r.x0, y);
+                const size_t at = static_cast<size_t>(y - p.y0) * static_cast<size_t>(p.row_step) +
+                                  static_cast<size_t>(r.x0 - p.x0);
                 const float *R = p.r + at, *G = p.g + at, *B = p.b + at;
-                for (int32_t x = 0; x < p.w; ++x, dst += 4) {
+                for (int32_t x = 0; x <= r.x1 - r.x0; ++x, dst += 4) {
                     dst[0] = R[x];
                     dst[1] = G[x];
                     dst[2] = B[x];

@@ -65,6 +65,14 @@ void render_rgba(const Simulation &sim, const flame_camera &cam, uint8_t *rgba, 
 void render_float(const Simulation &sim, const flame_camera &cam, float *rgba, int32_t width,
                   int32_t height, int32_t stride_bytes, RenderScratch &scratch);
 
+// render_rgba's 8-bit conversion of n pixels of the planes' rows: each
+// channel clamped to [0, 1] (NaN as 0), times 255, plus 0.5, truncated; alpha
+// the largest of the three. n <= RenderScratch::tile_size; reads up to 15
+// floats past the n. The code the CPU runs (kernel_isa()) or the given one
+// (avx512 only where the CPU has it): for tests, which compare them.
+void planes_to_rgba(const float *r, const float *g, const float *b, int32_t n, uint8_t *rgba);
+void planes_to_rgba(const float *r, const float *g, const float *b, int32_t n, uint8_t *rgba, KernelIsa isa);
+
 // The triangles render_rgba draws, as world-space vertices (flame_build_mesh).
 // Writes at most capacity vertices when out is not NULL; returns the number
 // the whole mesh has.

@@ -334,6 +334,48 @@ static void test_snapped_rim_exact(void **) {
     assert_true(checked > 500);
 }
 
+// render_rgba's 8-bit conversion: the vector code and the portable one give
+// the bytes of the formula for every kind of value (negative, NaN, infinite,
+// above 1, on a rounding boundary) and every length up to a tile's row.
+static void test_rgba_conversion(void **) {
+    const KernelIsa isa = kernel_isa();
+    std::mt19937 rng(17);
+    std::uniform_real_distribution<float> u(-0.5f, 1.5f);
+    const float special[] = {0.0f, -0.0f, 1.0f, -1.0f, NAN, INFINITY, -INFINITY, 0.5f / 255.0f,
+                             1.5f / 255.0f, 254.5f / 255.0f, 1e-30f, 2.0f, 0.9999999f};
+    constexpr int n_max = RenderScratch::tile_size;
+    std::vector<float> planes(3 * (n_max + kernel_pad));
+    float *R = planes.data(), *G = R + n_max + kernel_pad, *B = G + n_max + kernel_pad;
+    auto byte = [](float v) {
+        const float c = v > 0.0f ? (v < 1.0f ? v : 1.0f) : 0.0f;  // NaN: 0
+        return static_cast<uint8_t>(c * 255.0f + 0.5f);
+    };
+    int compared = 0;
+    for (int trial = 0; trial < 200; ++trial) {
+        const int n = 1 + trial % n_max;
+        for (float *p : {R, G, B})
+            for (int x = 0; x < n_max + kernel_pad; ++x)
+                p[x] = rng() % 4 == 0 ? special[rng() % (sizeof special / sizeof *special)] : u(rng);
+        for (KernelIsa use : {KernelIsa::portable, KernelIsa::avx512}) {
+            force_kernel_isa(use);
+            std::vector<uint8_t> out(4 * n + 64, 0xAB);
+            planes_to_rgba(R, G, B, n, out.data(), kernel_isa());
+            for (int x = 0; x < n; ++x) {
+                const uint8_t r = byte(R[x]), g = byte(G[x]), b = byte(B[x]);
+                assert_int_equal(out[4 * x + 0], r);
+                assert_int_equal(out[4 * x + 1], g);
+                assert_int_equal(out[4 * x + 2], b);
+                assert_int_equal(out[4 * x + 3], std::max({r, g, b}));
+            }
+            for (size_t x = 4 * static_cast<size_t>(n); x < out.size(); ++x) assert_int_equal(out[x], 0xAB);
+            ++compared;
+        }
+    }
+    force_kernel_isa(isa);
+    print_message("8-bit conversion: %d rows, %s and portable code\n", compared,
+                  isa == KernelIsa::avx512 ? "AVX-512" : "(no AVX-512 here)");
+}
+
 // ---- whole renders ------------------------------------------------------------
 
 static std::unique_ptr<Simulation> stepped(const char *preset, int steps) {
@@ -480,6 +522,7 @@ int main(void) {
         cmocka_unit_test(test_tile_borders),
         cmocka_unit_test(test_fallbacks),
         cmocka_unit_test(test_portable_kernel),
+        cmocka_unit_test(test_rgba_conversion),
         cmocka_unit_test(test_snapped_rim_exact),
         cmocka_unit_test(test_render_kernel_vs_triangles),
         cmocka_unit_test(test_threads_bit_identical),

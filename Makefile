@@ -119,4 +119,4 @@ install: deps
 	cmake --install $(BUILD) --prefix $(PREFIX)
 
 clean:
-	rm -rf $(BUILD) $(TESTBUILD) $(OUT)
+	rm -rf $(BUILD) $(TESTBUILD) $(ASANBUILD) $(FUZZBUILD) $(OUT)

@@ -29,7 +29,11 @@ struct RenderScratch {
     // One tile's accumulator: three planes of tile_size rows with the
     // kernel's slack after each.
     static constexpr int32_t row_step = tile_size + kernel_pad;
-    static constexpr size_t plane_floats = static_cast<size_t>(row_step) * tile_size;
+    // Planes 256 bytes more than their rows apart: rows of 80 floats make a
+    // plane 5 x 4096 bytes, and the kernel's load of a pixel's green after the
+    // store of its red, at the same address modulo 4096, waited on that store
+    // (4K aliasing).
+    static constexpr size_t plane_floats = static_cast<size_t>(row_step) * tile_size + 64;
 
     std::vector<Splat> splats;        // one per particle of capacity
     std::vector<FanSetup> setups;     // one per splat

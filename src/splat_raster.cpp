@@ -244,6 +244,49 @@ __attribute__((target("avx512f"), always_inline)) inline __m512 floor16(__m512 a
 __attribute__((target("avx512f"), always_inline)) inline __m512 ceil16(__m512 a) {
     return _mm512_mask_roundscale_ps(a, 0xFFFF, a, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
 }
+// One row's span of a pyramid: n pixels from column `from` (relative to the
+// splat's first), the ratios 1 + a_k ux + b_k uy of N edges (r_k = 1 + b_k uy
+// for the row). N fixed, so the edges stay in registers and no loop over them
+// branches; the minima in a tree (exact, in any order, so the result is that
+// of any order).
+template <int N>
+__attribute__((target("avx512f"))) void pyramid_row(const float *a, const float *r, int32_t from, int32_t n,
+                                                   float ux0, float *R, float *G, float *B, __m512 c0,
+                                                   __m512 c1, __m512 c2) {
+    const __m512 iota = _mm512_setr_ps(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    __m512 A[N], Rk[N];
+#pragma GCC unroll 16
+    for (int k = 0; k < N; ++k) {
+        A[k] = _mm512_set1_ps(a[k]);
+        Rk[k] = _mm512_set1_ps(r[k]);
+    }
+    const __m512 zero = _mm512_setzero_ps(), vux0 = _mm512_set1_ps(ux0);
+    for (int32_t xs = 0; xs < n; xs += lanes) {
+        const __m512 ux = _mm512_add_ps(_mm512_add_ps(iota, _mm512_set1_ps(static_cast<float>(from + xs))), vux0);
+        __m512 m[N];
+#pragma GCC unroll 16
+        for (int k = 0; k < N; ++k) m[k] = _mm512_fmadd_ps(A[k], ux, Rk[k]);
+#pragma GCC unroll 4
+        for (int width = 1; width < N; width *= 2)
+#pragma GCC unroll 16
+            for (int k = 0; k + width < N; k += 2 * width) m[k] = min16(m[k], m[k + width]);
+        const __m512 v = max16(m[0], zero);
+        const int32_t left = n - xs;
+        const __mmask16 in = left >= lanes ? static_cast<__mmask16>(0xFFFF)
+                                           : static_cast<__mmask16>((1u << left) - 1u);
+        _mm512_mask_storeu_ps(R + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, R + xs), _mm512_mul_ps(v, c0)));
+        _mm512_mask_storeu_ps(G + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, G + xs), _mm512_mul_ps(v, c1)));
+        _mm512_mask_storeu_ps(B + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, B + xs), _mm512_mul_ps(v, c2)));
+    }
+}
+using PyramidRow = void (*)(const float *, const float *, int32_t, int32_t, float, float *, float *, float *,
+                            __m512, __m512, __m512);
+// By edge count: lists hold 3 to 16 edges (Edges::n).
+constexpr PyramidRow pyramid_row_table[lanes + 1] = {
+    nullptr,          nullptr,          nullptr,          pyramid_row<3>,  pyramid_row<4>,  pyramid_row<5>,
+    pyramid_row<6>,   pyramid_row<7>,   pyramid_row<8>,   pyramid_row<9>,  pyramid_row<10>, pyramid_row<11>,
+    pyramid_row<12>,  pyramid_row<13>,  pyramid_row<14>,  pyramid_row<15>, pyramid_row<16>};
+
 __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
     uint64_t written = 0;
     alignas(64) float r[lanes];
@@ -310,34 +353,7 @@ __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
             const Edges &E = py.row_edges(uy);
             _mm512_store_ps(r, _mm512_fmadd_ps(_mm512_loadu_ps(E.b), vy, one));
             const size_t at = static_cast<size_t>(y) * py.row_step + static_cast<size_t>(from);
-            float *R = py.R + at, *G = py.G + at, *B = py.B + at;
-            for (int32_t xs = 0; xs < n; xs += lanes) {
-                const __m512 ux = _mm512_add_ps(
-                    _mm512_add_ps(iota, _mm512_set1_ps(static_cast<float>(from + xs))), _mm512_set1_ps(py.ux0));
-                // Four independent chains of minima, then their minimum: the
-                // ratios are independent, and a single chain would wait on each.
-                __m512 m0 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[0]), ux, _mm512_set1_ps(r[0]));
-                __m512 m1 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[1]), ux, _mm512_set1_ps(r[1]));
-                __m512 m2 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[2]), ux, _mm512_set1_ps(r[2]));
-                __m512 m3 = m2;
-                int k = 3;
-                for (; k + 4 <= E.n; k += 4) {
-                    m3 = min16(m3, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k]), ux, _mm512_set1_ps(r[k])));
-                    m0 = min16(m0, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k + 1]), ux, _mm512_set1_ps(r[k + 1])));
-                    m1 = min16(m1, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k + 2]), ux, _mm512_set1_ps(r[k + 2])));
-                    m2 = min16(m2, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k + 3]), ux, _mm512_set1_ps(r[k + 3])));
-                }
-                for (; k < E.n; ++k)
-                    m3 = min16(m3, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k]), ux, _mm512_set1_ps(r[k])));
-                __m512 v = min16(min16(m0, m1), min16(m2, m3));
-                const int32_t left = n - xs;
-                const __mmask16 in = left >= lanes ? static_cast<__mmask16>(0xFFFF)
-                                                   : static_cast<__mmask16>((1u << left) - 1u);
-                v = max16(v, zero);
-                _mm512_mask_storeu_ps(R + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, R + xs), _mm512_mul_ps(v, c0)));
-                _mm512_mask_storeu_ps(G + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, G + xs), _mm512_mul_ps(v, c1)));
-                _mm512_mask_storeu_ps(B + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, B + xs), _mm512_mul_ps(v, c2)));
-            }
+            pyramid_row_table[E.n](E.a, r, from, n, py.ux0, py.R + at, py.G + at, py.B + at, c0, c1, c2);
             written += static_cast<uint64_t>(n);
         }
     }

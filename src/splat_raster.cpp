@@ -244,48 +244,65 @@ __attribute__((target("avx512f"), always_inline)) inline __m512 floor16(__m512 a
 __attribute__((target("avx512f"), always_inline)) inline __m512 ceil16(__m512 a) {
     return _mm512_mask_roundscale_ps(a, 0xFFFF, a, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
 }
-// One row's span of a pyramid: n pixels from column `from` (relative to the
-// splat's first), the ratios 1 + a_k ux + b_k uy of N edges (r_k = 1 + b_k uy
-// for the row). N fixed, so the edges stay in registers and no loop over them
-// branches; the minima in a tree (exact, in any order, so the result is that
-// of any order).
+// Rows [y0, y0 + ny) of a pyramid (relative to its first), all with the same
+// N edges, each row's span of count_at[j] pixels from column from_at[j]
+// (relative to the splat's first column). N fixed, so the edges stay in
+// registers across the rows and no loop over them branches; a row's ratios
+// 1 + a_k ux + b_k uy start from r_k = 1 + b_k uy; the minima in a tree (min
+// is exact, so any order gives the same value). Returns the pixels written.
 template <int N>
-__attribute__((target("avx512f"))) void pyramid_row(const float *a, const float *r, int32_t from, int32_t n,
-                                                   float ux0, float *R, float *G, float *B, __m512 c0,
-                                                   __m512 c1, __m512 c2) {
+__attribute__((target("avx512f"))) uint64_t pyramid_rows(const Edges &E, const Pyramid &py, int32_t y0,
+                                                       int32_t ny, const int32_t *from_at,
+                                                       const int32_t *count_at) {
     const __m512 iota = _mm512_setr_ps(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-    __m512 A[N], Rk[N];
+    const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f), vux0 = _mm512_set1_ps(py.ux0);
+    const __m512 c0 = _mm512_set1_ps(py.c[0]), c1 = _mm512_set1_ps(py.c[1]), c2 = _mm512_set1_ps(py.c[2]);
+    __m512 A[N], Bk[N];
 #pragma GCC unroll 16
     for (int k = 0; k < N; ++k) {
-        A[k] = _mm512_set1_ps(a[k]);
-        Rk[k] = _mm512_set1_ps(r[k]);
+        A[k] = _mm512_set1_ps(E.a[k]);
+        Bk[k] = _mm512_set1_ps(E.b[k]);
     }
-    const __m512 zero = _mm512_setzero_ps(), vux0 = _mm512_set1_ps(ux0);
-    for (int32_t xs = 0; xs < n; xs += lanes) {
-        const __m512 ux = _mm512_add_ps(_mm512_add_ps(iota, _mm512_set1_ps(static_cast<float>(from + xs))), vux0);
-        __m512 m[N];
+    uint64_t written = 0;
+    for (int32_t j = 0; j < ny; ++j) {
+        const int32_t from = from_at[j], n = count_at[j];
+        if (n <= 0) continue;
+        const __m512 vy = _mm512_set1_ps(static_cast<float>(y0 + j) + py.uy0);
+        __m512 Rk[N];
 #pragma GCC unroll 16
-        for (int k = 0; k < N; ++k) m[k] = _mm512_fmadd_ps(A[k], ux, Rk[k]);
+        for (int k = 0; k < N; ++k) Rk[k] = _mm512_fmadd_ps(Bk[k], vy, one);
+        const size_t at = static_cast<size_t>(y0 + j) * py.row_step + static_cast<size_t>(from);
+        float *R = py.R + at, *G = py.G + at, *B = py.B + at;
+        for (int32_t xs = 0; xs < n; xs += lanes) {
+            const __m512 ux =
+                _mm512_add_ps(_mm512_add_ps(iota, _mm512_set1_ps(static_cast<float>(from + xs))), vux0);
+            __m512 m[N];
+#pragma GCC unroll 16
+            for (int k = 0; k < N; ++k) m[k] = _mm512_fmadd_ps(A[k], ux, Rk[k]);
 #pragma GCC unroll 4
-        for (int width = 1; width < N; width *= 2)
+            for (int width = 1; width < N; width *= 2)
 #pragma GCC unroll 16
-            for (int k = 0; k + width < N; k += 2 * width) m[k] = min16(m[k], m[k + width]);
-        const __m512 v = max16(m[0], zero);
-        const int32_t left = n - xs;
-        const __mmask16 in = left >= lanes ? static_cast<__mmask16>(0xFFFF)
-                                           : static_cast<__mmask16>((1u << left) - 1u);
-        _mm512_mask_storeu_ps(R + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, R + xs), _mm512_mul_ps(v, c0)));
-        _mm512_mask_storeu_ps(G + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, G + xs), _mm512_mul_ps(v, c1)));
-        _mm512_mask_storeu_ps(B + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, B + xs), _mm512_mul_ps(v, c2)));
+                for (int k = 0; k + width < N; k += 2 * width) m[k] = min16(m[k], m[k + width]);
+            const __m512 v = max16(m[0], zero);
+            const int32_t left = n - xs;
+            const __mmask16 in = left >= lanes ? static_cast<__mmask16>(0xFFFF)
+                                               : static_cast<__mmask16>((1u << left) - 1u);
+            _mm512_mask_storeu_ps(R + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, R + xs), _mm512_mul_ps(v, c0)));
+            _mm512_mask_storeu_ps(G + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, G + xs), _mm512_mul_ps(v, c1)));
+            _mm512_mask_storeu_ps(B + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, B + xs), _mm512_mul_ps(v, c2)));
+        }
+        written += static_cast<uint64_t>(n);
     }
+    return written;
 }
-using PyramidRow = void (*)(const float *, const float *, int32_t, int32_t, float, float *, float *, float *,
-                            __m512, __m512, __m512);
+using PyramidRows = uint64_t (*)(const Edges &, const Pyramid &, int32_t, int32_t, const int32_t *,
+                                 const int32_t *);
 // By edge count: lists hold 3 to 16 edges (Edges::n).
-constexpr PyramidRow pyramid_row_table[lanes + 1] = {
-    nullptr,          nullptr,          nullptr,          pyramid_row<3>,  pyramid_row<4>,  pyramid_row<5>,
-    pyramid_row<6>,   pyramid_row<7>,   pyramid_row<8>,   pyramid_row<9>,  pyramid_row<10>, pyramid_row<11>,
-    pyramid_row<12>,  pyramid_row<13>,  pyramid_row<14>,  pyramid_row<15>, pyramid_row<16>};
+constexpr PyramidRows pyramid_rows_table[lanes + 1] = {
+    nullptr,           nullptr,           nullptr,           pyramid_rows<3>,  pyramid_rows<4>,
+    pyramid_rows<5>,   pyramid_rows<6>,   pyramid_rows<7>,   pyramid_rows<8>,  pyramid_rows<9>,
+    pyramid_rows<10>,  pyramid_rows<11>,  pyramid_rows<12>,  pyramid_rows<13>, pyramid_rows<14>,
+    pyramid_rows<15>,  pyramid_rows<16>};
 
 __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
     uint64_t written = 0;
@@ -345,16 +362,13 @@ __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
         _mm512_store_si512(from_at, fi);
         _mm512_store_si512(count_at, _mm512_add_epi32(_mm512_sub_epi32(ti, fi), _mm512_set1_epi32(1)));
         const int32_t y_end = std::min(py.iy1 - py.iy0 + 1, y16 + lanes);
-        for (int32_t y = y16; y < y_end; ++y) {
-            const int32_t from = from_at[y - y16], n = count_at[y - y16];
-            if (n <= 0) continue;
-            const float uy = static_cast<float>(y) + py.uy0;
-            const __m512 vy = _mm512_set1_ps(uy);
-            const Edges &E = py.row_edges(uy);
-            _mm512_store_ps(r, _mm512_fmadd_ps(_mm512_loadu_ps(E.b), vy, one));
-            const size_t at = static_cast<size_t>(y) * py.row_step + static_cast<size_t>(from);
-            pyramid_row_table[E.n](E.a, r, from, n, py.ux0, py.R + at, py.G + at, py.B + at, c0, c1, c2);
-            written += static_cast<uint64_t>(n);
+        // Runs of rows with the same edge list (below, through, above S0).
+        for (int32_t y = y16; y < y_end;) {
+            const Edges &E = py.row_edges(static_cast<float>(y) + py.uy0);
+            int32_t e = y + 1;
+            while (e < y_end && &py.row_edges(static_cast<float>(e) + py.uy0) == &E) ++e;
+            written += pyramid_rows_table[E.n](E, py, y, e - y, from_at + (y - y16), count_at + (y - y16));
+            y = e;
         }
     }
     return written;

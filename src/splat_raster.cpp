@@ -348,7 +348,7 @@ __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
         const __m512 vys = _mm512_add_ps(_mm512_add_ps(iota, _mm512_set1_ps(static_cast<float>(y16))),
                                          _mm512_set1_ps(py.uy0));
         __m512 lo = _mm512_set1_ps(-INFINITY), hi = _mm512_set1_ps(INFINITY);
-        for (int l = 0; l < lanes; ++l) {
+        for (int l = 0; l < py.through.n; ++l) {  // lanes past K bound nothing
             lo = max16(lo, _mm512_fmadd_ps(_mm512_set1_ps(py.lq[l]), vys, _mm512_set1_ps(py.lp[l])));
             hi = min16(hi, _mm512_fmadd_ps(_mm512_set1_ps(py.rq[l]), vys, _mm512_set1_ps(py.rp[l])));
         }

@@ -67,11 +67,16 @@ set(FLAME_SOURCES
   src/tasks.cpp
   src/vortex_field.cpp
   src/vortex_grid.cpp
+  src/vortex_kernel.cpp
 )
 
 # The portable interaction kernel vectorises only when sqrt need not set errno
 # (its argument is never negative).
 set_source_files_properties(src/interaction_kernel.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+# So does the vortex kernel's; and it contracts nothing into fma, so that its
+# baseline, AVX2 and AVX-512 builds round alike (src/vortex_kernel.hpp).
+set_source_files_properties(src/vortex_kernel.cpp PROPERTIES COMPILE_OPTIONS
+  "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")
 
 # One object library, linked into both the shared and the static library.
 add_library(flame3d_objects OBJECT ${FLAME_SOURCES})

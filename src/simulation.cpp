@@ -21,6 +21,7 @@ Simulation::Simulation(const Scene &scene, uint64_t seed, uint32_t capacity)
         static_cast<uint32_t>(param_info(FLAME_PARAM_VORTEX_COUNT).max_value) +
         static_cast<uint32_t>(scene_.fixed.size());
     states_.reserve(max_vortices);
+    lanes_.reserve(max_vortices);
     bounds_.resize(max_vortices);
     grid_.reserve(max_vortices);
     tree_.reserve(capacity);
@@ -227,15 +228,21 @@ void Simulation::vortex_term(const Stage &g) {
     const uint64_t drifted = sel.drift ? field_.random_count() : 0;
     if (nv == 0) return;
     counters_.drift += drifted;
+    const VortexLanes lanes = lanes_.lanes(nv);
+    for (uint32_t j = 0; j < nv; ++j) lanes.set(j, st[j]);
     auto add = [&s](uint32_t i, Vec3 w) { s.vx[i] += w.x; s.vy[i] += w.y; s.vz[i] += w.z; };
     const bool use_grid = grid_mode_ == 1 || (grid_mode_ == -1 && nv > grid_threshold);
     if (!use_grid) {
         tasks_->parallel_for(g.first_newborn, min_range_heavy, [&](uint32_t b, uint32_t e, uint32_t) {
-            for (uint32_t i = b; i < e; ++i) add(i, field_velocity(st, nv, {g.x[i], g.y[i], g.z[i]}));
+            vortex_sum(lanes, g.x + b, g.y + b, g.z + b, e - b, s.vx.data() + b, s.vy.data() + b,
+                       s.vz.data() + b);
         });
         for (uint32_t i = g.first_newborn; i < s.count; ++i) {
             field_.states_at(g.newborn_time(s.birth[i]), sel, st);
-            add(i, field_velocity(st, nv, {g.x[i], g.y[i], g.z[i]}));
+            for (uint32_t j = 0; j < nv; ++j) lanes.set(j, st[j]);
+            Vec3 w;
+            vortex_accumulate(lanes, nullptr, nv, {g.x[i], g.y[i], g.z[i]}, w);
+            add(i, w);
             counters_.drift += drifted;
         }
         counters_.vortex += uint64_t{s.count} * nv;
@@ -243,9 +250,10 @@ void Simulation::vortex_term(const Stage &g) {
     }
     // The grid holds each vortex's sphere over the whole substep: built once,
     // it serves every stage. For a newborn only the listed vortices' states at
-    // its own time are computed (state_at writes no scratch: newborns run in
-    // parallel too). Visits are counted per worker and summed after, so the
-    // totals do not depend on the split.
+    // its own time are computed, a block at a time on the worker's stack
+    // (state_at writes no scratch: newborns run in parallel too). Visits are
+    // counted per worker and summed after, so the totals do not depend on the
+    // split.
     if (!grid_built_) {
         field_.bounds_over(g.t0, g.t1, sel, bounds_.data());
         grid_.build(bounds_.data(), nv);
@@ -255,16 +263,22 @@ void Simulation::vortex_term(const Stage &g) {
     for (uint32_t w = 0; w < tasks_->workers(); ++w) wc[w] = WorkerCounts();
     tasks_->parallel_for(s.count, min_range_heavy, [&](uint32_t b, uint32_t e, uint32_t worker) {
         WorkerCounts &c = wc[worker];
+        VortexBlock own;
         for (uint32_t i = b; i < e; ++i) {
             const Vec3 x{g.x[i], g.y[i], g.z[i]};
             uint32_t m;
             const uint32_t *list = grid_.query(x, &m);
             Vec3 w;
             if (i < g.first_newborn) {
-                for (uint32_t j = 0; j < m; ++j) w += vortex_velocity(st[list[j]], x);
+                vortex_accumulate(lanes, list, m, x, w);
             } else {
                 const double t = g.newborn_time(s.birth[i]);
-                for (uint32_t j = 0; j < m; ++j) w += vortex_velocity(field_.state_at(list[j], t, sel), x);
+                for (uint32_t j0 = 0; j0 < m; j0 += VortexBlock::size) {
+                    const uint32_t k = std::min(VortexBlock::size, m - j0);
+                    const VortexLanes block = own.lanes(k);
+                    for (uint32_t j = 0; j < k; ++j) block.set(j, field_.state_at(list[j0 + j], t, sel));
+                    vortex_accumulate(block, nullptr, k, x, w);
+                }
                 c.drift += sel.drift ? m : 0;
             }
             add(i, w);

@@ -14,6 +14,7 @@
 #include "tasks.hpp"
 #include "vortex_field.hpp"
 #include "vortex_grid.hpp"
+#include "vortex_kernel.hpp"
 
 namespace flame3d {
 
@@ -128,6 +129,7 @@ private:
     std::vector<Emitter> emitters_;
     ParticleStore particles_;
     std::vector<VortexState> states_;  // scratch, room for every vortex
+    VortexArrays lanes_;               // states_ as arrays, for vortex_kernel.hpp
     std::vector<Box> bounds_;          // scratch, room for every vortex
     VortexGrid grid_;
     InteractionTree tree_;

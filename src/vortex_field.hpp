@@ -1,6 +1,7 @@
 // The vortex field (MODEL.md section 2, paper 2.1 and 2.3): random vortices
 // that are born, grow, decline and are reborn, plus fixed ones.
 #pragma once
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -19,6 +20,46 @@ struct VortexState {
     double speed;   // v(t), the peak speed at r_c
 };
 
+// 1 - sin(pi/2 u) for u in [0, 1]: how the speed falls from the core (u = 0)
+// to the rim (u = 1). Two minimax polynomials of degree 6 in u^2 (fitted by
+// Chebyshev interpolation, approximation error below 4e-18), evaluated
+// branch-free so that a loop over particles vectorises (vortex_kernel.cpp):
+//   u <= 1/2: 1 - u S(u^2),  S(t) ~ sin(pi/2 sqrt t) / sqrt t
+//   u >  1/2: w^2 C(w^2),    C(t) ~ (1 - cos(pi/2 sqrt t)) / t, w = 1 - u
+//             (exact), since 1 - sin(pi/2 u) = 1 - cos(pi/2 w).
+// The second form has no cancellation near the rim, where 1 - std::sin(...)
+// keeps no correct digit. Against 1 - sin computed in quad precision (a
+// sweep of 9e7 points, tests/test_vortex.cpp repeats 2e6 of them): at most
+// 2.7 ulp of the result, relative error <= 5.1e-16, absolute <= 1.5e-16;
+// it differs from 1 - std::sin(pi/2 u) by at most 2.3e-16 (2^-52).
+// Plain multiplications and additions (no fma): the same bits from scalar
+// and vector code.
+inline double sine_falloff(double u) {
+    // w = u <= 1/2 ? u : 1 - u, written as a minimum (1 - u > u for u < 1/2,
+    // exact and below u above): a comparison other than the final choice's,
+    // so that the compiler does not split the code into two paths and can
+    // still vectorise it.
+    const double r = 1.0 - u;
+    const double w = r < u ? r : u;
+    const double t = w * w;
+    double s = 5.633933781537854e-08;
+    s = s * t + -3.59864335298231e-06;
+    s = s * t + 0.0001604411507421909;
+    s = s * t + -0.004681754132340976;
+    s = s * t + 0.07969262624604301;
+    s = s * t + -0.6459640975062443;
+    s = s * t + 1.5707963267948966;
+    double c = 6.329396344967424e-09;
+    c = c * t + -4.710678405505227e-07;
+    c = c * t + 2.5202039028029178e-05;
+    c = c * t + -0.0009192602745468447;
+    c = c * t + 0.020863480763340773;
+    c = c * t + -0.2536695079010478;
+    c = c * t + 1.2337005501361697;
+    const double lower_value = 1.0 - w * s, upper_value = t * c;
+    return u > 0.5 ? upper_value : lower_value;
+}
+
 // The speed profile v(d) / d, so that w = (v(d)/d) a x r needs no division by
 // a vanishing d: inside the core it is the rigid rotation v_peak / r_c.
 //   v(d) = v_peak d / r_c                                  d <= r_c
@@ -26,11 +67,15 @@ struct VortexState {
 //   v(d) = 0                                               d >= R
 // Paper 2.1 prints "(d < R < const)" and theta = pi/2 (R - d)/R; read with
 // Fig. 1 as MODEL.md section 2 explains: peak at the core, zero at the rim.
+// The scalar reference: the simulation sums with vortex_kernel.hpp, which
+// does the same operations in the same order (u clamped to [0, 1]: rounding
+// may put sqrt(d2) a hair outside [r_c, R]).
 inline double speed_over_distance(double d2, double R, double rc, double v_peak) {
     if (d2 >= R * R) return 0.0;
     if (d2 <= rc * rc) return v_peak / rc;
     const double d = std::sqrt(d2);
-    return v_peak * (1.0 - std::sin(M_PI / 2.0 * (d - rc) / (R - rc))) / d;
+    const double u = std::min(std::max((d - rc) * (1.0 / (R - rc)), 0.0), 1.0);
+    return v_peak * sine_falloff(u) / d;
 }
 
 // w(x): tangent to the vortex's sphere through x, in its sense of rotation

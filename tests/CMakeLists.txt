@@ -127,6 +127,12 @@ if(FLAME_TSAN_TEST)
       list(APPEND FLAME_TSAN_SOURCES ${CMAKE_SOURCE_DIR}/${_src})
     endif()
   endforeach()
+  # Source properties are per directory: the kernels' flags again here (the
+  # vortex kernel's -ffp-contract=off keeps its instruction sets alike).
+  set_source_files_properties(${CMAKE_SOURCE_DIR}/src/interaction_kernel.cpp PROPERTIES
+    COMPILE_OPTIONS -fno-math-errno)
+  set_source_files_properties(${CMAKE_SOURCE_DIR}/src/vortex_kernel.cpp PROPERTIES
+    COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")
   # Both thread tests: handles on several threads, and one handle's work on
   # the pool's and a host's threads.
   foreach(t threads parallel)

@@ -1,0 +1,232 @@
+// The vortex sums (vortex_kernel.hpp): one body, plain C++ that GCC and Clang
+// vectorise, compiled three times: for the baseline instruction set, and under
+// target attributes for AVX2 and AVX-512, picked at run time. The body is
+// internal and always inlined into each entry point, so no copy of it built
+// for a wider instruction set can be the one another caller gets. Built with
+// -fno-math-errno (sqrt then vectorises: its argument is never negative),
+// -fno-trapping-math (the vectoriser may then compute both sides of a select;
+// values are unchanged, only exception flags differ, which no one reads) and
+// -ffp-contract=off (no fma: every instruction set rounds the same).
+#include "vortex_kernel.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define FLAME_VORTEX_X86 1
+#define FLAME_TARGET_AVX2 __attribute__((target("avx2")))
+#define FLAME_TARGET_AVX512 __attribute__((target("avx512f")))
+#else
+#define FLAME_VORTEX_X86 0
+#endif
+
+#define FLAME_ALWAYS_INLINE inline __attribute__((always_inline))
+
+// Clang honours this pragma as well as the flag (GCC has only the flag).
+#if defined(__clang__)
+#pragma clang fp contract(off)
+#endif
+
+namespace flame3d {
+
+void VortexArrays::reserve(uint32_t capacity) {
+    data_.assign(static_cast<size_t>(arrays) * capacity, 0.0);
+    capacity_ = capacity;
+}
+
+namespace {
+
+VortexLanes lanes_of(double *base, size_t stride, uint32_t n) {
+    double *a[VortexArrays::arrays];
+    for (int k = 0; k < VortexArrays::arrays; ++k) a[k] = base + static_cast<size_t>(k) * stride;
+    return {a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], n};
+}
+
+}  // namespace
+
+VortexLanes VortexArrays::lanes(uint32_t n) { return lanes_of(data_.data(), capacity_, n); }
+
+VortexLanes VortexBlock::lanes(uint32_t n) { return lanes_of(&v[0][0], size, n); }
+
+namespace {
+
+// The term of vortex j at p: vortex_velocity()'s operations, in its order,
+// with the profile's three cases as selects (every case computed, so that
+// no lane branches; d is replaced by 1 where it is not used, so that no
+// lane divides by 0).
+FLAME_ALWAYS_INLINE void term(const VortexLanes &v, uint32_t j, double px, double py, double pz,
+                              double &tx, double &ty, double &tz) {
+    // Every load unconditional, every choice a select of values: then the
+    // vectoriser if-converts the cases.
+    const double cx = v.cx[j], cy = v.cy[j], cz = v.cz[j], ax = v.ax[j], ay = v.ay[j], az = v.az[j];
+    const double outer2 = v.outer2[j], core2 = v.core2[j], core = v.core[j];
+    const double core_rate = v.core_rate[j], inv_width = v.inv_width[j], speed = v.speed[j];
+    const double rx = px - cx, ry = py - cy, rz = pz - cz;
+    const double d2 = rx * rx + ry * ry + rz * rz;
+    const double d = std::sqrt(d2);
+    // std::min(std::max(q, 0.0), 1.0), as speed_over_distance writes it.
+    const double q = (d - core) * inv_width;
+    const double q0 = q < 0.0 ? 0.0 : q;
+    const double u = 1.0 < q0 ? 1.0 : q0;
+    // d = 0 only in the core, where ring_value is not used.
+    const double ring_value = speed * sine_falloff(u) / (d > 0.0 ? d : 1.0);
+    const double inside = d2 > core2 ? ring_value : core_rate;
+    const double s = d2 >= outer2 ? 0.0 : inside;
+    tx = s * (ay * rz - az * ry);
+    ty = s * (az * rx - ax * rz);
+    tz = s * (ax * ry - ay * rx);
+}
+
+// Particles in chunks of L lanes (the last chunk padded with its first
+// particle), each lane summing every vortex in order.
+template <uint32_t L>
+FLAME_ALWAYS_INLINE void sum_body(const VortexLanes &v, const double *x, const double *y,
+                                  const double *z, uint32_t n, double *vx, double *vy, double *vz) {
+    for (uint32_t b = 0; b < n; b += L) {
+        const uint32_t m = std::min(L, n - b);
+        double px[L], py[L], pz[L];
+        for (uint32_t l = 0; l < L; ++l) {
+            const uint32_t i = b + (l < m ? l : 0);
+            px[l] = x[i];
+            py[l] = y[i];
+            pz[l] = z[i];
+        }
+        double wx[L] = {}, wy[L] = {}, wz[L] = {};
+        for (uint32_t j = 0; j < v.n; ++j) {
+            for (uint32_t l = 0; l < L; ++l) {
+                double tx, ty, tz;
+                term(v, j, px[l], py[l], pz[l], tx, ty, tz);
+                wx[l] += tx;
+                wy[l] += ty;
+                wz[l] += tz;
+            }
+        }
+        for (uint32_t l = 0; l < m; ++l) {
+            vx[b + l] += wx[l];
+            vy[b + l] += wy[l];
+            vz[b + l] += wz[l];
+        }
+    }
+}
+
+// One particle: the terms of a block of B of its vortices as lanes (the last
+// block padded with its first vortex), then added in order.
+template <bool Listed, uint32_t B>
+FLAME_ALWAYS_INLINE void accumulate_body(const VortexLanes &v, const uint32_t *list, uint32_t m,
+                                         Vec3 x, Vec3 &w) {
+    for (uint32_t b = 0; b < m; b += B) {
+        const uint32_t k = std::min(B, m - b);
+        uint32_t index[B];
+        for (uint32_t q = 0; q < B; ++q) {
+            const uint32_t e = b + (q < k ? q : 0);
+            index[q] = Listed ? list[e] : e;
+        }
+        double tx[B], ty[B], tz[B];
+        for (uint32_t q = 0; q < B; ++q) term(v, index[q], x.x, x.y, x.z, tx[q], ty[q], tz[q]);
+        for (uint32_t q = 0; q < k; ++q) {
+            w.x += tx[q];
+            w.y += ty[q];
+            w.z += tz[q];
+        }
+    }
+}
+
+template <uint32_t B>
+FLAME_ALWAYS_INLINE void accumulate_any(const VortexLanes &v, const uint32_t *list, uint32_t m,
+                                        Vec3 x, Vec3 &w) {
+    if (list) accumulate_body<true, B>(v, list, m, x, w);
+    else accumulate_body<false, B>(v, list, m, x, w);
+}
+
+void sum_portable(const VortexLanes &v, const double *x, const double *y, const double *z,
+                  uint32_t n, double *vx, double *vy, double *vz) {
+    sum_body<4>(v, x, y, z, n, vx, vy, vz);
+}
+void accumulate_portable(const VortexLanes &v, const uint32_t *list, uint32_t m, Vec3 x, Vec3 &w) {
+    accumulate_any<4>(v, list, m, x, w);
+}
+
+#if FLAME_VORTEX_X86
+FLAME_TARGET_AVX2 void sum_avx2(const VortexLanes &v, const double *x, const double *y,
+                                const double *z, uint32_t n, double *vx, double *vy, double *vz) {
+    sum_body<8>(v, x, y, z, n, vx, vy, vz);
+}
+FLAME_TARGET_AVX2 void accumulate_avx2(const VortexLanes &v, const uint32_t *list, uint32_t m,
+                                       Vec3 x, Vec3 &w) {
+    accumulate_any<8>(v, list, m, x, w);
+}
+FLAME_TARGET_AVX512 void sum_avx512(const VortexLanes &v, const double *x, const double *y,
+                                    const double *z, uint32_t n, double *vx, double *vy,
+                                    double *vz) {
+    sum_body<16>(v, x, y, z, n, vx, vy, vz);
+}
+FLAME_TARGET_AVX512 void accumulate_avx512(const VortexLanes &v, const uint32_t *list, uint32_t m,
+                                           Vec3 x, Vec3 &w) {
+    accumulate_any<16>(v, list, m, x, w);
+}
+#endif
+
+bool available(VortexKernel k) {
+    switch (k) {
+    case VortexKernel::portable: return true;
+#if FLAME_VORTEX_X86
+    case VortexKernel::avx2: return __builtin_cpu_supports("avx2");
+    case VortexKernel::avx512: return __builtin_cpu_supports("avx512f");
+#endif
+    default: return false;
+    }
+}
+
+VortexKernel best() {
+    if (available(VortexKernel::avx512)) return VortexKernel::avx512;
+    if (available(VortexKernel::avx2)) return VortexKernel::avx2;
+    return VortexKernel::portable;
+}
+
+std::atomic<VortexKernel> &in_use() {
+    static std::atomic<VortexKernel> k{best()};
+    return k;
+}
+
+}  // namespace
+
+void vortex_sum(const VortexLanes &v, const double *x, const double *y, const double *z, uint32_t n,
+                double *vx, double *vy, double *vz) {
+    switch (in_use().load(std::memory_order_relaxed)) {
+#if FLAME_VORTEX_X86
+    case VortexKernel::avx512: sum_avx512(v, x, y, z, n, vx, vy, vz); return;
+    case VortexKernel::avx2: sum_avx2(v, x, y, z, n, vx, vy, vz); return;
+#endif
+    default: sum_portable(v, x, y, z, n, vx, vy, vz); return;
+    }
+}
+
+void vortex_accumulate(const VortexLanes &v, const uint32_t *list, uint32_t m, Vec3 x, Vec3 &w) {
+    switch (in_use().load(std::memory_order_relaxed)) {
+#if FLAME_VORTEX_X86
+    case VortexKernel::avx512: accumulate_avx512(v, list, m, x, w); return;
+    case VortexKernel::avx2: accumulate_avx2(v, list, m, x, w); return;
+#endif
+    default: accumulate_portable(v, list, m, x, w); return;
+    }
+}
+
+bool vortex_kernel_available(VortexKernel k) { return available(k); }
+
+void set_vortex_kernel(VortexKernel k) {
+    if (k == VortexKernel::automatic || !available(k)) k = best();
+    in_use().store(k, std::memory_order_relaxed);
+}
+
+VortexKernel vortex_kernel() { return in_use().load(std::memory_order_relaxed); }
+
+const char *vortex_kernel_name() {
+    switch (vortex_kernel()) {
+    case VortexKernel::avx512: return "avx512";
+    case VortexKernel::avx2: return "avx2";
+    default: return "portable";
+    }
+}
+
+}  // namespace flame3d

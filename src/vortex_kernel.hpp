@@ -1,0 +1,89 @@
+// The vortex force F_s summed fast (issue 7): the vortex states of one instant
+// as structure of arrays, with what speed_over_distance needs of each vortex
+// computed once, and loops over particles (or over a particle's vortices)
+// written for the vectoriser: the profile's branches become selects, the sine
+// is sine_falloff's polynomial.
+//
+// Each particle's velocity is the sum of its vortices' terms in vortex order,
+// starting from 0, exactly as field_velocity() sums: the same bits whichever
+// loop computes it (a lane of vortex_sum, or vortex_accumulate), however the
+// particles are split into ranges, and for every instruction set below, since
+// the kernels use IEEE +, -, *, / and sqrt only, with no contraction into fma
+// (the file is built with -ffp-contract=off). They also match the scalar
+// reference vortex_velocity() bit for bit where the compiler does not
+// contract that header code (x86-64 without -mfma: every build here).
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "vec3.hpp"
+#include "vortex_field.hpp"
+
+namespace flame3d {
+
+// Vortex states as arrays, one entry a vortex.
+struct VortexLanes {
+    double *cx, *cy, *cz;  // centre
+    double *ax, *ay, *az;  // unit axis
+    double *outer2;        // R^2: at or beyond it, nothing
+    double *core2;         // r_c^2: at or inside it, the rigid rotation
+    double *core;          // r_c
+    double *core_rate;     // v_peak / r_c
+    double *inv_width;     // 1 / (R - r_c)
+    double *speed;         // v_peak
+    uint32_t n;
+
+    // Entry i from a state: the constants as speed_over_distance forms them.
+    void set(uint32_t i, const VortexState &s) const {
+        cx[i] = s.centre.x; cy[i] = s.centre.y; cz[i] = s.centre.z;
+        ax[i] = s.axis.x; ay[i] = s.axis.y; az[i] = s.axis.z;
+        outer2[i] = s.radius * s.radius;
+        core2[i] = s.core * s.core;
+        core[i] = s.core;
+        core_rate[i] = s.speed / s.core;
+        inv_width[i] = 1.0 / (s.radius - s.core);
+        speed[i] = s.speed;
+    }
+};
+
+// Storage for up to a reserved number of vortices. reserve() allocates;
+// nothing else does.
+class VortexArrays {
+public:
+    static constexpr int arrays = 12;
+    void reserve(uint32_t capacity);
+    uint32_t capacity() const { return capacity_; }
+    // A view of the first n entries (n <= capacity()).
+    VortexLanes lanes(uint32_t n);
+
+private:
+    std::vector<double> data_;
+    uint32_t capacity_ = 0;
+};
+
+// A fixed block on the stack, for a particle's own vortex states.
+struct VortexBlock {
+    static constexpr uint32_t size = 64;
+    double v[VortexArrays::arrays][size];
+    VortexLanes lanes(uint32_t n);
+};
+
+// vx[i] += the sum over the vortices of w(x_i), in vortex order, for i in
+// [0, n): each particle a lane.
+void vortex_sum(const VortexLanes &v, const double *x, const double *y, const double *z, uint32_t n,
+                double *vx, double *vy, double *vz);
+// w += the terms at x of vortices list[0 .. m) (list null: 0 .. m), in that
+// order: the vortex's terms a lane, added one by one.
+void vortex_accumulate(const VortexLanes &v, const uint32_t *list, uint32_t m, Vec3 x, Vec3 &w);
+
+// Which instruction set the sums use. automatic: the widest the CPU has.
+// All give the same bits (see above); the choice is speed only.
+enum class VortexKernel { automatic, portable, avx2, avx512 };
+// For tests and benchmarks. A kernel the CPU lacks falls back to the best
+// it has.
+void set_vortex_kernel(VortexKernel k);
+VortexKernel vortex_kernel();  // the one in use, never automatic
+const char *vortex_kernel_name();
+bool vortex_kernel_available(VortexKernel k);
+
+}  // namespace flame3d

@@ -76,7 +76,7 @@ set_source_files_properties(src/interaction_kernel.cpp PROPERTIES COMPILE_OPTION
 # So does the vortex kernel's; and it contracts nothing into fma, so that its
 # baseline, AVX2 and AVX-512 builds round alike (src/vortex_kernel.hpp).
 set_source_files_properties(src/vortex_kernel.cpp PROPERTIES COMPILE_OPTIONS
-  "-fno-math-errno;-fno-trapping-math;-ffp-contract=off")
+  "-fno-math-errno;-fno-trapping-math;-ffp-contract=off;-fno-thread-jumps")
 
 # One object library, linked into both the shared and the static library.
 add_library(flame3d_objects OBJECT ${FLAME_SOURCES})

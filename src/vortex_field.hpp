@@ -42,22 +42,17 @@ inline double sine_falloff(double u) {
     const double r = 1.0 - u;
     const double w = r < u ? r : u;
     const double t = w * w;
-    double s = 5.633933781537854e-08;
-    s = s * t + -3.59864335298231e-06;
-    s = s * t + 0.0001604411507421909;
-    s = s * t + -0.004681754132340976;
-    s = s * t + 0.07969262624604301;
-    s = s * t + -0.6459640975062443;
-    s = s * t + 1.5707963267948966;
-    double c = 6.329396344967424e-09;
-    c = c * t + -4.710678405505227e-07;
-    c = c * t + 2.5202039028029178e-05;
-    c = c * t + -0.0009192602745468447;
-    c = c * t + 0.020863480763340773;
-    c = c * t + -0.2536695079010478;
-    c = c * t + 1.2337005501361697;
-    const double lower_value = 1.0 - w * s, upper_value = t * c;
-    return u > 0.5 ? upper_value : lower_value;
+    // One Horner chain whose coefficients are chosen per case: S's or C's.
+    const bool upper = u > 0.5;
+    double p = upper ? 6.329396344967424e-09 : 5.633933781537854e-08;
+    p = p * t + (upper ? -4.710678405505227e-07 : -3.59864335298231e-06);
+    p = p * t + (upper ? 2.5202039028029178e-05 : 0.0001604411507421909);
+    p = p * t + (upper ? -0.0009192602745468447 : -0.004681754132340976);
+    p = p * t + (upper ? 0.020863480763340773 : 0.07969262624604301);
+    p = p * t + (upper ? -0.2536695079010478 : -0.6459640975062443);
+    p = p * t + (upper ? 1.2337005501361697 : 1.5707963267948966);
+    // 1 - w S or 0 + t C: both rounded as 1 - w S and t C alone would be.
+    return (upper ? 0.0 : 1.0) + (upper ? t : -w) * p;
 }
 
 // The speed profile v(d) / d, so that w = (v(d)/d) a x r needs no division by

@@ -150,7 +150,7 @@ void accumulate_portable(const VortexLanes &v, const uint32_t *list, uint32_t m,
 #if FLAME_VORTEX_X86
 FLAME_TARGET_AVX2 void sum_avx2(const VortexLanes &v, const double *x, const double *y,
                                 const double *z, uint32_t n, double *vx, double *vy, double *vz) {
-    sum_body<8>(v, x, y, z, n, vx, vy, vz);
+    sum_body<16>(v, x, y, z, n, vx, vy, vz);
 }
 FLAME_TARGET_AVX2 void accumulate_avx2(const VortexLanes &v, const uint32_t *list, uint32_t m,
                                        Vec3 x, Vec3 &w) {

@@ -237,14 +237,35 @@ void Simulation::vortex_term(const Stage &g) {
             vortex_sum(lanes, g.x + b, g.y + b, g.z + b, e - b, s.vx.data() + b, s.vy.data() + b,
                        s.vz.data() + b);
         });
-        for (uint32_t i = g.first_newborn; i < s.count; ++i) {
-            field_.states_at(g.newborn_time(s.birth[i]), sel, st);
-            for (uint32_t j = 0; j < nv; ++j) lanes.set(j, st[j]);
-            Vec3 w;
-            vortex_accumulate(lanes, nullptr, nv, {g.x[i], g.y[i], g.z[i]}, w);
-            add(i, w);
-            counters_.drift += drifted;
-        }
+        // The newborns, each at its own time: own_lanes of them at once, the
+        // vortex states at their times computed a block of vortices at a time
+        // on the worker's stack (state_at writes no scratch).
+        const uint32_t first = g.first_newborn, born = s.count - first;
+        tasks_->parallel_for(born, min_range_heavy, [&](uint32_t b, uint32_t e, uint32_t) {
+            constexpr uint32_t L = own_lanes, block = OwnStates::block;
+            OwnStates own;
+            for (uint32_t c = b; c < e; c += L) {
+                const uint32_t k = std::min(L, e - c);
+                double px[L], py[L], pz[L], t[L], wx[L] = {}, wy[L] = {}, wz[L] = {};
+                for (uint32_t l = 0; l < L; ++l) {
+                    const uint32_t i = first + c + (l < k ? l : 0);
+                    px[l] = g.x[i]; py[l] = g.y[i]; pz[l] = g.z[i];
+                    t[l] = g.newborn_time(s.birth[i]);
+                }
+                for (uint32_t j0 = 0; j0 < nv; j0 += block) {
+                    const uint32_t m = std::min(block, nv - j0);
+                    for (uint32_t j = 0; j < m; ++j) {
+                        VortexState v0 = field_.state_at(j0 + j, t[0], sel);
+                        own.set(j, 0, v0);
+                        for (uint32_t l = 1; l < L; ++l)  // padding lanes repeat lane 0
+                            own.set(j, l, l < k ? field_.state_at(j0 + j, t[l], sel) : v0);
+                    }
+                    vortex_accumulate_own(own, m, px, py, pz, wx, wy, wz);
+                }
+                for (uint32_t l = 0; l < k; ++l) add(first + c + l, {wx[l], wy[l], wz[l]});
+            }
+        });
+        counters_.drift += drifted * born;
         counters_.vortex += uint64_t{s.count} * nv;
         return;
     }

@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstddef>
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define FLAME_VORTEX_X86 1
@@ -51,17 +52,14 @@ VortexLanes VortexBlock::lanes(uint32_t n) { return lanes_of(&v[0][0], size, n);
 
 namespace {
 
-// The term of vortex j at p: vortex_velocity()'s operations, in its order,
+// The term of a vortex at p: vortex_velocity()'s operations, in its order,
 // with the profile's three cases as selects (every case computed, so that
 // no lane branches; d is replaced by 1 where it is not used, so that no
 // lane divides by 0).
-FLAME_ALWAYS_INLINE void term(const VortexLanes &v, uint32_t j, double px, double py, double pz,
-                              double &tx, double &ty, double &tz) {
-    // Every load unconditional, every choice a select of values: then the
-    // vectoriser if-converts the cases.
-    const double cx = v.cx[j], cy = v.cy[j], cz = v.cz[j], ax = v.ax[j], ay = v.ay[j], az = v.az[j];
-    const double outer2 = v.outer2[j], core2 = v.core2[j], core = v.core[j];
-    const double core_rate = v.core_rate[j], inv_width = v.inv_width[j], speed = v.speed[j];
+FLAME_ALWAYS_INLINE void term_of(double cx, double cy, double cz, double ax, double ay, double az,
+                                 double outer2, double core2, double core, double core_rate,
+                                 double inv_width, double speed, double px, double py, double pz,
+                                 double &tx, double &ty, double &tz) {
     const double rx = px - cx, ry = py - cy, rz = pz - cz;
     const double d2 = rx * rx + ry * ry + rz * rz;
     const double d = std::sqrt(d2);
@@ -76,6 +74,44 @@ FLAME_ALWAYS_INLINE void term(const VortexLanes &v, uint32_t j, double px, doubl
     tx = s * (ay * rz - az * ry);
     ty = s * (az * rx - ax * rz);
     tz = s * (ax * ry - ay * rx);
+}
+
+// Every load unconditional, every choice a select of values: then the
+// vectoriser if-converts the cases.
+FLAME_ALWAYS_INLINE void term(const VortexLanes &v, uint32_t j, double px, double py, double pz,
+                              double &tx, double &ty, double &tz) {
+    term_of(v.cx[j], v.cy[j], v.cz[j], v.ax[j], v.ay[j], v.az[j], v.outer2[j], v.core2[j],
+            v.core[j], v.core_rate[j], v.inv_width[j], v.speed[j], px, py, pz, tx, ty, tz);
+}
+
+FLAME_ALWAYS_INLINE void own_body(const OwnStates &o, uint32_t nv, const double *px,
+                                  const double *py, const double *pz, double *wx, double *wy,
+                                  double *wz) {
+    constexpr uint32_t L = own_lanes;
+    double x[L], y[L], z[L], sx[L], sy[L], sz[L];
+    for (uint32_t l = 0; l < L; ++l) {
+        x[l] = px[l]; y[l] = py[l]; z[l] = pz[l];
+        sx[l] = wx[l]; sy[l] = wy[l]; sz[l] = wz[l];
+    }
+    for (uint32_t j = 0; j < nv; ++j) {
+        const size_t e = size_t{j} * L;
+        const double *cx = o.cx + e, *cy = o.cy + e, *cz = o.cz + e;
+        const double *ax = o.ax + e, *ay = o.ay + e, *az = o.az + e;
+        const double *radius = o.radius + e, *core = o.core + e, *speed = o.speed + e;
+        for (uint32_t l = 0; l < L; ++l) {
+            // The constants as VortexLanes::set() forms them.
+            const double R = radius[l], rc = core[l], v = speed[l];
+            double tx, ty, tz;
+            term_of(cx[l], cy[l], cz[l], ax[l], ay[l], az[l], R * R, rc * rc, rc, v / rc,
+                    1.0 / (R - rc), v, x[l], y[l], z[l], tx, ty, tz);
+            sx[l] += tx;
+            sy[l] += ty;
+            sz[l] += tz;
+        }
+    }
+    for (uint32_t l = 0; l < L; ++l) {
+        wx[l] = sx[l]; wy[l] = sy[l]; wz[l] = sz[l];
+    }
 }
 
 // Particles in chunks of L lanes (the last chunk padded with its first
@@ -147,7 +183,22 @@ void accumulate_portable(const VortexLanes &v, const uint32_t *list, uint32_t m,
     accumulate_any<4>(v, list, m, x, w);
 }
 
+void own_portable(const OwnStates &st, uint32_t nv, const double *px, const double *py,
+                  const double *pz, double *wx, double *wy, double *wz) {
+    own_body(st, nv, px, py, pz, wx, wy, wz);
+}
+
 #if FLAME_VORTEX_X86
+FLAME_TARGET_AVX2 void own_avx2(const OwnStates &st, uint32_t nv, const double *px,
+                                const double *py, const double *pz, double *wx, double *wy,
+                                double *wz) {
+    own_body(st, nv, px, py, pz, wx, wy, wz);
+}
+FLAME_TARGET_AVX512 void own_avx512(const OwnStates &st, uint32_t nv, const double *px,
+                                    const double *py, const double *pz, double *wx, double *wy,
+                                    double *wz) {
+    own_body(st, nv, px, py, pz, wx, wy, wz);
+}
 FLAME_TARGET_AVX2 void sum_avx2(const VortexLanes &v, const double *x, const double *y,
                                 const double *z, uint32_t n, double *vx, double *vy, double *vz) {
     sum_body<16>(v, x, y, z, n, vx, vy, vz);
@@ -209,6 +260,17 @@ void vortex_accumulate(const VortexLanes &v, const uint32_t *list, uint32_t m, V
     case VortexKernel::avx2: accumulate_avx2(v, list, m, x, w); return;
 #endif
     default: accumulate_portable(v, list, m, x, w); return;
+    }
+}
+
+void vortex_accumulate_own(const OwnStates &st, uint32_t nv, const double *px,
+                           const double *py, const double *pz, double *wx, double *wy, double *wz) {
+    switch (in_use().load(std::memory_order_relaxed)) {
+#if FLAME_VORTEX_X86
+    case VortexKernel::avx512: own_avx512(st, nv, px, py, pz, wx, wy, wz); return;
+    case VortexKernel::avx2: own_avx2(st, nv, px, py, pz, wx, wy, wz); return;
+#endif
+    default: own_portable(st, nv, px, py, pz, wx, wy, wz); return;
     }
 }
 

@@ -76,6 +76,28 @@ void vortex_sum(const VortexLanes &v, const double *x, const double *y, const do
 // order: the vortex's terms a lane, added one by one.
 void vortex_accumulate(const VortexLanes &v, const uint32_t *list, uint32_t m, Vec3 x, Vec3 &w);
 
+// Particles that each see the vortices at their own time (the newborns of a
+// substep), own_lanes of them at once: OwnStates holds a block of vortices,
+// entry [j * own_lanes + l] vortex j at lane l's time.
+constexpr uint32_t own_lanes = 8;
+struct OwnStates {
+    static constexpr uint32_t block = 16;  // vortices
+    double cx[block * own_lanes], cy[block * own_lanes], cz[block * own_lanes];
+    double ax[block * own_lanes], ay[block * own_lanes], az[block * own_lanes];
+    double radius[block * own_lanes], core[block * own_lanes], speed[block * own_lanes];
+    void set(uint32_t j, uint32_t l, const VortexState &s) {
+        const uint32_t e = j * own_lanes + l;
+        cx[e] = s.centre.x; cy[e] = s.centre.y; cz[e] = s.centre.z;
+        ax[e] = s.axis.x; ay[e] = s.axis.y; az[e] = s.axis.z;
+        radius[e] = s.radius; core[e] = s.core; speed[e] = s.speed;
+    }
+};
+// w[l] += lane l's terms of vortices 0 .. nv of the block (nv <= block), in
+// order; each vortex's constants formed in the lane as VortexLanes::set()
+// forms them.
+void vortex_accumulate_own(const OwnStates &states, uint32_t nv, const double *px,
+                           const double *py, const double *pz, double *wx, double *wy, double *wz);
+
 // Which instruction set the sums use. automatic: the widest the CPU has.
 // All give the same bits (see above); the choice is speed only.
 enum class VortexKernel { automatic, portable, avx2, avx512 };

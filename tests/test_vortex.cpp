@@ -4,9 +4,13 @@
 extern "C" {
 #include "check.h"
 }
+#include "presets.hpp"
 #include "scenes.hpp"
 #include "simulation.hpp"
 #include "vortex_field.hpp"
+#include "vortex_kernel.hpp"
+
+#include <cstring>
 
 using namespace flame3d;
 
@@ -188,6 +192,208 @@ static void test_field_substep_independent(void **) {
     }
 }
 
+
+// ---- the profile's polynomial and the vectorised sums (issue 7) -------------
+
+// Points for the sweeps of u in [0, 1]: a uniform grid, random points, and
+// the neighbours of 0, 1/2 (where sine_falloff changes form) and 1.
+template <class F>
+static void sweep_u(F &&f) {
+    const int grid = 1 << 20;
+    for (int i = 0; i <= grid; ++i) f(static_cast<double>(i) / grid);
+    uint64_t x = 88172645463325252ull;
+    for (int i = 0; i < (1 << 20); ++i) {
+        x ^= x << 13; x ^= x >> 7; x ^= x << 17;
+        f(static_cast<double>(x >> 11) * 0x1p-53);
+    }
+    for (double c : {0.0, 0.5, 1.0}) {
+        double up = c, down = c;
+        for (int i = 0; i < 20000; ++i) {
+            up = std::nextafter(up, 2.0);
+            down = std::nextafter(down, -1.0);
+            if (up <= 1.0) f(up);
+            if (down >= 0.0) f(down);
+        }
+    }
+    for (int e = 1; e <= 1074; ++e) f(std::ldexp(1.0, -e));
+}
+
+// sine_falloff(u) = 1 - sin(pi/2 u) to 2.7 ulp of the result (the bound of
+// a 9e7-point sweep against quad precision, src/vortex_field.hpp), here
+// checked against long double 2 sin^2(pi/4 (1 - u)), which has no
+// cancellation; and within 2^-52 of the std::sin form it replaces.
+static void test_falloff_accuracy(void **) {
+    const long double quarter_pi = 0.785398163397448309615660845819875721L;
+    double worst_ulp = 0, worst_abs = 0, worst_old = 0;
+    sweep_u([&](double u) {
+        const long double s = std::sin(quarter_pi * (1.0L - static_cast<long double>(u)));
+        const long double exact = 2 * s * s;
+        const double g = sine_falloff(u);
+        assert_true(g >= 0.0 && g <= 1.0);
+        const double err = static_cast<double>(std::fabs(static_cast<long double>(g) - exact));
+        const double ref = static_cast<double>(exact);
+        const double ulp = ref > 0 ? std::ldexp(1.0, std::max(std::ilogb(ref) - 52, -1074)) : 0x1p-1074;
+        worst_ulp = std::max(worst_ulp, err / ulp);
+        worst_abs = std::max(worst_abs, err);
+        worst_old = std::max(worst_old, std::fabs(g - (1.0 - std::sin(M_PI / 2.0 * u))));
+    });
+    print_message("sine_falloff: %.3f ulp, abs %.3g; from 1 - std::sin: %.3g\n", worst_ulp, worst_abs,
+                  worst_old);
+    assert_true(worst_ulp <= 2.75);
+    assert_true(worst_abs <= 1.6e-16);
+    assert_true(worst_old <= 0x1p-52);
+    assert_true(sine_falloff(0.0) == 1.0 && sine_falloff(1.0) == 0.0);
+}
+
+// v(d)/d through the polynomial against the former std::sin form, over
+// distances from the core to the rim, for radii and core ratios at their
+// bounds: within 5 x 2^-53 v_peak (4.4e-16 at most over 1.4e8 random
+// distances): the two forms' rounding of 1 - sin and of u.
+static double speed_over_distance_sin(double d2, double R, double rc, double v) {
+    if (d2 >= R * R) return 0.0;
+    if (d2 <= rc * rc) return v / rc;
+    const double d = std::sqrt(d2);
+    return v * (1.0 - std::sin(M_PI / 2.0 * (d - rc) / (R - rc))) / d;
+}
+
+static void test_profile_against_sin(void **) {
+    double worst = 0;
+    for (double R : {1e-4, 0.3, 1.0, 1e4}) {
+        for (double ratio : {0.01, 0.3, 0.99}) {
+            const double rc = ratio * R, v = 3.0;
+            for (int i = 0; i <= 200000; ++i) {
+                const double d = rc + (R - rc) * (i / 200000.0);
+                const double a = speed_over_distance(d * d, R, rc, v);
+                const double b = speed_over_distance_sin(d * d, R, rc, v);
+                worst = std::max(worst, std::fabs(a - b) * d / v);
+            }
+        }
+    }
+    print_message("|v(d) - v_sin(d)| <= %.3g v_peak\n", worst);
+    assert_true(worst <= 5 * 0x1p-53);
+}
+
+// Vortices of every kind (dead, tiny, core ratio near 1) and points in the
+// core, the ring, beyond the rim, at the centre and on the boundaries.
+struct KernelCase {
+    std::vector<VortexState> vortices;
+    std::vector<double> x, y, z;
+};
+
+static KernelCase kernel_case() {
+    KernelCase c;
+    uint64_t r = 12345;
+    auto unit = [&r] {
+        r ^= r << 13; r ^= r >> 7; r ^= r << 17;
+        return static_cast<double>(r >> 11) * 0x1p-53;
+    };
+    for (int j = 0; j < 37; ++j) {
+        const double th = 6.283185307179586 * unit(), y = 2 * unit() - 1, s = std::sqrt(1 - y * y);
+        const double R = j == 3 ? 1e-4 : 0.05 + 0.5 * unit();
+        const double ratio = j == 5 ? 0.99 : 0.05 + 0.5 * unit();
+        const double speed = j % 7 == 0 ? 0.0 : 3 * unit();
+        c.vortices.push_back({{unit() - 0.5, unit(), unit() - 0.5}, {s * std::cos(th), y, s * std::sin(th)},
+                              R, ratio * R, speed});
+    }
+    for (int i = 0; i < 61; ++i) {
+        c.x.push_back(1.2 * unit() - 0.6);
+        c.y.push_back(1.2 * unit() - 0.1);
+        c.z.push_back(1.2 * unit() - 0.6);
+    }
+    // On a vortex's centre, core sphere and rim.
+    const VortexState &v = c.vortices[1];
+    for (double d : {0.0, v.core, v.radius, std::nextafter(v.core, 1.0), std::nextafter(v.radius, 0.0)}) {
+        c.x.push_back(v.centre.x + d);
+        c.y.push_back(v.centre.y);
+        c.z.push_back(v.centre.z);
+    }
+    return c;
+}
+
+static bool same(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+// Every kernel gives every particle the bits of field_velocity(): lanes over
+// particles at any count (padded chunks), one particle's vortices (listed or
+// not), and newborns with their own states.
+static void test_kernels_match_reference(void **) {
+    const KernelCase c = kernel_case();
+    const auto nv = static_cast<uint32_t>(c.vortices.size());
+    const auto np = static_cast<uint32_t>(c.x.size());
+    VortexArrays store;
+    store.reserve(nv);
+    const VortexLanes lanes = store.lanes(nv);
+    for (uint32_t j = 0; j < nv; ++j) lanes.set(j, c.vortices[j]);
+    std::vector<uint32_t> all(nv), odd;
+    for (uint32_t j = 0; j < nv; ++j) all[j] = j;
+    for (uint32_t j = 1; j < nv; j += 2) odd.push_back(j);
+    const VortexKernel kernels[] = {VortexKernel::portable, VortexKernel::avx2, VortexKernel::avx512};
+    for (VortexKernel k : kernels) {
+        if (!vortex_kernel_available(k)) continue;
+        set_vortex_kernel(k);
+        for (uint32_t n : {1u, 5u, 16u, 17u, np}) {
+            std::vector<double> vx(n, 0.0), vy(n, 0.0), vz(n, 0.0);
+            vortex_sum(lanes, c.x.data(), c.y.data(), c.z.data(), n, vx.data(), vy.data(), vz.data());
+            for (uint32_t i = 0; i < n; ++i) {
+                const Vec3 w = field_velocity(c.vortices.data(), nv, {c.x[i], c.y[i], c.z[i]});
+                if (!(same(vx[i], w.x) && same(vy[i], w.y) && same(vz[i], w.z)))
+                    fail_msg("%s kernel, n %u, particle %u: (%.17g %.17g %.17g) != (%.17g %.17g %.17g)",
+                             vortex_kernel_name(), n, i, vx[i], vy[i], vz[i], w.x, w.y, w.z);
+            }
+        }
+        for (uint32_t i = 0; i < np; ++i) {
+            const Vec3 x{c.x[i], c.y[i], c.z[i]};
+            const Vec3 w = field_velocity(c.vortices.data(), nv, x);
+            Vec3 a, b;
+            vortex_accumulate(lanes, nullptr, nv, x, a);
+            vortex_accumulate(lanes, all.data(), nv, x, b);
+            assert_true(same(a.x, w.x) && same(a.y, w.y) && same(a.z, w.z));
+            assert_true(same(b.x, w.x) && same(b.y, w.y) && same(b.z, w.z));
+            Vec3 o, e;
+            vortex_accumulate(lanes, odd.data(), static_cast<uint32_t>(odd.size()), x, o);
+            for (uint32_t j : odd) e += vortex_velocity(c.vortices[j], x);
+            assert_true(same(o.x, e.x) && same(o.y, e.y) && same(o.z, e.z));
+        }
+        // Newborns: lane l sees the vortices shifted by l (its own states).
+        for (uint32_t b = 0; b < np; b += own_lanes) {
+            OwnStates own;
+            double px[own_lanes], py[own_lanes], pz[own_lanes];
+            double wx[own_lanes] = {}, wy[own_lanes] = {}, wz[own_lanes] = {};
+            for (uint32_t l = 0; l < own_lanes; ++l) {
+                const uint32_t i = std::min(b + l, np - 1);
+                px[l] = c.x[i]; py[l] = c.y[i]; pz[l] = c.z[i];
+            }
+            for (uint32_t j0 = 0; j0 < nv; j0 += OwnStates::block) {
+                const uint32_t m = std::min(OwnStates::block, nv - j0);
+                for (uint32_t j = 0; j < m; ++j)
+                    for (uint32_t l = 0; l < own_lanes; ++l) own.set(j, l, c.vortices[(j0 + j + l) % nv]);
+                vortex_accumulate_own(own, m, px, py, pz, wx, wy, wz);
+            }
+            for (uint32_t l = 0; l < own_lanes; ++l) {
+                Vec3 e;
+                for (uint32_t j = 0; j < nv; ++j) e += vortex_velocity(c.vortices[(j + l) % nv], {px[l], py[l], pz[l]});
+                assert_true(same(wx[l], e.x) && same(wy[l], e.y) && same(wz[l], e.z));
+            }
+        }
+    }
+    set_vortex_kernel(VortexKernel::automatic);
+}
+
+// One flame gives the same state bit for bit whichever kernel runs.
+static void test_kernels_same_flame(void **) {
+    uint64_t hash[3] = {0, 0, 0};
+    int runs = 0;
+    const VortexKernel kernels[] = {VortexKernel::portable, VortexKernel::avx2, VortexKernel::avx512};
+    for (VortexKernel k : kernels) {
+        if (!vortex_kernel_available(k)) continue;
+        set_vortex_kernel(k);
+        Simulation sim(*preset_find("candle"), 3, 4096);
+        for (int i = 0; i < 48; ++i) sim.step(1.0 / 24);
+        hash[runs++] = sim.state_hash();
+    }
+    set_vortex_kernel(VortexKernel::automatic);
+    for (int i = 1; i < runs; ++i) assert_true(hash[i] == hash[0]);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_profile_continuous),
@@ -198,6 +404,10 @@ int main(void) {
         cmocka_unit_test(test_life_cycle),
         cmocka_unit_test(test_axis_modes),
         cmocka_unit_test(test_field_substep_independent),
+        cmocka_unit_test(test_falloff_accuracy),
+        cmocka_unit_test(test_profile_against_sin),
+        cmocka_unit_test(test_kernels_match_reference),
+        cmocka_unit_test(test_kernels_same_flame),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

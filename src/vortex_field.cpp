@@ -130,21 +130,6 @@ uint32_t VortexField::bounds_over(double t0, double t1, const Selection &sel, Bo
     return n;
 }
 
-VortexState VortexField::state_at(uint32_t i, double t, const Selection &sel) const {
-    const uint32_t nf = sel.fixed ? static_cast<uint32_t>(fixed_.size()) : 0;
-    if (i < nf) {
-        const Vortex &v = fixed_[i];
-        return {v.centre, v.axis, v.radius0, v.core, v.speed0 * sel.fixed_scale};
-    }
-    const Slot &s = slots_[i - nf];
-    const Vortex &v = t >= s.current.birth ? s.current : s.previous;
-    VortexState st = v.at(t);
-    // Vortex drift (a rule of the 1993 method the paper leaves out): the
-    // centre rises with the updraft, c(t) = c(birth) + drift age U.
-    if (sel.drift) st.centre.y += sel.drift_speed * (t - v.birth);
-    return st;
-}
-
 uint32_t VortexField::states_at(double t, const Selection &sel, VortexState *out) const {
     const uint32_t n = (sel.fixed ? static_cast<uint32_t>(fixed_.size()) : 0) +
                        (sel.random ? static_cast<uint32_t>(slots_.size()) : 0);

@@ -154,6 +154,22 @@ private:
     std::vector<Slot> slots_;
 };
 
+// Inline: the newborns of a substep call it once a vortex a particle.
+inline VortexState VortexField::state_at(uint32_t i, double t, const Selection &sel) const {
+    const uint32_t nf = sel.fixed ? static_cast<uint32_t>(fixed_.size()) : 0;
+    if (i < nf) {
+        const Vortex &v = fixed_[i];
+        return {v.centre, v.axis, v.radius0, v.core, v.speed0 * sel.fixed_scale};
+    }
+    const Slot &s = slots_[i - nf];
+    const Vortex &v = t >= s.current.birth ? s.current : s.previous;
+    VortexState st = v.at(t);
+    // Vortex drift (a rule of the 1993 method the paper leaves out): the
+    // centre rises with the updraft, c(t) = c(birth) + drift age U.
+    if (sel.drift) st.centre.y += sel.drift_speed * (t - v.birth);
+    return st;
+}
+
 // The sum of w(x) over states[0..n), in order (the vortex force F_s).
 inline Vec3 field_velocity(const VortexState *states, uint32_t n, Vec3 x) {
     Vec3 w;

@@ -73,10 +73,12 @@ set(FLAME_SOURCES
 # The portable interaction kernel vectorises only when sqrt need not set errno
 # (its argument is never negative).
 set_source_files_properties(src/interaction_kernel.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
-# So does the vortex kernel's; and it contracts nothing into fma, so that its
-# baseline, AVX2 and AVX-512 builds round alike (src/vortex_kernel.hpp).
+# So does the vortex kernel's; it contracts nothing into fma, so that its
+# baseline, AVX2 and AVX-512 builds round alike (src/vortex_kernel.hpp);
+# -fno-trapping-math lets GCC if-convert the profile's cases (values are the
+# same) and -fno-thread-jumps keeps GCC from splitting them into paths first.
 set_source_files_properties(src/vortex_kernel.cpp PROPERTIES COMPILE_OPTIONS
-  "-fno-math-errno;-fno-trapping-math;-ffp-contract=off;-fno-thread-jumps")
+  "-fno-math-errno;-fno-trapping-math;-ffp-contract=off;$<$<CXX_COMPILER_ID:GNU>:-fno-thread-jumps>")
 
 # One object library, linked into both the shared and the static library.
 add_library(flame3d_objects OBJECT ${FLAME_SOURCES})

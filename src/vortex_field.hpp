@@ -70,7 +70,7 @@ inline double speed_over_distance(double d2, double R, double rc, double v_peak)
     if (d2 <= rc * rc) return v_peak / rc;
     const double d = std::sqrt(d2);
     const double u = std::min(std::max((d - rc) * (1.0 / (R - rc)), 0.0), 1.0);
-    return v_peak * sine_falloff(u) / d;
+    return v_peak / d * sine_falloff(u);
 }
 
 // w(x): tangent to the vortex's sphere through x, in its sense of rotation

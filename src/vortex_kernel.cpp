@@ -67,8 +67,9 @@ FLAME_ALWAYS_INLINE void term_of(double cx, double cy, double cz, double ax, dou
     const double q = (d - core) * inv_width;
     const double q0 = q < 0.0 ? 0.0 : q;
     const double u = 1.0 < q0 ? 1.0 : q0;
-    // d = 0 only in the core, where ring_value is not used.
-    const double ring_value = speed * sine_falloff(u) / (d > 0.0 ? d : 1.0);
+    // d = 0 only in the core, where ring_value is not used. The quotient
+    // first: the division then overlaps the polynomial.
+    const double ring_value = speed / (d > 0.0 ? d : 1.0) * sine_falloff(u);
     const double inside = d2 > core2 ? ring_value : core_rate;
     const double s = d2 >= outer2 ? 0.0 : inside;
     tx = s * (ay * rz - az * ry);

@@ -132,7 +132,7 @@ if(FLAME_TSAN_TEST)
   set_source_files_properties(${CMAKE_SOURCE_DIR}/src/interaction_kernel.cpp PROPERTIES
     COMPILE_OPTIONS -fno-math-errno)
   set_source_files_properties(${CMAKE_SOURCE_DIR}/src/vortex_kernel.cpp PROPERTIES
-    COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math;-ffp-contract=off;-fno-thread-jumps")
+    COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math;-ffp-contract=off;$<$<CXX_COMPILER_ID:GNU>:-fno-thread-jumps>")
   # Both thread tests: handles on several threads, and one handle's work on
   # the pool's and a host's threads.
   foreach(t threads parallel)

@@ -247,7 +247,7 @@ static void test_falloff_accuracy(void **) {
 
 // v(d)/d through the polynomial against the former std::sin form, over
 // distances from the core to the rim, for radii and core ratios at their
-// bounds: within 5 x 2^-53 v_peak (4.4e-16 at most over 1.4e8 random
+// bounds: within 5 x 2^-53 v_peak (4.7e-16 at most over 1.4e8 random
 // distances): the two forms' rounding of 1 - sin and of u.
 static double speed_over_distance_sin(double d2, double R, double rc, double v) {
     if (d2 >= R * R) return 0.0;

@@ -147,33 +147,29 @@ FLAME_ALWAYS_INLINE void sum_body(const VortexLanes &v, const double *x, const d
     }
 }
 
-// One particle: the terms of a block of B of its vortices as lanes (the last
-// block padded with its first vortex), then added in order.
-template <bool Listed, uint32_t B>
+// One particle: its vortices one by one, in order, those that hold it summed
+// (a vortex with d2 >= R^2 adds an exact zero, which changes no sum: skipped,
+// as the grid skips the vortices it does not list). Scalar on purpose: the
+// grid lists about ten vortices a particle, one of which holds it.
+template <bool Listed>
 FLAME_ALWAYS_INLINE void accumulate_body(const VortexLanes &v, const uint32_t *list, uint32_t m,
                                          Vec3 x, Vec3 &w) {
-    for (uint32_t b = 0; b < m; b += B) {
-        const uint32_t k = std::min(B, m - b);
-        uint32_t index[B];
-        for (uint32_t q = 0; q < B; ++q) {
-            const uint32_t e = b + (q < k ? q : 0);
-            index[q] = Listed ? list[e] : e;
-        }
-        double tx[B], ty[B], tz[B];
-        for (uint32_t q = 0; q < B; ++q) term(v, index[q], x.x, x.y, x.z, tx[q], ty[q], tz[q]);
-        for (uint32_t q = 0; q < k; ++q) {
-            w.x += tx[q];
-            w.y += ty[q];
-            w.z += tz[q];
-        }
+    for (uint32_t q = 0; q < m; ++q) {
+        const uint32_t j = Listed ? list[q] : q;
+        const double rx = x.x - v.cx[j], ry = x.y - v.cy[j], rz = x.z - v.cz[j];
+        if (rx * rx + ry * ry + rz * rz >= v.outer2[j]) continue;
+        double tx, ty, tz;
+        term(v, j, x.x, x.y, x.z, tx, ty, tz);
+        w.x += tx;
+        w.y += ty;
+        w.z += tz;
     }
 }
 
-template <uint32_t B>
 FLAME_ALWAYS_INLINE void accumulate_any(const VortexLanes &v, const uint32_t *list, uint32_t m,
                                         Vec3 x, Vec3 &w) {
-    if (list) accumulate_body<true, B>(v, list, m, x, w);
-    else accumulate_body<false, B>(v, list, m, x, w);
+    if (list) accumulate_body<true>(v, list, m, x, w);
+    else accumulate_body<false>(v, list, m, x, w);
 }
 
 void sum_portable(const VortexLanes &v, const double *x, const double *y, const double *z,
@@ -181,7 +177,7 @@ void sum_portable(const VortexLanes &v, const double *x, const double *y, const 
     sum_body<4>(v, x, y, z, n, vx, vy, vz);
 }
 void accumulate_portable(const VortexLanes &v, const uint32_t *list, uint32_t m, Vec3 x, Vec3 &w) {
-    accumulate_any<4>(v, list, m, x, w);
+    accumulate_any(v, list, m, x, w);
 }
 
 void own_portable(const OwnStates &st, uint32_t nv, const double *px, const double *py,
@@ -206,7 +202,7 @@ FLAME_TARGET_AVX2 void sum_avx2(const VortexLanes &v, const double *x, const dou
 }
 FLAME_TARGET_AVX2 void accumulate_avx2(const VortexLanes &v, const uint32_t *list, uint32_t m,
                                        Vec3 x, Vec3 &w) {
-    accumulate_any<8>(v, list, m, x, w);
+    accumulate_any(v, list, m, x, w);
 }
 FLAME_TARGET_AVX512 void sum_avx512(const VortexLanes &v, const double *x, const double *y,
                                     const double *z, uint32_t n, double *vx, double *vy,
@@ -215,7 +211,7 @@ FLAME_TARGET_AVX512 void sum_avx512(const VortexLanes &v, const double *x, const
 }
 FLAME_TARGET_AVX512 void accumulate_avx512(const VortexLanes &v, const uint32_t *list, uint32_t m,
                                            Vec3 x, Vec3 &w) {
-    accumulate_any<16>(v, list, m, x, w);
+    accumulate_any(v, list, m, x, w);
 }
 #endif
 

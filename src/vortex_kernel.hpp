@@ -5,8 +5,9 @@
 // is sine_falloff's polynomial.
 //
 // Each particle's velocity is the sum of its vortices' terms in vortex order,
-// starting from 0, exactly as field_velocity() sums: the same bits whichever
-// loop computes it (a lane of vortex_sum, or vortex_accumulate), however the
+// starting from 0, exactly as field_velocity() sums (an exact zero, beyond a
+// rim, may be skipped: it changes no sum): the same bits whichever loop
+// computes it (a lane of vortex_sum, vortex_accumulate), however the
 // particles are split into ranges, and for every instruction set below, since
 // the kernels use IEEE +, -, *, / and sqrt only, with no contraction into fma
 // (the file is built with -ffp-contract=off). They also match the scalar
@@ -73,7 +74,7 @@ struct VortexBlock {
 void vortex_sum(const VortexLanes &v, const double *x, const double *y, const double *z, uint32_t n,
                 double *vx, double *vy, double *vz);
 // w += the terms at x of vortices list[0 .. m) (list null: 0 .. m), in that
-// order: the vortex's terms a lane, added one by one.
+// order, one by one; those beyond their rim (exact zeros) are skipped.
 void vortex_accumulate(const VortexLanes &v, const uint32_t *list, uint32_t m, Vec3 x, Vec3 &w);
 
 // Particles that each see the vortices at their own time (the newborns of a

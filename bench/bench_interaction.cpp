@@ -117,11 +117,12 @@ BhTiming bh_time(const Cloud &c, double theta, uint32_t threads, int reps, Force
     Forces f(c.n());
     uint64_t pairs = 0;
     BhTiming t;
-    t.build = median_time(reps, [&] { tree.build(c.x.data(), c.y.data(), c.z.data(), c.n(), 1e-9); });
+    const TaskSystem &tasks = tasks_for(threads);
+    t.build = median_time(reps, [&] { tree.build(c.x.data(), c.y.data(), c.z.data(), c.n(), 1e-9, tasks); });
     t.total = median_time(reps, [&] {
         f.clear();
-        tree.build(c.x.data(), c.y.data(), c.z.data(), c.n(), 1e-9);
-        tree.add_forces(1.0, theta, f.x.data(), f.y.data(), f.z.data(), &pairs, tasks_for(threads));
+        tree.build(c.x.data(), c.y.data(), c.z.data(), c.n(), 1e-9, tasks);
+        tree.add_forces(1.0, theta, f.x.data(), f.y.data(), f.z.data(), &pairs, tasks);
     });
     if (out) *out = f;
     return t;

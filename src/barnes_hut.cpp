@@ -17,6 +17,7 @@ void InteractionTree::reserve(uint32_t n) {
     nodes_.resize(cells);
     centroid_lo_.resize(3 * cells);
     groups_.resize(n);
+    build_tasks_.resize(n / task_min + 8);
     for (auto *v : {&order_, &order_tmp_}) v->resize(n);
     for (auto *v : {&px_, &py_, &pz_, &qx_, &qy_, &qz_}) v->resize(n);
     points_.resize(n);
@@ -38,31 +39,78 @@ void InteractionTree::reserve_workers(uint32_t workers) {
 }
 
 void InteractionTree::build(const double *x, const double *y, const double *z, uint32_t n,
-                            double eps) {
+                            double eps, const TaskSystem &tasks) {
     n_ = n; eps_ = eps;
-    used_ = groups_used_ = 0;
+    used_ = groups_used_ = build_tasks_used_ = 0;
     if (n == 0) return;
-    double lo[3] = {x[0], y[0], z[0]}, hi[3] = {x[0], y[0], z[0]};
-    for (uint32_t i = 0; i < n; ++i) {
-        order_[i] = i;
-        px_[i] = x[i]; py_[i] = y[i]; pz_[i] = z[i];
-        const double p[3] = {x[i], y[i], z[i]};
-        for (int a = 0; a < 3; ++a) {
-            lo[a] = std::min(lo[a], p[a]);
-            hi[a] = std::max(hi[a], p[a]);
+    // The copy and the bounds in parallel: minima and maxima are exact, so
+    // the bounds do not depend on the split.
+    struct alignas(64) Bounds {
+        double lo[3], hi[3];
+    };
+    Bounds part[TaskSystem::max_workers];
+    for (uint32_t w = 0; w < tasks.workers(); ++w)
+        part[w] = {{x[0], y[0], z[0]}, {x[0], y[0], z[0]}};
+    tasks.parallel_for(n, 4096, [&](uint32_t b, uint32_t e, uint32_t worker) {
+        Bounds &bd = part[worker];
+        for (uint32_t i = b; i < e; ++i) {
+            order_[i] = i;
+            px_[i] = x[i]; py_[i] = y[i]; pz_[i] = z[i];
+            const double p[3] = {x[i], y[i], z[i]};
+            for (int a = 0; a < 3; ++a) {
+                bd.lo[a] = std::min(bd.lo[a], p[a]);
+                bd.hi[a] = std::max(bd.hi[a], p[a]);
+            }
+        }
+    });
+    double lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+        lo[a] = part[0].lo[a];
+        hi[a] = part[0].hi[a];
+        for (uint32_t w = 1; w < tasks.workers(); ++w) {
+            lo[a] = std::min(lo[a], part[w].lo[a]);
+            hi[a] = std::max(hi[a], part[w].hi[a]);
         }
     }
     frame_ = FloatFrame::of_bounds(lo, hi, eps);
-    used_ = 1;
-    build_cell(0, 0, n, 0, false);
-    for (uint32_t j = 0; j < n; ++j) points_.set(j, frame_, px_[j], py_[j], pz_[j]);
+    // The top of the tree, serially; it leaves the subtrees of task_min to
+    // task_points points to tasks and gives each the most cells (2m - 1 for
+    // m points, as every inner cell has two children at least; the root's is
+    // taken already) and groups (one a point) it can need, in order.
+    BuildAt at{1, 0};
+    build_cell(0, 0, n, 0, false, at, true);
+    const uint32_t top_groups = at.groups;
+    for (uint32_t t = 0; t < build_tasks_used_; ++t) {
+        BuildTask &bt = build_tasks_[t];
+        const uint32_t m = bt.end - bt.begin;
+        bt.at = at;
+        bt.group_begin = at.groups;
+        at.cells += 2 * m - 2;
+        at.groups += m;
+    }
+    tasks.parallel_for(build_tasks_used_, 1, [&](uint32_t b, uint32_t e, uint32_t) {
+        for (uint32_t t = b; t < e; ++t) {
+            BuildTask &bt = build_tasks_[t];
+            build_cell(bt.index, bt.begin, bt.end, bt.depth, bt.grouped, bt.at, false);
+        }
+    });
+    // The tasks' groups after the top's, in task order, without the gaps.
+    groups_used_ = top_groups;
+    for (uint32_t t = 0; t < build_tasks_used_; ++t) {
+        const BuildTask &bt = build_tasks_[t];
+        for (uint32_t g = bt.group_begin; g < bt.at.groups; ++g) groups_[groups_used_++] = groups_[g];
+    }
+    used_ = at.cells;
+    tasks.parallel_for(n, 4096, [&](uint32_t b, uint32_t e, uint32_t) {
+        for (uint32_t j = b; j < e; ++j) points_.set(j, frame_, px_[j], py_[j], pz_[j]);
+    });
 }
 
 // The walk's targets: at most group_size each, so a leaf of coincident
 // points larger than that is cut into several groups of the same cell.
-void InteractionTree::add_groups(uint32_t cell, uint32_t begin, uint32_t end) {
+void InteractionTree::add_groups(uint32_t cell, uint32_t begin, uint32_t end, BuildAt &at) {
     for (uint32_t b = begin; b < end; b += group_size)
-        groups_[groups_used_++] = {cell, b, std::min(end, b + group_size)};
+        groups_[at.groups++] = {cell, b, std::min(end, b + group_size)};
 }
 
 // Points [begin, end) of tree order by octant around the bounds' centre, kept
@@ -93,7 +141,16 @@ void InteractionTree::partition(Cell &cell, uint32_t counts[8]) {
 }
 
 uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t end, int depth,
-                                     bool grouped) {
+                                     bool grouped, BuildAt &at, bool top) {
+    // The top of the build leaves a subtree of task_min to task_points points
+    // to a task (build() runs them); smaller ones it builds where they are.
+    if (top && end - begin <= task_points) {
+        if (end - begin >= task_min) {
+            build_tasks_[build_tasks_used_++] = {index, begin, end, depth, grouped, {0, 0}, 0};
+            return index;
+        }
+        top = false;
+    }
     Cell cell;
     cell.begin = begin;
     cell.end = end;
@@ -118,11 +175,11 @@ uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t en
     // A leaf: few points, or points that cannot be told apart.
     if (end - begin <= leaf_size || cell.size <= eps_ || depth >= max_depth) {
         store(index, cell);
-        if (!grouped) add_groups(index, begin, end);
+        if (!grouped) add_groups(index, begin, end, at);
         return index;
     }
     if (!grouped && end - begin <= group_size) {
-        add_groups(index, begin, end);
+        add_groups(index, begin, end, at);
         grouped = true;
     }
     // Split at the centre of the bounds: the points at both ends of the
@@ -131,15 +188,15 @@ uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t en
     partition(cell, counts);
     uint32_t children = 0;
     for (int o = 0; o < 8; ++o) children += counts[o] > 0;
-    cell.first_child = used_;
+    cell.first_child = at.cells;
     cell.children = children;
-    used_ += children;
+    at.cells += children;
     store(index, cell);
-    uint32_t child = cell.first_child, at = begin;
+    uint32_t child = cell.first_child, from = begin;
     for (int o = 0; o < 8; ++o) {
         if (counts[o] == 0) continue;
-        build_cell(child++, at, at + counts[o], depth + 1, grouped);
-        at += counts[o];
+        build_cell(child++, from, from + counts[o], depth + 1, grouped, at, top);
+        from += counts[o];
     }
     return index;
 }

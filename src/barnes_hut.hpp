@@ -40,9 +40,15 @@ public:
     void reserve(uint32_t n);
     // Lists for `workers` workers (only grows). Allocates.
     void reserve_workers(uint32_t workers);
-    // Build over positions [0, n): deterministic for the same positions.
-    // Points closer than eps are not told apart. Allocates nothing.
-    void build(const double *x, const double *y, const double *z, uint32_t n, double eps);
+    // Build over positions [0, n) on `tasks`: the cells above task_points
+    // points serially, the subtrees below them as tasks, each into its own
+    // range of cells and groups. The same tree for the same positions, for
+    // any number of workers. Points closer than eps are not told apart.
+    // Allocates nothing.
+    static constexpr uint32_t task_points = 16384;  // most points a build task takes
+    static constexpr uint32_t task_min = 2048;      // fewer: built where they are found
+    void build(const double *x, const double *y, const double *z, uint32_t n, double eps,
+               const TaskSystem &tasks = TaskSystem::serial());
     // Add k * (the tree's sum of unit vectors) to v for every particle, on
     // `tasks` (reserve_workers(tasks.workers()) first); returns the cells the
     // walks visited and adds the particle pairs summed to *pairs. Both are
@@ -82,8 +88,23 @@ private:
         uint32_t near = 0, far = 0, distant = 0;
         uint64_t visited = 0, pairs = 0;
     };
-    uint32_t build_cell(uint32_t index, uint32_t begin, uint32_t end, int depth, bool grouped);
-    void add_groups(uint32_t cell, uint32_t begin, uint32_t end);
+    // Where a build puts cells and groups: the next free of each.
+    struct BuildAt {
+        uint32_t cells, groups;
+    };
+    // A subtree left to a task by the serial top of the build: its root cell
+    // (stored by the task), its points, its depth and whether it is within a
+    // group already, and the ranges of cells and groups it fills.
+    struct BuildTask {
+        uint32_t index, begin, end;
+        int depth;
+        bool grouped;
+        BuildAt at;            // the next free cell and group while it runs
+        uint32_t group_begin;  // its first group
+    };
+    uint32_t build_cell(uint32_t index, uint32_t begin, uint32_t end, int depth, bool grouped,
+                        BuildAt &at, bool top);
+    void add_groups(uint32_t cell, uint32_t begin, uint32_t end, BuildAt &at);
     void partition(Cell &cell, uint32_t counts[8]);
     void store(uint32_t index, const Cell &cell);
     void force_on_group(const Group &g, double theta2, Lists &l, double *ox, double *oy,
@@ -98,6 +119,8 @@ private:
     std::vector<Node> nodes_;
     std::vector<float> centroid_lo_;           // 3 a cell, read for far cells only
     std::vector<Group> groups_;
+    std::vector<BuildTask> build_tasks_;  // room for n / task_min + 8
+    uint32_t build_tasks_used_ = 0;
     std::vector<uint32_t> order_, order_tmp_;  // original index of each tree slot
     std::vector<double> px_, py_, pz_;         // positions in tree order
     std::vector<double> qx_, qy_, qz_;         // partition scratch

@@ -334,7 +334,7 @@ void Simulation::interaction_term(const Stage &g) {
     const double k = scene_.params[FLAME_PARAM_INTERACTION_K];
     const double theta = scene_.params[FLAME_PARAM_INTERACTION_THETA];
     if (theta > 0.0) {
-        tree_.build(g.x, g.y, g.z, s.count, coincidence_distance());
+        tree_.build(g.x, g.y, g.z, s.count, coincidence_distance(), *tasks_);
         counters_.nodes += tree_.add_forces(k, theta, s.vx.data(), s.vy.data(), s.vz.data(),
                                             &counters_.pairs, *tasks_);
         return;

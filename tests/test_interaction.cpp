@@ -251,12 +251,12 @@ static void test_kernels_finite(void **) {
 // ---- Barnes-Hut with grouped lists ------------------------------------------
 
 static Cloud tree_forces(const Cloud &c, double theta, const TaskSystem &tasks, uint64_t *visited,
-                         uint64_t *pairs) {
+                         uint64_t *pairs, const TaskSystem *build_tasks = nullptr) {
     const auto n = static_cast<uint32_t>(c.x.size());
     InteractionTree tree;
     tree.reserve(n);
     tree.reserve_workers(tasks.workers());
-    tree.build(c.x.data(), c.y.data(), c.z.data(), n, 1e-9);
+    tree.build(c.x.data(), c.y.data(), c.z.data(), n, 1e-9, build_tasks ? *build_tasks : tasks);
     Cloud f = c;
     *pairs = 0;
     *visited = tree.add_forces(1.0, theta, f.vx.data(), f.vy.data(), f.vz.data(), pairs, tasks);
@@ -292,6 +292,41 @@ static void test_tree_grouped(void **) {
         }
     }
     set_interaction_kernel(Kernel::automatic);
+}
+
+// A cloud large enough that the build leaves subtrees to tasks (more than
+// task_points points, cells of task_min and more below the top), with a
+// coincident clump and a far outlier: theta -> 0 is still the exact sum, and
+// built and summed on 1, 2 or 3 workers, or built on 3 and summed on 1, the
+// forces and the counters are the same bit for bit.
+static void test_tree_parallel_build(void **) {
+    constexpr uint32_t n = 3 * InteractionTree::task_points / 2;
+    Cloud c = shaped(n, uniform, 23);
+    for (uint32_t i = 0; i < 2000; ++i) {
+        c.x[i] = 0.25;
+        c.y[i] = -0.125;
+        c.z[i] = 0.5;
+    }
+    c.x[n - 1] = 1e3;
+    Cloud ref = c;
+    ref.add(1.0, 1e-9);
+    uint64_t v, p;
+    assert_true(norm_rel(tree_forces(c, 1e-6, TaskSystem::serial(), &v, &p), ref) < 1e-6);
+    uint64_t v1, p1;
+    const Cloud one = tree_forces(c, 0.5, TaskSystem::serial(), &v1, &p1);
+    assert_true(norm_rel(one, ref) < 0.01);
+    TaskSystem three;
+    three.use_pool(3);
+    for (uint32_t workers : {2u, 3u, 0u}) {
+        TaskSystem tasks;
+        if (workers) tasks.use_pool(workers);
+        const Cloud many = workers ? tree_forces(c, 0.5, tasks, &v, &p)
+                                   : tree_forces(c, 0.5, TaskSystem::serial(), &v, &p, &three);
+        assert_true(v == v1 && p == p1);
+        assert_memory_equal(one.vx.data(), many.vx.data(), n * sizeof(double));
+        assert_memory_equal(one.vy.data(), many.vy.data(), n * sizeof(double));
+        assert_memory_equal(one.vz.data(), many.vz.data(), n * sizeof(double));
+    }
 }
 
 // A coincident clump larger than a group (a point emitter): cut into several
@@ -357,6 +392,7 @@ int main(void) {
         cmocka_unit_test(test_kernels_finite),
         cmocka_unit_test(test_tree_grouped),
         cmocka_unit_test(test_tree_big_clump),
+        cmocka_unit_test(test_tree_parallel_build),
         cmocka_unit_test(test_simulation_workers),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);

@@ -1,6 +1,7 @@
 /* The renderer through the public API (MODEL.md section 4): splats facing the
  * camera, added up with no depth test, and the mesh they are made of. */
 #include <flame3d.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -199,6 +200,51 @@ static void test_candle_renders(void **state) {
     flame_destroy(f);
 }
 
+/* Both outputs write every pixel, the covered parts of the tiles and the
+ * background around them alike: a candle on an image of several tiles, not
+ * multiples of the tile size, into buffers full of garbage (NaN floats, 0xAB
+ * bytes). The float image is finite and non-negative everywhere, and the
+ * 8-bit image is exactly its conversion (each channel clamped to [0, 1],
+ * times 255, plus 0.5, truncated; alpha the largest). */
+static void test_outputs_cover_the_image(void **state) {
+    (void)state;
+    enum { BW = 301, BH = 203 };
+    flame_t *f = NULL;
+    assert_ok(flame_create(NULL, &f));
+    for (int i = 0; i < 48; ++i) assert_ok(flame_step(f, 1.0 / 24));
+    flame_camera cam;
+    assert_ok(flame_default_camera(f, (float)BW / BH, &cam));
+    float *fl = malloc(sizeof(float) * 4 * BW * BH);
+    uint8_t *img = malloc(4 * BW * BH);
+    assert_non_null(fl);
+    assert_non_null(img);
+    memset(fl, 0xFF, sizeof(float) * 4 * BW * BH); /* NaN */
+    memset(img, 0xAB, 4 * BW * BH);
+    assert_ok(flame_render_float(f, &cam, fl, BW, BH, BW * 16));
+    assert_ok(flame_render_rgba(f, &cam, img, BW, BH, BW * 4));
+    int lit = 0, dark = 0;
+    for (int i = 0; i < BW * BH; ++i) {
+        int byte[3], top = 0;
+        for (int c = 0; c < 3; ++c) {
+            const float v = fl[4 * i + c];
+            assert_true(isfinite(v) && v >= 0.0f);
+            const float k = v < 1.0f ? v : 1.0f;
+            byte[c] = (int)(k * 255.0f + 0.5f);
+            if (byte[c] > top) top = byte[c];
+            assert_int_equal(img[4 * i + c], byte[c]);
+        }
+        assert_int_equal(img[4 * i + 3], top);
+        assert_true(fl[4 * i + 3] == fmaxf(fl[4 * i], fmaxf(fl[4 * i + 1], fl[4 * i + 2])));
+        lit += top > 0;
+        dark += fl[4 * i] == 0.0f && fl[4 * i + 1] == 0.0f && fl[4 * i + 2] == 0.0f;
+    }
+    assert_true(lit > 100);
+    assert_true(dark > BW * BH / 2); /* most of the view is background */
+    free(fl);
+    free(img);
+    flame_destroy(f);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_empty_is_black),
@@ -207,6 +253,7 @@ int main(void) {
         cmocka_unit_test(test_behind_camera),
         cmocka_unit_test(test_mesh),
         cmocka_unit_test(test_candle_renders),
+        cmocka_unit_test(test_outputs_cover_the_image),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -41,7 +41,7 @@ void InteractionTree::reserve_workers(uint32_t workers) {
 void InteractionTree::build(const double *x, const double *y, const double *z, uint32_t n,
                             double eps, const TaskSystem &tasks) {
     n_ = n; eps_ = eps;
-    used_ = groups_used_ = build_tasks_used_ = 0;
+    groups_used_ = build_tasks_used_ = 0;
     if (n == 0) return;
     // The copy and the bounds in parallel: minima and maxima are exact, so
     // the bounds do not depend on the split.
@@ -100,7 +100,6 @@ void InteractionTree::build(const double *x, const double *y, const double *z, u
         const BuildTask &bt = build_tasks_[t];
         for (uint32_t g = bt.group_begin; g < bt.at.groups; ++g) groups_[groups_used_++] = groups_[g];
     }
-    used_ = at.cells;
     tasks.parallel_for(n, 4096, [&](uint32_t b, uint32_t e, uint32_t) {
         for (uint32_t j = b; j < e; ++j) points_.set(j, frame_, px_[j], py_[j], pz_[j]);
     });

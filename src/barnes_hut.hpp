@@ -49,6 +49,8 @@ public:
     static constexpr uint32_t task_min = 2048;      // fewer: built where they are found
     void build(const double *x, const double *y, const double *z, uint32_t n, double eps,
                const TaskSystem &tasks = TaskSystem::serial());
+    // The subtrees the last build left to tasks (tests).
+    uint32_t build_tasks() const { return build_tasks_used_; }
     // Add k * (the tree's sum of unit vectors) to v for every particle, on
     // `tasks` (reserve_workers(tasks.workers()) first); returns the cells the
     // walks visited and adds the particle pairs summed to *pairs. Both are
@@ -115,7 +117,7 @@ private:
 
     double eps_ = 0;
     FloatFrame frame_{};
-    uint32_t n_ = 0, used_ = 0, groups_used_ = 0;
+    uint32_t n_ = 0, groups_used_ = 0;
     std::vector<Node> nodes_;
     std::vector<float> centroid_lo_;           // 3 a cell, read for far cells only
     std::vector<Group> groups_;

@@ -343,7 +343,7 @@ __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
     // row_span's, with fused multiply-adds): the per-row reductions over the
     // edges would be a chain of shuffles every row.
     const __m512 full = _mm512_set1_ps(static_cast<float>(py.ix1 - py.ix0));
-    const __m512 ux0 = _mm512_set1_ps(py.ux0), one_px = _mm512_set1_ps(1.0f);
+    const __m512 ux0 = _mm512_set1_ps(py.ux0);
     for (int32_t y16 = 0; y16 <= py.iy1 - py.iy0; y16 += lanes) {
         const __m512 vys = _mm512_add_ps(_mm512_add_ps(iota, _mm512_set1_ps(static_cast<float>(y16))),
                                          _mm512_set1_ps(py.uy0));
@@ -352,8 +352,8 @@ __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
             lo = max16(lo, _mm512_fmadd_ps(_mm512_set1_ps(py.lq[l]), vys, _mm512_set1_ps(py.lp[l])));
             hi = min16(hi, _mm512_fmadd_ps(_mm512_set1_ps(py.rq[l]), vys, _mm512_set1_ps(py.rp[l])));
         }
-        const __m512 f = max16(zero, _mm512_sub_ps(floor16(_mm512_sub_ps(lo, ux0)), one_px));
-        const __m512 t = min16(full, _mm512_add_ps(ceil16(_mm512_sub_ps(hi, ux0)), one_px));
+        const __m512 f = max16(zero, _mm512_sub_ps(floor16(_mm512_sub_ps(lo, ux0)), one));
+        const __m512 t = min16(full, _mm512_add_ps(ceil16(_mm512_sub_ps(hi, ux0)), one));
         // !(f <= t): an empty row (NaN bounds too).
         const __mmask16 some = _mm512_cmp_ps_mask(f, t, _CMP_LE_OQ);
         alignas(64) int32_t from_at[lanes], count_at[lanes];

@@ -251,7 +251,8 @@ static void test_kernels_finite(void **) {
 // ---- Barnes-Hut with grouped lists ------------------------------------------
 
 static Cloud tree_forces(const Cloud &c, double theta, const TaskSystem &tasks, uint64_t *visited,
-                         uint64_t *pairs, const TaskSystem *build_tasks = nullptr) {
+                         uint64_t *pairs, const TaskSystem *build_tasks = nullptr,
+                         uint32_t *subtrees = nullptr) {
     const auto n = static_cast<uint32_t>(c.x.size());
     InteractionTree tree;
     tree.reserve(n);
@@ -260,6 +261,7 @@ static Cloud tree_forces(const Cloud &c, double theta, const TaskSystem &tasks, 
     Cloud f = c;
     *pairs = 0;
     *visited = tree.add_forces(1.0, theta, f.vx.data(), f.vy.data(), f.vz.data(), pairs, tasks);
+    if (subtrees) *subtrees = tree.build_tasks();
     return f;
 }
 
@@ -313,8 +315,10 @@ static void test_tree_parallel_build(void **) {
     uint64_t v, p;
     assert_true(norm_rel(tree_forces(c, 1e-6, TaskSystem::serial(), &v, &p), ref) < 1e-6);
     uint64_t v1, p1;
-    const Cloud one = tree_forces(c, 0.5, TaskSystem::serial(), &v1, &p1);
+    uint32_t subtrees = 0;
+    const Cloud one = tree_forces(c, 0.5, TaskSystem::serial(), &v1, &p1, nullptr, &subtrees);
     assert_true(norm_rel(one, ref) < 0.01);
+    assert_true(subtrees > 1);  // the build did leave subtrees to tasks
     TaskSystem three;
     three.use_pool(3);
     for (uint32_t workers : {2u, 3u, 0u}) {

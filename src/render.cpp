@@ -1,6 +1,7 @@
 #include "render.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -26,13 +27,43 @@ RenderScratch::RenderScratch(uint32_t capacity)
 }
 
 void RenderScratch::reserve_workers(uint32_t workers) {
-    const size_t floats = static_cast<size_t>(workers) * 3 * plane_floats;
+    const size_t floats = static_cast<size_t>(workers) * planes_per_worker * plane_floats;
     if (tiles.size() >= floats && work.size() >= workers) return;
     // Both or neither: the new ones are built first, then swapped in.
     std::vector<float> t(std::max(floats, tiles.size()));
     std::vector<Work> w(std::max<size_t>(workers, work.size()));
     tiles.swap(t);
     work.swap(w);
+}
+
+Tint splat_tint(const Simulation &sim) {
+    Tint t;
+    const Params &p = sim.scene().params;
+    const ColorRamp &ramp = sim.scene().ramp;
+    const double cmax[3] = {p[FLAME_PARAM_COLOR_R], p[FLAME_PARAM_COLOR_G], p[FLAME_PARAM_COLOR_B]};
+    // C_max times the stop with the largest channel: every other must be a
+    // multiple of it (the ramp between stops, and flat beyond them, then is).
+    double u[3] = {0.0, 0.0, 0.0}, largest = 0.0;
+    int m = 0;
+    for (int i = 0; i < ramp.count; ++i)
+        for (int c = 0; c < 3; ++c) {
+            const double q = cmax[c] * ramp.stops[i].rgb[c];
+            if (std::fabs(q) > largest) {
+                largest = std::fabs(q);
+                m = c;
+                for (int d = 0; d < 3; ++d) u[d] = cmax[d] * ramp.stops[i].rgb[d];
+            }
+        }
+    if (!(largest > 0.0)) return t;  // no colour anywhere: nothing is drawn
+    for (int i = 0; i < ramp.count; ++i) {
+        const double lambda = cmax[m] * ramp.stops[i].rgb[m] / u[m];
+        for (int c = 0; c < 3; ++c)
+            if (!(std::fabs(cmax[c] * ramp.stops[i].rgb[c] - lambda * u[c]) <= 1e-12 * largest)) return t;
+    }
+    t.one_plane = true;
+    t.weight_channel = m;
+    for (int c = 0; c < 3; ++c) t.tint[c] = c == m ? 1.0f : static_cast<float>(u[c] / u[m]);
+    return t;
 }
 
 namespace {
@@ -147,7 +178,9 @@ struct Rect {
 };
 
 // Rasterise every tile and hand the part its splats cover to write(planes,
-// rect) and the rest to clear(x0, y0, w, h): the one driver of both outputs.
+// rect, tint) and the rest to clear(x0, y0, w, h): the one driver of both
+// outputs. tint null: the image is the planes r, g, b; otherwise channel c is
+// tint[c] times the weight plane.
 template <class Write, class Clear>
 void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width, int32_t height,
                   RenderScratch &sc, Write write, Clear clear) {
@@ -160,6 +193,8 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
     const int samples = static_cast<int>(p[FLAME_PARAM_RENDER_SAMPLES]);
     const bool kernel_allowed = sc.kernel && !replace && samples == 1;
     const TaskSystem &tasks = *sc.tasks;
+    Tint tint = splat_tint(sim);
+    tint.one_plane = tint.one_plane && sc.one_plane;
 
     tasks.parallel_for(n, 256, [&](uint32_t b, uint32_t e, uint32_t) {
         for (uint32_t i = b; i < e; ++i) {
@@ -181,10 +216,14 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
     for (uint32_t w = 0; w < workers; ++w) sc.work[w] = RenderScratch::Work{};
     const int32_t ts = RenderScratch::tile_size;
     auto render_tile = [&](int32_t x0, int32_t y0, uint32_t bin, uint32_t worker) {
-        float *acc = sc.tiles.data() + static_cast<size_t>(worker) * 3 * RenderScratch::plane_floats;
-        const Planes planes{acc, acc + RenderScratch::plane_floats, acc + 2 * RenderScratch::plane_floats,
-                            x0, y0, std::min(ts, width - x0), std::min(ts, height - y0),
-                            RenderScratch::row_step};
+        constexpr size_t pf = RenderScratch::plane_floats;
+        float *acc = sc.tiles.data() + static_cast<size_t>(worker) * RenderScratch::planes_per_worker * pf;
+        Planes planes{acc,          acc + pf, acc + 2 * pf, x0, y0, std::min(ts, width - x0), std::min(ts, height - y0),
+                      RenderScratch::row_step};
+        if (tint.one_plane) {
+            planes.weight = acc + 3 * pf;
+            planes.weight_channel = tint.weight_channel;
+        }
         Tile t{acc, x0, y0, planes.w, planes.h, width, height};
         t.pixel_step = 1;
         t.channel_step = static_cast<int32_t>(RenderScratch::plane_floats);
@@ -207,7 +246,9 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
         // cleared, drawn and converted (neither path writes outside a
         // splat's bounds); the rest of the tile is background.
         Rect r{x0 + planes.w, y0 + planes.h, x0 - 1, y0 - 1};
-        each_splat([&](uint32_t, const Splat &s) {
+        bool triangles = false;  // some splat here takes the triangle path
+        each_splat([&](uint32_t i, const Splat &s) {
+            triangles = triangles || sc.setups[i].kind == FanSetup::triangles;
             r.x0 = std::min(r.x0, std::max(s.x0, x0));
             r.y0 = std::min(r.y0, std::max(s.y0, y0));
             r.x1 = std::max(r.x1, std::min(s.x1, x0 + planes.w - 1));
@@ -217,10 +258,18 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
             clear(x0, y0, planes.w, planes.h);
             return;
         }
-        for (float *plane : {planes.r, planes.g, planes.b})
-            for (int32_t y = r.y0; y <= r.y1; ++y)
-                std::fill_n(plane + static_cast<size_t>(y - y0) * RenderScratch::row_step + (r.x0 - x0),
-                            r.x1 - r.x0 + 1, 0.0f);
+        // The planes the tile's splats add into: the weight plane for the
+        // kernel's where there is one, red, green and blue for the others.
+        auto row_at = [&](float *plane, int32_t y) {
+            return plane + static_cast<size_t>(y - y0) * RenderScratch::row_step + (r.x0 - x0);
+        };
+        const int32_t rw = r.x1 - r.x0 + 1;
+        auto clear_plane = [&](float *plane) {
+            for (int32_t y = r.y0; y <= r.y1; ++y) std::fill_n(row_at(plane, y), rw, 0.0f);
+        };
+        if (planes.weight) clear_plane(planes.weight);
+        if (!planes.weight || triangles)
+            for (float *plane : {planes.r, planes.g, planes.b}) clear_plane(plane);
         each_splat([&](uint32_t i, const Splat &s) {
             const FanSetup &f = sc.setups[i];
             if (f.kind == FanSetup::kernel || f.kind == FanSetup::kernel_far) {
@@ -238,7 +287,21 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
         RenderScratch::Work &w = sc.work[worker];
         w.triangles += t.triangles + kernel_triangles;
         w.pixels += t.pixels + kernel_pixels;
-        write(planes, r);
+        if (planes.weight && triangles) {
+            // Both kinds: the weight plane tinted into the others.
+            for (int c = 0; c < 3; ++c) {
+                float *plane = c == 0 ? planes.r : c == 1 ? planes.g : planes.b;
+                const float tc = tint.tint[c];
+                for (int32_t y = r.y0; y <= r.y1; ++y) {
+                    float *dst = row_at(plane, y);
+                    const float *wt = row_at(planes.weight, y);
+                    for (int32_t x = 0; x < rw; ++x) dst[x] += tc * wt[x];
+                }
+            }
+            write(planes, r, static_cast<const float *>(nullptr));
+        } else {
+            write(planes, r, planes.weight ? tint.tint : static_cast<const float *>(nullptr));
+        }
         // The background around r: below, above, left, right.
         const int32_t xe = x0 + planes.w, ye = y0 + planes.h;
         if (r.y0 > y0) clear(x0, y0, planes.w, r.y0 - y0);
@@ -306,8 +369,7 @@ void row_to_rgba_sse(const float *R, const float *G, const float *B, int32_t n, 
 // The masked forms throughout: GCC 12 warns of the plain ones' undefined
 // pass-through operand.
 #define FLAME_AVX512 __attribute__((target("avx512f"), always_inline)) inline
-FLAME_AVX512 __m512 clamp01(const float *p) {
-    const __m512 v = _mm512_loadu_ps(p);
+FLAME_AVX512 __m512 clamp01(__m512 v) {
     return _mm512_mask_min_ps(v, 0xFFFF, _mm512_mask_max_ps(v, 0xFFFF, v, _mm512_setzero_ps()),
                               _mm512_set1_ps(1.0f));
 }
@@ -320,7 +382,8 @@ FLAME_AVX512 __m512i to8(__m512 v) {
 __attribute__((target("avx512f"))) void row_to_rgba_avx512(const float *R, const float *G, const float *B,
                                                            int32_t n, uint8_t *dst) {
     for (int32_t x = 0; x < n; x += 16) {
-        const __m512 r = clamp01(R + x), g = clamp01(G + x), b = clamp01(B + x);
+        const __m512 r = clamp01(_mm512_loadu_ps(R + x)), g = clamp01(_mm512_loadu_ps(G + x)),
+                     b = clamp01(_mm512_loadu_ps(B + x));
         const __m512 a = _mm512_mask_max_ps(r, 0xFFFF, _mm512_mask_max_ps(r, 0xFFFF, r, g), b);
         const __m512i w = _mm512_or_si512(_mm512_or_si512(to8(r), _mm512_maskz_slli_epi32(0xFFFF, to8(g), 8)),
                                           _mm512_or_si512(_mm512_maskz_slli_epi32(0xFFFF, to8(b), 16), _mm512_maskz_slli_epi32(0xFFFF, to8(a), 24)));
@@ -329,9 +392,46 @@ __attribute__((target("avx512f"))) void row_to_rgba_avx512(const float *R, const
         _mm512_mask_storeu_epi32(dst + 4 * static_cast<size_t>(x), in, w);
     }
 }
+// The weight plane's row: the same operations on tint[c] * w.
+__attribute__((target("avx512f"))) void weight_to_rgba_avx512(const float *W, const float tint[3], int32_t n,
+                                                              uint8_t *dst) {
+    const __m512 tr = _mm512_set1_ps(tint[0]), tg = _mm512_set1_ps(tint[1]), tb = _mm512_set1_ps(tint[2]);
+    for (int32_t x = 0; x < n; x += 16) {
+        const __m512 w = _mm512_loadu_ps(W + x);
+        const __m512 r = clamp01(_mm512_mul_ps(w, tr)), g = clamp01(_mm512_mul_ps(w, tg)),
+                     b = clamp01(_mm512_mul_ps(w, tb));
+        const __m512 a = _mm512_mask_max_ps(r, 0xFFFF, _mm512_mask_max_ps(r, 0xFFFF, r, g), b);
+        const __m512i px = _mm512_or_si512(_mm512_or_si512(to8(r), _mm512_maskz_slli_epi32(0xFFFF, to8(g), 8)),
+                                           _mm512_or_si512(_mm512_maskz_slli_epi32(0xFFFF, to8(b), 16), _mm512_maskz_slli_epi32(0xFFFF, to8(a), 24)));
+        const int32_t left = n - x;
+        const __mmask16 in = left >= 16 ? static_cast<__mmask16>(0xFFFF) : static_cast<__mmask16>((1u << left) - 1u);
+        _mm512_mask_storeu_epi32(dst + 4 * static_cast<size_t>(x), in, px);
+    }
+}
 #endif
 
 }  // namespace
+
+void weight_to_rgba(const float *w, const float tint[3], int32_t n, uint8_t *rgba, KernelIsa isa) {
+#ifdef FLAME_RENDER_AVX512
+    if (isa == KernelIsa::avx512) return weight_to_rgba_avx512(w, tint, n, rgba);
+#else
+    (void)isa;
+#endif
+    // Tinted into rows of three planes, then planes_to_rgba's own.
+    float r[RenderScratch::tile_size + kernel_pad], g[RenderScratch::tile_size + kernel_pad],
+        b[RenderScratch::tile_size + kernel_pad];
+    for (int32_t x = 0; x < (n + 3) / 4 * 4; ++x) {  // whole vectors: the row's slack
+        r[x] = tint[0] * w[x];
+        g[x] = tint[1] * w[x];
+        b[x] = tint[2] * w[x];
+    }
+    row_to_rgba_sse(r, g, b, n, rgba);
+}
+
+void weight_to_rgba(const float *w, const float tint[3], int32_t n, uint8_t *rgba) {
+    weight_to_rgba(w, tint, n, rgba, kernel_isa());
+}
 
 void planes_to_rgba(const float *r, const float *g, const float *b, int32_t n, uint8_t *rgba, KernelIsa isa) {
 #ifdef FLAME_RENDER_AVX512
@@ -355,11 +455,13 @@ void render_rgba(const Simulation &sim, const flame_camera &cam, uint8_t *rgba, 
     };
     render_tiles(
         sim, cam, width, height, scratch,
-        [&](const Planes &p, const Rect &r) {
+        [&](const Planes &p, const Rect &r, const float *tint) {
+            const KernelIsa isa = kernel_isa();
             for (int32_t y = r.y0; y <= r.y1; ++y) {
                 const size_t at = static_cast<size_t>(y - p.y0) * static_cast<size_t>(p.row_step) +
                                   static_cast<size_t>(r.x0 - p.x0);
-                planes_to_rgba(p.r + at, p.g + at, p.b + at, r.x1 - r.x0 + 1, row(r.x0, y));
+                if (tint) weight_to_rgba(p.weight + at, tint, r.x1 - r.x0 + 1, row(r.x0, y), isa);
+                else planes_to_rgba(p.r + at, p.g + at, p.b + at, r.x1 - r.x0 + 1, row(r.x0, y), isa);
             }
         },
         [&](int32_t x0, int32_t y0, int32_t w, int32_t h) {
@@ -376,11 +478,19 @@ void render_float(const Simulation &sim, const flame_camera &cam, float *rgba, i
     };
     render_tiles(
         sim, cam, width, height, scratch,
-        [&](const Planes &p, const Rect &r) {
+        [&](const Planes &p, const Rect &r, const float *tint) {
             for (int32_t y = r.y0; y <= r.y1; ++y) {
                 float *dst = row(r.x0, y);
                 const size_t at = static_cast<size_t>(y - p.y0) * static_cast<size_t>(p.row_step) +
                                   static_cast<size_t>(r.x0 - p.x0);
+                if (tint) {
+                    const float *w = p.weight + at;
+                    for (int32_t x = 0; x <= r.x1 - r.x0; ++x, dst += 4) {
+                        for (int c = 0; c < 3; ++c) dst[c] = tint[c] * w[x];
+                        dst[3] = std::max({dst[0], dst[1], dst[2]});
+                    }
+                    continue;
+                }
                 const float *R = p.r + at, *G = p.g + at, *B = p.b + at;
                 for (int32_t x = 0; x <= r.x1 - r.x0; ++x, dst += 4) {
                     dst[0] = R[x];

@@ -26,14 +26,16 @@ struct RenderScratch {
     static constexpr int32_t tile_size = 64;
     static constexpr uint32_t max_bins = 4096;
     static constexpr uint32_t entries_per_splat = 4;
-    // One tile's accumulator: three planes of tile_size rows with the
-    // kernel's slack after each.
+    // One tile's accumulator: planes of tile_size rows with the kernel's
+    // slack after each: red, green, blue and the weight plane (one channel
+    // for all three where every splat's colour is a multiple of one colour).
     static constexpr int32_t row_step = tile_size + kernel_pad;
     // Planes 256 bytes more than their rows apart: rows of 80 floats make a
     // plane 5 x 4096 bytes, and the kernel's load of a pixel's green after the
     // store of its red, at the same address modulo 4096, waited on that store
     // (4K aliasing).
     static constexpr size_t plane_floats = static_cast<size_t>(row_step) * tile_size + 64;
+    static constexpr size_t planes_per_worker = 4;
 
     std::vector<Splat> splats;        // one per particle of capacity
     std::vector<FanSetup> setups;     // one per splat
@@ -41,7 +43,7 @@ struct RenderScratch {
     std::vector<uint32_t> bin_fill;   // max_bins: a bin's next entry while binning
     std::vector<uint32_t> entries;    // splat indices, bin by bin
     std::vector<uint32_t> big;        // splats in no bin, in splat order
-    std::vector<float> tiles;         // 3 * plane_floats per worker
+    std::vector<float> tiles;         // planes_per_worker * plane_floats per worker
     struct alignas(64) Work {
         uint64_t triangles = 0, pixels = 0;
     };
@@ -54,6 +56,7 @@ struct RenderScratch {
     uint32_t big_count = 0;              // the last render's big list (tests)
     const TaskSystem *tasks = &TaskSystem::serial();  // the workers a render runs on
     bool kernel = true;  // false: every splat takes the triangle path (tests compare)
+    bool one_plane = true;  // false: never the weight plane, always three (tests compare)
     // Per-worker scratch for `workers` workers; only grows; may throw
     // std::bad_alloc and then changes nothing.
     void reserve_workers(uint32_t workers);
@@ -76,6 +79,22 @@ void render_float(const Simulation &sim, const flame_camera &cam, float *rgba, i
 // (avx512 only where the CPU has it): for tests, which compare them.
 void planes_to_rgba(const float *r, const float *g, const float *b, int32_t n, uint8_t *rgba);
 void planes_to_rgba(const float *r, const float *g, const float *b, int32_t n, uint8_t *rgba, KernelIsa isa);
+// The same from the weight plane: channel c is tint[c] * w[x].
+void weight_to_rgba(const float *w, const float tint[3], int32_t n, uint8_t *rgba);
+void weight_to_rgba(const float *w, const float tint[3], int32_t n, uint8_t *rgba, KernelIsa isa);
+
+// Where every splat's colour is a multiple of one colour: the colour ramp's
+// stops are all multiples of one (the default ramp, the paper's rule, is),
+// so C_n = C_max * ramp(x) is channel * tint for channel = C_n[weight_channel]
+// and tint = C_max * stop / (C_max * stop)[weight_channel] (the largest, so
+// tint[weight_channel] is 1 exactly and the others at most 1). The renderer
+// then sums that one channel of the colours in one plane and tints it.
+struct Tint {
+    bool one_plane = false;
+    int weight_channel = 0;
+    float tint[3] = {1.0f, 1.0f, 1.0f};
+};
+Tint splat_tint(const Simulation &sim);
 
 // The triangles render_rgba draws, as world-space vertices (flame_build_mesh).
 // Writes at most capacity vertices when out is not NULL; returns the number

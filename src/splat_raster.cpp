@@ -168,6 +168,7 @@ struct Pyramid {
     int32_t ix0, ix1, iy0, iy1;
     float ux0, uy0;  // at pixel (ix0, iy0)
     float c[3];
+    int channels;      // 3, or 1: c[0] into R alone (Planes::weight)
     float *R, *G, *B;  // pixel (ix0, iy0) in the planes
     size_t row_step;
 };
@@ -221,6 +222,7 @@ uint64_t pyramid_portable(const Pyramid &py) {
             for (int l = 0; l < lanes; ++l) {
                 const float x = v[l] > 0.0f && xs + l < n ? v[l] : 0.0f;
                 R[xs + l] += x * py.c[0];
+                if (py.channels == 1) continue;
                 G[xs + l] += x * py.c[1];
                 B[xs + l] += x * py.c[2];
             }
@@ -250,7 +252,7 @@ __attribute__((target("avx512f"), always_inline)) inline __m512 ceil16(__m512 a)
 // registers across the rows and no loop over them branches; a row's ratios
 // 1 + a_k ux + b_k uy start from r_k = 1 + b_k uy; the minima in a tree (min
 // is exact, so any order gives the same value). Returns the pixels written.
-template <int N>
+template <int N, int Channels>
 __attribute__((target("avx512f"))) uint64_t pyramid_rows(const Edges &E, const Pyramid &py, int32_t y0,
                                                        int32_t ny, const int32_t *from_at,
                                                        const int32_t *count_at) {
@@ -288,6 +290,7 @@ __attribute__((target("avx512f"))) uint64_t pyramid_rows(const Edges &E, const P
             const __mmask16 in = left >= lanes ? static_cast<__mmask16>(0xFFFF)
                                                : static_cast<__mmask16>((1u << left) - 1u);
             _mm512_mask_storeu_ps(R + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, R + xs), _mm512_mul_ps(v, c0)));
+            if (Channels == 1) continue;
             _mm512_mask_storeu_ps(G + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, G + xs), _mm512_mul_ps(v, c1)));
             _mm512_mask_storeu_ps(B + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, B + xs), _mm512_mul_ps(v, c2)));
         }
@@ -297,12 +300,14 @@ __attribute__((target("avx512f"))) uint64_t pyramid_rows(const Edges &E, const P
 }
 using PyramidRows = uint64_t (*)(const Edges &, const Pyramid &, int32_t, int32_t, const int32_t *,
                                  const int32_t *);
-// By edge count: lists hold 3 to 16 edges (Edges::n).
-constexpr PyramidRows pyramid_rows_table[lanes + 1] = {
-    nullptr,           nullptr,           nullptr,           pyramid_rows<3>,  pyramid_rows<4>,
-    pyramid_rows<5>,   pyramid_rows<6>,   pyramid_rows<7>,   pyramid_rows<8>,  pyramid_rows<9>,
-    pyramid_rows<10>,  pyramid_rows<11>,  pyramid_rows<12>,  pyramid_rows<13>, pyramid_rows<14>,
-    pyramid_rows<15>,  pyramid_rows<16>};
+// By channel count (1 or 3) and edge count: lists hold 3 to 16 edges (Edges::n).
+template <int C>
+constexpr PyramidRows pyramid_rows_for[lanes + 1] = {
+    nullptr,              nullptr,              nullptr,              pyramid_rows<3, C>,
+    pyramid_rows<4, C>,   pyramid_rows<5, C>,   pyramid_rows<6, C>,   pyramid_rows<7, C>,
+    pyramid_rows<8, C>,   pyramid_rows<9, C>,   pyramid_rows<10, C>,  pyramid_rows<11, C>,
+    pyramid_rows<12, C>,  pyramid_rows<13, C>,  pyramid_rows<14, C>,  pyramid_rows<15, C>,
+    pyramid_rows<16, C>};
 
 __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
     uint64_t written = 0;
@@ -334,6 +339,7 @@ __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
             const __m512 v = max16(min16(min16(m0, m1), min16(m2, m3)), zero);
             float *R = py.R + static_cast<size_t>(y) * py.row_step, *G = py.G + (R - py.R), *B = py.B + (R - py.R);
             _mm512_mask_storeu_ps(R, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, R), _mm512_mul_ps(v, c0)));
+            if (py.channels == 1) continue;
             _mm512_mask_storeu_ps(G, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, G), _mm512_mul_ps(v, c1)));
             _mm512_mask_storeu_ps(B, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, B), _mm512_mul_ps(v, c2)));
         }
@@ -367,7 +373,7 @@ __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
             const Edges &E = py.row_edges(static_cast<float>(y) + py.uy0);
             int32_t e = y + 1;
             while (e < y_end && &py.row_edges(static_cast<float>(e) + py.uy0) == &E) ++e;
-            written += pyramid_rows_table[E.n](E, py, y, e - y, from_at + (y - y16), count_at + (y - y16));
+            written += (py.channels == 1 ? pyramid_rows_for<1> : pyramid_rows_for<3>)[E.n](E, py, y, e - y, from_at + (y - y16), count_at + (y - y16));
             y = e;
         }
     }
@@ -559,12 +565,21 @@ uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s
     };
     py.ux0 = offset(py.ix0, setup.cx);
     py.uy0 = offset(py.iy0, setup.cy);
-    for (int c = 0; c < 3; ++c) py.c[c] = s.c[c];
     const size_t at = static_cast<size_t>(py.iy0 - p.y0) * static_cast<size_t>(p.row_step) +
                       static_cast<size_t>(py.ix0 - p.x0);
-    py.R = p.r + at;
-    py.G = p.g + at;
-    py.B = p.b + at;
+    if (p.weight) {
+        py.channels = 1;
+        py.c[0] = s.c[p.weight_channel];
+        py.c[1] = py.c[2] = 0.0f;
+        py.R = p.weight + at;
+        py.G = py.B = py.R;  // not written
+    } else {
+        py.channels = 3;
+        for (int c = 0; c < 3; ++c) py.c[c] = s.c[c];
+        py.R = p.r + at;
+        py.G = p.g + at;
+        py.B = p.b + at;
+    }
     py.row_step = static_cast<size_t>(p.row_step);
 #ifdef FLAME_KERNEL_AVX512
     if (chosen_isa() == KernelIsa::avx512) return pyramid_avx512(py);

@@ -57,10 +57,16 @@ struct Planes {
     float *r, *g, *b;
     int32_t x0, y0, w, h;  // the tile, window coordinates
     int32_t row_step;      // >= w + kernel_pad
+    // One plane instead of three, where every splat's colour is a multiple
+    // of one colour (render.cpp's Tint): the kernel adds the splat's colour
+    // channel weight_channel into weight, the same operations as into that
+    // channel's plane, and leaves r, g and b alone.
+    float *weight = nullptr;
+    int weight_channel = 0;
 };
 
 // Add the kernel splat s (kind kernel or kernel_far) into the pixels of p it
-// covers; returns the pixels it wrote (the rows' spans within the fan's pixel
+// covers (into p.weight alone when it is set); returns the pixels it wrote (the rows' spans within the fan's pixel
 // bounds, a little more than those it covers: the work it counts).
 uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s,
                          const FanSetup &setup, int32_t width, int32_t height, const Planes &p);

@@ -293,6 +293,56 @@ static void test_portable_kernel(void **) {
     assert_true(worst <= 2 * kernel_tolerance);
 }
 
+// Into the weight plane (Planes::weight), both codes add the splat's colour
+// channel weight_channel by the same operations as into that channel's own
+// plane: the same bits; the three planes are not touched.
+static void test_weight_plane_kernel(void **) {
+    const KernelIsa isa = kernel_isa();
+    std::mt19937 rng(31);
+    std::uniform_real_distribution<double> u(-1, 1);
+    int checked = 0;
+    for (KernelIsa use : {KernelIsa::portable, KernelIsa::avx512}) {
+        force_kernel_isa(use);
+        for (int i = 0; i < 120; ++i) {
+            const flame_camera cam = i % 3 ? perspective(0.2 * i) : orthographic(0.2 * i);
+            const Fan fan(cam, 3 + i % 14, float(0.003 + 0.4 * (0.5 + 0.5 * u(rng))));
+            Splat s = splat_at(0.8 * u(rng), 0.5 * u(rng), -4 + u(rng), rng);
+            s.x0 = s.y0 = 0;
+            s.x1 = W - 1;
+            s.y1 = H - 1;
+            FanSetup f;
+            setup_fan(cam, fan, s, W, H, true, f);
+            if (f.kind != FanSetup::kernel && f.kind != FanSetup::kernel_far) continue;
+            const int channel = i % 3;
+            Image three, one;
+            std::vector<float> weight(size_t(one.row_step) * H + kernel_pad, 0.0f);
+            for (int y = 0; y < H; y += 64)
+                for (int x = 0; x < W; x += 64) {
+                    const int32_t tw = std::min(64, W - x), th = std::min(64, H - y);
+                    draw_fan_kernel(cam, fan, s, f, W, H, three.planes(x, y, tw, th));
+                    Planes p = one.planes(x, y, tw, th);
+                    p.weight = weight.data() + size_t(y) * one.row_step + x;
+                    p.weight_channel = channel;
+                    draw_fan_kernel(cam, fan, s, f, W, H, p);
+                }
+            Image empty;
+            assert_true(max_diff(one, empty) == 0.0f);
+            int lit = 0;
+            for (int y = 0; y < H; ++y)
+                for (int x = 0; x < W; ++x) {
+                    const float a = weight[size_t(y) * one.row_step + x], b = three.at(x, y, channel);
+                    assert_memory_equal(&a, &b, sizeof a);
+                    lit += a > 0;
+                }
+            assert_true(lit > 0);
+            ++checked;
+        }
+    }
+    force_kernel_isa(isa);
+    print_message("weight plane: %d kernel splats, each the same bits as its channel's plane\n", checked);
+    assert_true(checked > 100);
+}
+
 // The setup's stored rim (snapped in vectors where the CPU has AVX-512) is
 // the triangle path's snapping of the same vertices, exactly.
 static void test_snapped_rim_exact(void **) {
@@ -371,6 +421,28 @@ static void test_rgba_conversion(void **) {
             ++compared;
         }
     }
+    // The weight plane's: channel c is the byte of tint[c] * w.
+    const float tints[][3] = {{1.0f, 0.26f / 0.6f, 0.08f / 0.6f}, {0.0f, 1.0f, 0.5f}, {0.25f, 0.125f, 1.0f}};
+    for (int trial = 0; trial < 200; ++trial) {
+        const int n = 1 + trial % n_max;
+        const float *tint = tints[trial % 3];
+        for (int x = 0; x < n_max + kernel_pad; ++x)
+            R[x] = rng() % 4 == 0 ? special[rng() % (sizeof special / sizeof *special)] : u(rng);
+        for (KernelIsa use : {KernelIsa::portable, KernelIsa::avx512}) {
+            force_kernel_isa(use);
+            std::vector<uint8_t> out(4 * n + 64, 0xAB);
+            weight_to_rgba(R, tint, n, out.data(), kernel_isa());
+            for (int x = 0; x < n; ++x) {
+                const uint8_t r = byte(tint[0] * R[x]), g = byte(tint[1] * R[x]), b = byte(tint[2] * R[x]);
+                assert_int_equal(out[4 * x + 0], r);
+                assert_int_equal(out[4 * x + 1], g);
+                assert_int_equal(out[4 * x + 2], b);
+                assert_int_equal(out[4 * x + 3], std::max({r, g, b}));
+            }
+            for (size_t x = 4 * static_cast<size_t>(n); x < out.size(); ++x) assert_int_equal(out[x], 0xAB);
+            ++compared;
+        }
+    }
     force_kernel_isa(isa);
     print_message("8-bit conversion: %d rows, %s and portable code\n", compared,
                   isa == KernelIsa::avx512 ? "AVX-512" : "(no AVX-512 here)");
@@ -421,6 +493,71 @@ static void test_render_kernel_vs_triangles(void **) {
                       c.closer, double(peak), double(worst));
         assert_true(peak > 0.1f);
         assert_true(worst <= 1e-5f);
+    }
+}
+
+// Which scenes sum one plane (Tint): the default ramp and any whose stops
+// are multiples of one colour; not the gas burner's blue-to-white ramp, nor
+// one that differs from a multiple by a little.
+static void test_splat_tint(void **) {
+    const Tint candle = splat_tint(*stepped("candle", 0));
+    assert_true(candle.one_plane);
+    assert_int_equal(candle.weight_channel, 0);  // C_max = (0.6, 0.26, 0.08)
+    assert_true(candle.tint[0] == 1.0f && candle.tint[1] == float(0.26 / 0.6) && candle.tint[2] == float(0.08 / 0.6));
+    auto with_ramp = [](std::initializer_list<ColorRamp::Stop> stops) {
+        Scene sc = *preset_find("candle");
+        sc.ramp.count = 0;
+        for (const ColorRamp::Stop &st : stops) sc.ramp.stops[sc.ramp.count++] = st;
+        return splat_tint(Simulation(sc, 1, 64));
+    };
+    const Tint multiple = with_ramp({{0.0, {0.0, 0.0, 0.0}}, {0.3, {0.1, 0.5, 0.25}}, {1.0, {0.2, 1.0, 0.5}}});
+    assert_true(multiple.one_plane);
+    assert_int_equal(multiple.weight_channel, 1);  // 0.26 * 1.0 is C_max * stop's largest
+    assert_false(with_ramp({{0.0, {0.0, 0.0, 0.0}}, {0.45, {0.2, 0.5, 1.0}}, {0.7, {0.8, 1.0, 1.2}}}).one_plane);
+    assert_false(with_ramp({{0.0, {0.1, 0.5, 0.25}}, {1.0, {0.2, 1.0, 0.5000001}}}).one_plane);
+    assert_false(with_ramp({{0.0, {0.0, 0.0, 0.0}}}).one_plane);  // no colour: nothing to draw
+}
+
+// One plane against three in whole renders of the candle (far, close, and
+// from inside it: tiles with only kernel splats, and with triangle-path ones
+// too): the weight channel the same bits where only the kernel draws, every
+// channel within float rounding, the 8-bit images within 1.
+static void test_one_plane_vs_three(void **) {
+    const int w = 320, h = 240;
+    for (double closer : {1.0, 0.25, 0.05}) {
+        const auto simp = stepped("candle", 60);
+        const Simulation &sim = *simp;
+        const Tint tint = splat_tint(sim);
+        assert_true(tint.one_plane);
+        const flame_camera cam = default_cam(sim, closer, 0.01);
+        std::vector<float> img[2];
+        std::vector<uint8_t> rgba[2];
+        for (int one = 0; one < 2; ++one) {
+            RenderScratch scratch(4096);
+            scratch.one_plane = one == 1;
+            img[one].assign(size_t(w) * h * 4, -1.0f);
+            rgba[one].assign(size_t(w) * h * 4, 0xAB);
+            render_float(sim, cam, img[one].data(), w, h, w * 16, scratch);
+            render_rgba(sim, cam, rgba[one].data(), w, h, w * 4, scratch);
+        }
+        float worst = 0, peak = 0;
+        int worst8 = 0;
+        for (size_t i = 0; i < img[0].size(); ++i) {
+            // Alpha is the largest channel, the weight channel (red) in both.
+            // From inside the flame some splats take the triangle path,
+            // whose sums are then added in another order.
+            if (closer > 0.1 && (int(i % 4) == tint.weight_channel || (i % 4 == 3 && tint.weight_channel == 0)))
+                assert_memory_equal(&img[0][i], &img[1][i], sizeof(float));
+            worst = std::max(worst, std::fabs(img[0][i] - img[1][i]) / std::max(1.0f, img[0][i]));
+            peak = std::max(peak, img[0][i]);
+            worst8 = std::max(worst8, std::abs(int(rgba[0][i]) - int(rgba[1][i])));
+        }
+        print_message("candle at %g: peak %g, one plane vs three %g (relative to max(1, value)), 8-bit %d\n", closer,
+                      double(peak), double(worst), worst8);
+        assert_true(peak > 0.1f);
+        assert_true(worst <= 1e-6f);
+        assert_true(worst > 0.0f);  // the other channels' rounding: the weight plane was used
+        assert_true(worst8 <= 1);
     }
 }
 
@@ -522,9 +659,12 @@ int main(void) {
         cmocka_unit_test(test_tile_borders),
         cmocka_unit_test(test_fallbacks),
         cmocka_unit_test(test_portable_kernel),
+        cmocka_unit_test(test_weight_plane_kernel),
         cmocka_unit_test(test_rgba_conversion),
         cmocka_unit_test(test_snapped_rim_exact),
         cmocka_unit_test(test_render_kernel_vs_triangles),
+        cmocka_unit_test(test_splat_tint),
+        cmocka_unit_test(test_one_plane_vs_three),
         cmocka_unit_test(test_threads_bit_identical),
         cmocka_unit_test(test_bins_bounded),
     };

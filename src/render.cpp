@@ -27,7 +27,7 @@ RenderScratch::RenderScratch(uint32_t capacity)
 }
 
 void RenderScratch::reserve_workers(uint32_t workers) {
-    const size_t floats = static_cast<size_t>(workers) * planes_per_worker * plane_floats;
+    const size_t floats = static_cast<size_t>(workers) * planes_per_worker * plane_floats + 16;
     if (tiles.size() >= floats && work.size() >= workers) return;
     // Both or neither: the new ones are built first, then swapped in.
     std::vector<float> t(std::max(floats, tiles.size()));
@@ -217,7 +217,7 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
     const int32_t ts = RenderScratch::tile_size;
     auto render_tile = [&](int32_t x0, int32_t y0, uint32_t bin, uint32_t worker) {
         constexpr size_t pf = RenderScratch::plane_floats;
-        float *acc = sc.tiles.data() + static_cast<size_t>(worker) * RenderScratch::planes_per_worker * pf;
+        float *acc = sc.worker_planes(worker);
         Planes planes{acc,          acc + pf, acc + 2 * pf, x0, y0, std::min(ts, width - x0), std::min(ts, height - y0),
                       RenderScratch::row_step};
         if (tint.one_plane) {

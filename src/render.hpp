@@ -23,19 +23,20 @@ class Simulation;
 // splat order whoever renders it, so the image is the same bit for bit for
 // any thread count.
 struct RenderScratch {
-    static constexpr int32_t tile_size = 64;
+    static constexpr int32_t tile_size = 128;
     static constexpr uint32_t max_bins = 4096;
     static constexpr uint32_t entries_per_splat = 4;
     // One tile's accumulator: planes of tile_size rows with the kernel's
     // slack after each: red, green, blue and the weight plane (one channel
     // for all three where every splat's colour is a multiple of one colour).
     static constexpr int32_t row_step = tile_size + kernel_pad;
-    // Planes 256 bytes more than their rows apart: rows of 80 floats make a
-    // plane 5 x 4096 bytes, and the kernel's load of a pixel's green after the
-    // store of its red, at the same address modulo 4096, waited on that store
-    // (4K aliasing).
+    // Planes 256 bytes more than their rows apart: tile_size rows of
+    // row_step floats make a plane 18 x 4096 bytes, and the kernel's load of
+    // a pixel's green after the store of its red, at the same address modulo
+    // 4096, waited on that store (4K aliasing).
     static constexpr size_t plane_floats = static_cast<size_t>(row_step) * tile_size + 64;
     static constexpr size_t planes_per_worker = 4;
+    static_assert(row_step % 16 == 0 && plane_floats % 16 == 0, "rows of whole 64-byte lines");
 
     std::vector<Splat> splats;        // one per particle of capacity
     std::vector<FanSetup> setups;     // one per splat
@@ -43,7 +44,13 @@ struct RenderScratch {
     std::vector<uint32_t> bin_fill;   // max_bins: a bin's next entry while binning
     std::vector<uint32_t> entries;    // splat indices, bin by bin
     std::vector<uint32_t> big;        // splats in no bin, in splat order
-    std::vector<float> tiles;         // planes_per_worker * plane_floats per worker
+    std::vector<float> tiles;         // planes_per_worker * plane_floats per worker, and 64 bytes
+    // Worker w's planes: 64-byte aligned, as are their rows (the splat
+    // kernel's vectors then split no cache line).
+    float *worker_planes(uint32_t w) {
+        const size_t skew = (64 - reinterpret_cast<uintptr_t>(tiles.data()) % 64) % 64 / sizeof(float);
+        return tiles.data() + skew + static_cast<size_t>(w) * planes_per_worker * plane_floats;
+    }
     struct alignas(64) Work {
         uint64_t triangles = 0, pixels = 0;
     };

@@ -164,7 +164,7 @@ struct Pyramid {
     // takes them all.
     Edges below, through, above;
     const Edges &row_edges(float uy) const { return uy < 0.0f ? below : uy > 0.0f ? above : through; }
-    float lp[lanes], lq[lanes], rp[lanes], rq[lanes];
+    float lp[lanes], lq[lanes], rp[lanes], rq[lanes];  // the portable code's span bounds
     int32_t ix0, ix1, iy0, iy1;
     float ux0, uy0;  // at pixel (ix0, iy0)
     float c[3];
@@ -240,24 +240,24 @@ __attribute__((target("avx512f"), always_inline)) inline __m512 min16(__m512 a, 
 __attribute__((target("avx512f"), always_inline)) inline __m512 max16(__m512 a, __m512 b) {
     return _mm512_mask_max_ps(a, 0xFFFF, a, b);
 }
-__attribute__((target("avx512f"), always_inline)) inline __m512 floor16(__m512 a) {
-    return _mm512_mask_roundscale_ps(a, 0xFFFF, a, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
-}
-__attribute__((target("avx512f"), always_inline)) inline __m512 ceil16(__m512 a) {
-    return _mm512_mask_roundscale_ps(a, 0xFFFF, a, _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC);
-}
 // Rows [y0, y0 + ny) of a pyramid (relative to its first), all with the same
-// N edges, each row's span of count_at[j] pixels from column from_at[j]
-// (relative to the splat's first column). N fixed, so the edges stay in
-// registers across the rows and no loop over them branches; a row's ratios
+// N edges, each in `vectors` whole vectors from the pyramid's first column.
+// No spans: a pixel outside the fan has a negative ratio (a pixel centre
+// outside the snapped rim is at least 1/256 pixel from it, as far as float's
+// rounding of the ratio near 0 allows; test_splat_raster measures the kernel
+// against the triangle path), so it gets 0 and adding it changes nothing;
+// the vectors past the pixel bounds stay within the row and its slack. A
+// row's count is then the same for every row of the splat: no branch on it
+// is mispredicted, no access masked. N fixed, so the edges stay in registers
+// across the rows and no loop over them branches; a row's ratios
 // 1 + a_k ux + b_k uy start from r_k = 1 + b_k uy; the minima in a tree (min
-// is exact, so any order gives the same value). Returns the pixels written.
+// is exact, so any order gives the same value). Returns the pixels evaluated.
 template <int N, int Channels>
 __attribute__((target("avx512f"))) uint64_t pyramid_rows(const Edges &E, const Pyramid &py, int32_t y0,
-                                                       int32_t ny, const int32_t *from_at,
-                                                       const int32_t *count_at) {
+                                                       int32_t ny, int32_t vectors) {
     const __m512 iota = _mm512_setr_ps(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-    const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f), vux0 = _mm512_set1_ps(py.ux0);
+    const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f);
+    const __m512 ux0 = _mm512_add_ps(iota, _mm512_set1_ps(py.ux0)), step = _mm512_set1_ps(static_cast<float>(lanes));
     const __m512 c0 = _mm512_set1_ps(py.c[0]), c1 = _mm512_set1_ps(py.c[1]), c2 = _mm512_set1_ps(py.c[2]);
     __m512 A[N], Bk[N];
 #pragma GCC unroll 16
@@ -265,19 +265,15 @@ __attribute__((target("avx512f"))) uint64_t pyramid_rows(const Edges &E, const P
         A[k] = _mm512_set1_ps(E.a[k]);
         Bk[k] = _mm512_set1_ps(E.b[k]);
     }
-    uint64_t written = 0;
     for (int32_t j = 0; j < ny; ++j) {
-        const int32_t from = from_at[j], n = count_at[j];
-        if (n <= 0) continue;
         const __m512 vy = _mm512_set1_ps(static_cast<float>(y0 + j) + py.uy0);
         __m512 Rk[N];
 #pragma GCC unroll 16
         for (int k = 0; k < N; ++k) Rk[k] = _mm512_fmadd_ps(Bk[k], vy, one);
-        const size_t at = static_cast<size_t>(y0 + j) * py.row_step + static_cast<size_t>(from);
+        const size_t at = static_cast<size_t>(y0 + j) * py.row_step;
         float *R = py.R + at, *G = py.G + at, *B = py.B + at;
-        for (int32_t xs = 0; xs < n; xs += lanes) {
-            const __m512 ux =
-                _mm512_add_ps(_mm512_add_ps(iota, _mm512_set1_ps(static_cast<float>(from + xs))), vux0);
+        __m512 ux = ux0;  // pixel offsets up to 2^16: exact in float, added or not
+        for (int32_t v = 0; v < vectors; ++v, R += lanes, G += lanes, B += lanes) {
             __m512 m[N];
 #pragma GCC unroll 16
             for (int k = 0; k < N; ++k) m[k] = _mm512_fmadd_ps(A[k], ux, Rk[k]);
@@ -285,21 +281,17 @@ __attribute__((target("avx512f"))) uint64_t pyramid_rows(const Edges &E, const P
             for (int width = 1; width < N; width *= 2)
 #pragma GCC unroll 16
                 for (int k = 0; k + width < N; k += 2 * width) m[k] = min16(m[k], m[k + width]);
-            const __m512 v = max16(m[0], zero);
-            const int32_t left = n - xs;
-            const __mmask16 in = left >= lanes ? static_cast<__mmask16>(0xFFFF)
-                                               : static_cast<__mmask16>((1u << left) - 1u);
-            _mm512_mask_storeu_ps(R + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, R + xs), _mm512_mul_ps(v, c0)));
+            const __m512 x = max16(m[0], zero);
+            ux = _mm512_add_ps(ux, step);
+            _mm512_storeu_ps(R, _mm512_add_ps(_mm512_loadu_ps(R), _mm512_mul_ps(x, c0)));
             if (Channels == 1) continue;
-            _mm512_mask_storeu_ps(G + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, G + xs), _mm512_mul_ps(v, c1)));
-            _mm512_mask_storeu_ps(B + xs, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, B + xs), _mm512_mul_ps(v, c2)));
+            _mm512_storeu_ps(G, _mm512_add_ps(_mm512_loadu_ps(G), _mm512_mul_ps(x, c1)));
+            _mm512_storeu_ps(B, _mm512_add_ps(_mm512_loadu_ps(B), _mm512_mul_ps(x, c2)));
         }
-        written += static_cast<uint64_t>(n);
     }
-    return written;
+    return static_cast<uint64_t>(ny) * static_cast<uint64_t>(vectors) * lanes;
 }
-using PyramidRows = uint64_t (*)(const Edges &, const Pyramid &, int32_t, int32_t, const int32_t *,
-                                 const int32_t *);
+using PyramidRows = uint64_t (*)(const Edges &, const Pyramid &, int32_t, int32_t, int32_t);
 // By channel count (1 or 3) and edge count: lists hold 3 to 16 edges (Edges::n).
 template <int C>
 constexpr PyramidRows pyramid_rows_for[lanes + 1] = {
@@ -309,73 +301,18 @@ constexpr PyramidRows pyramid_rows_for[lanes + 1] = {
     pyramid_rows<12, C>,  pyramid_rows<13, C>,  pyramid_rows<14, C>,  pyramid_rows<15, C>,
     pyramid_rows<16, C>};
 
+// The rows in runs of the same edge list: below S0, through it, above it (uy
+// grows with the row).
 __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
+    const PyramidRows *rows_for = py.channels == 1 ? pyramid_rows_for<1> : pyramid_rows_for<3>;
+    const int32_t rows = py.iy1 - py.iy0 + 1, vectors = (py.ix1 - py.ix0 + lanes) / lanes;
     uint64_t written = 0;
-    alignas(64) float r[lanes];
-    const __m512 iota = _mm512_setr_ps(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-    const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f);
-    const __m512 c0 = _mm512_set1_ps(py.c[0]), c1 = _mm512_set1_ps(py.c[1]), c2 = _mm512_set1_ps(py.c[2]);
-    const int32_t width = py.ix1 - py.ix0 + 1;
-    if (width <= lanes) {
-        // The splat's rows each fit one vector, at the same columns: the
-        // pixels' ux, the lanes and the edges' a ux are the same every row.
-        // The same operations as below, on one vector a row.
-        const __mmask16 in = static_cast<__mmask16>(width == lanes ? 0xFFFF : (1u << width) - 1u);
-        const __m512 ux = _mm512_add_ps(_mm512_add_ps(iota, _mm512_setzero_ps()), _mm512_set1_ps(py.ux0));
-        for (int32_t y = 0; y <= py.iy1 - py.iy0; ++y) {
-            const float uy = static_cast<float>(y) + py.uy0;
-            const Edges &E = py.row_edges(uy);
-            _mm512_store_ps(r, _mm512_fmadd_ps(_mm512_loadu_ps(E.b), _mm512_set1_ps(uy), one));
-            __m512 m0 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[0]), ux, _mm512_set1_ps(r[0]));
-            __m512 m1 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[1]), ux, _mm512_set1_ps(r[1]));
-            __m512 m2 = _mm512_fmadd_ps(_mm512_set1_ps(E.a[2]), ux, _mm512_set1_ps(r[2]));
-            __m512 m3 = m2;
-            int k = 3;
-            for (; k + 2 <= E.n; k += 2) {
-                m3 = min16(m3, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k]), ux, _mm512_set1_ps(r[k])));
-                m0 = min16(m0, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k + 1]), ux, _mm512_set1_ps(r[k + 1])));
-            }
-            if (k < E.n) m1 = min16(m1, _mm512_fmadd_ps(_mm512_set1_ps(E.a[k]), ux, _mm512_set1_ps(r[k])));
-            const __m512 v = max16(min16(min16(m0, m1), min16(m2, m3)), zero);
-            float *R = py.R + static_cast<size_t>(y) * py.row_step, *G = py.G + (R - py.R), *B = py.B + (R - py.R);
-            _mm512_mask_storeu_ps(R, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, R), _mm512_mul_ps(v, c0)));
-            if (py.channels == 1) continue;
-            _mm512_mask_storeu_ps(G, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, G), _mm512_mul_ps(v, c1)));
-            _mm512_mask_storeu_ps(B, in, _mm512_add_ps(_mm512_maskz_loadu_ps(in, B), _mm512_mul_ps(v, c2)));
-        }
-        return static_cast<uint64_t>(width) * static_cast<uint64_t>(py.iy1 - py.iy0 + 1);
-    }
-    // The spans of 16 rows at a time, each row in a lane (the same values as
-    // row_span's, with fused multiply-adds): the per-row reductions over the
-    // edges would be a chain of shuffles every row.
-    const __m512 full = _mm512_set1_ps(static_cast<float>(py.ix1 - py.ix0));
-    const __m512 ux0 = _mm512_set1_ps(py.ux0);
-    for (int32_t y16 = 0; y16 <= py.iy1 - py.iy0; y16 += lanes) {
-        const __m512 vys = _mm512_add_ps(_mm512_add_ps(iota, _mm512_set1_ps(static_cast<float>(y16))),
-                                         _mm512_set1_ps(py.uy0));
-        __m512 lo = _mm512_set1_ps(-INFINITY), hi = _mm512_set1_ps(INFINITY);
-        for (int l = 0; l < py.through.n; ++l) {  // lanes past K bound nothing
-            lo = max16(lo, _mm512_fmadd_ps(_mm512_set1_ps(py.lq[l]), vys, _mm512_set1_ps(py.lp[l])));
-            hi = min16(hi, _mm512_fmadd_ps(_mm512_set1_ps(py.rq[l]), vys, _mm512_set1_ps(py.rp[l])));
-        }
-        const __m512 f = max16(zero, _mm512_sub_ps(floor16(_mm512_sub_ps(lo, ux0)), one));
-        const __m512 t = min16(full, _mm512_add_ps(ceil16(_mm512_sub_ps(hi, ux0)), one));
-        // !(f <= t): an empty row (NaN bounds too).
-        const __mmask16 some = _mm512_cmp_ps_mask(f, t, _CMP_LE_OQ);
-        alignas(64) int32_t from_at[lanes], count_at[lanes];
-        const __m512i fi = _mm512_mask_cvttps_epi32(_mm512_setzero_si512(), some, f);
-        const __m512i ti = _mm512_mask_cvttps_epi32(_mm512_set1_epi32(-1), some, t);
-        _mm512_store_si512(from_at, fi);
-        _mm512_store_si512(count_at, _mm512_add_epi32(_mm512_sub_epi32(ti, fi), _mm512_set1_epi32(1)));
-        const int32_t y_end = std::min(py.iy1 - py.iy0 + 1, y16 + lanes);
-        // Runs of rows with the same edge list (below, through, above S0).
-        for (int32_t y = y16; y < y_end;) {
-            const Edges &E = py.row_edges(static_cast<float>(y) + py.uy0);
-            int32_t e = y + 1;
-            while (e < y_end && &py.row_edges(static_cast<float>(e) + py.uy0) == &E) ++e;
-            written += (py.channels == 1 ? pyramid_rows_for<1> : pyramid_rows_for<3>)[E.n](E, py, y, e - y, from_at + (y - y16), count_at + (y - y16));
-            y = e;
-        }
+    for (int32_t y = 0; y < rows;) {
+        const Edges &E = py.row_edges(static_cast<float>(y) + py.uy0);
+        int32_t e = y + 1;
+        while (e < rows && &py.row_edges(static_cast<float>(e) + py.uy0) == &E) ++e;
+        written += rows_for[E.n](E, py, y, e - y, vectors);
+        y = e;
     }
     return written;
 }
@@ -412,20 +349,12 @@ void edges_portable(const float ex[], const float ey[], const float e0[], uint32
 __attribute__((target("avx512f"))) void edges_avx512(const float ex[], const float ey[],
                                                       const float e0[], uint32_t below,
                                                       uint32_t above, Pyramid &py) {
-    const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f);
+    const __m512 one = _mm512_set1_ps(1.0f);
     const __m512 inv = _mm512_div_ps(one, _mm512_load_ps(e0));
     const __m512 a = _mm512_mul_ps(_mm512_mul_ps(_mm512_set1_ps(-256.0f), _mm512_load_ps(ey)), inv);
     const __m512 b = _mm512_mul_ps(_mm512_mul_ps(_mm512_set1_ps(256.0f), _mm512_load_ps(ex)), inv);
-    const __m512 ia = _mm512_div_ps(one, a);
-    const __m512 n_ia = _mm512_sub_ps(zero, ia), nb_ia = _mm512_mul_ps(_mm512_sub_ps(zero, b), ia);
-    const __mmask16 left = _mm512_cmp_ps_mask(a, zero, _CMP_GT_OQ);
-    const __mmask16 right = _mm512_cmp_ps_mask(a, zero, _CMP_LT_OQ);
     _mm512_storeu_ps(py.through.a, a);
     _mm512_storeu_ps(py.through.b, b);
-    _mm512_storeu_ps(py.lp, _mm512_mask_mov_ps(_mm512_set1_ps(-INFINITY), left, n_ia));
-    _mm512_storeu_ps(py.lq, _mm512_maskz_mov_ps(left, nb_ia));
-    _mm512_storeu_ps(py.rp, _mm512_mask_mov_ps(_mm512_set1_ps(INFINITY), right, n_ia));
-    _mm512_storeu_ps(py.rq, _mm512_maskz_mov_ps(right, nb_ia));
     const __mmask16 mb = static_cast<__mmask16>(below), ma = static_cast<__mmask16>(above);
     _mm512_storeu_ps(py.below.a, _mm512_maskz_compress_ps(mb, a));
     _mm512_storeu_ps(py.below.b, _mm512_maskz_compress_ps(mb, b));
@@ -520,6 +449,15 @@ uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s
     py.iy0 = std::max(s.y0, p.y0);
     py.iy1 = std::min(s.y1, p.y0 + p.h - 1);
     if (py.ix0 > py.ix1 || py.iy0 > py.iy1) return 0;
+#ifdef FLAME_KERNEL_AVX512
+    // The vector code starts at a multiple of 16 columns from the tile's
+    // first (the renderer keeps its rows 64-byte aligned: no access splits a
+    // cache line), unless that takes a vector more.
+    if (chosen_isa() == KernelIsa::avx512) {
+        const int32_t a = p.x0 + ((py.ix0 - p.x0) & ~(lanes - 1));
+        if ((py.ix1 - a) / lanes == (py.ix1 - py.ix0) / lanes) py.ix0 = a;
+    }
+#endif
     const int K = fan.triangles;
     py.through.n = K;
 #ifdef FLAME_KERNEL_AVX512

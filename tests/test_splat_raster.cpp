@@ -80,13 +80,14 @@ static void draw_triangles(const flame_camera &cam, const Fan &fan, const Splat 
     }
 }
 
-// The kernel over the image's 64 x 64 tiles, as the renderer visits them.
+// The kernel over the image's tiles, as the renderer visits them.
+constexpr int T = RenderScratch::tile_size;
 static uint64_t draw_kernel_tiled(const flame_camera &cam, const Fan &fan, const Splat &s,
                                   const FanSetup &f, Image &img) {
     uint64_t lit = 0;
-    for (int y = 0; y < H; y += 64)
-        for (int x = 0; x < W; x += 64)
-            lit += draw_fan_kernel(cam, fan, s, f, W, H, img.planes(x, y, std::min(64, W - x), std::min(64, H - y)));
+    for (int y = 0; y < H; y += T)
+        for (int x = 0; x < W; x += T)
+            lit += draw_fan_kernel(cam, fan, s, f, W, H, img.planes(x, y, std::min(T, W - x), std::min(T, H - y)));
     return lit;
 }
 
@@ -191,8 +192,9 @@ static void test_tile_borders(void **) {
     const flame_camera cam = perspective(0.2f);
     Tally t;
     for (int i = 0; i < 200; ++i) {
-        // Window position near x = 64 k, y = 64 j, back to eye space at depth 4.
-        const double X = 64.0 * (1 + i % 4) + 3 * u(rng), Y = 64.0 * (1 + (i / 4) % 3) + 3 * u(rng);
+        // Window position near x = T/2 k, y = T/2 j (tile borders at even k
+        // and j), back to eye space at depth 4.
+        const double X = T / 2.0 * (1 + i % 4) + 3 * u(rng), Y = T / 2.0 * (1 + (i / 4) % 3) + 3 * u(rng);
         const double z = -4, ndc_x = 2 * X / W - 1, ndc_y = 2 * Y / H - 1;
         const double x = ndc_x * -z / cam.proj[0], y = ndc_y * -z / cam.proj[5];
         const Fan fan(cam, 10, float(0.01 + 0.2 * (0.5 + 0.5 * u(rng))));
@@ -316,9 +318,9 @@ static void test_weight_plane_kernel(void **) {
             const int channel = i % 3;
             Image three, one;
             std::vector<float> weight(size_t(one.row_step) * H + kernel_pad, 0.0f);
-            for (int y = 0; y < H; y += 64)
-                for (int x = 0; x < W; x += 64) {
-                    const int32_t tw = std::min(64, W - x), th = std::min(64, H - y);
+            for (int y = 0; y < H; y += T)
+                for (int x = 0; x < W; x += T) {
+                    const int32_t tw = std::min(T, W - x), th = std::min(T, H - y);
                     draw_fan_kernel(cam, fan, s, f, W, H, three.planes(x, y, tw, th));
                     Planes p = one.planes(x, y, tw, th);
                     p.weight = weight.data() + size_t(y) * one.row_step + x;
@@ -626,7 +628,7 @@ static void test_bins_bounded(void **) {
         double closer;
         uint32_t capacity;
         bool big;
-    } cases[] = {{65536, 72, 1, 4096, false}, {640, 480, 0.05, n, true}};
+    } cases[] = {{65536, 72, 1, 4096, false}, {1280, 960, 0.05, n, true}};
     for (const Case &c : cases) {
         flame_camera cam;
         const CameraSpec &sp = sim.scene().camera;

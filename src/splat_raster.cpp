@@ -302,18 +302,19 @@ constexpr PyramidRows pyramid_rows_for[lanes + 1] = {
     pyramid_rows<16, C>};
 
 // The rows in runs of the same edge list: below S0, through it, above it (uy
-// grows with the row).
+// = y + uy0 grows with the row y, exactly: multiples of 1/256 far within
+// float's range).
 __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
     const PyramidRows *rows_for = py.channels == 1 ? pyramid_rows_for<1> : pyramid_rows_for<3>;
     const int32_t rows = py.iy1 - py.iy0 + 1, vectors = (py.ix1 - py.ix0 + lanes) / lanes;
+    // Rows y < -uy0 are below S0.
+    const int32_t below = static_cast<int32_t>(std::min(std::max(std::ceil(-py.uy0), 0.0f), static_cast<float>(rows)));
+    const int32_t through = below < rows && static_cast<float>(below) + py.uy0 == 0.0f ? 1 : 0;
     uint64_t written = 0;
-    for (int32_t y = 0; y < rows;) {
-        const Edges &E = py.row_edges(static_cast<float>(y) + py.uy0);
-        int32_t e = y + 1;
-        while (e < rows && &py.row_edges(static_cast<float>(e) + py.uy0) == &E) ++e;
-        written += rows_for[E.n](E, py, y, e - y, vectors);
-        y = e;
-    }
+    if (below > 0) written += rows_for[py.below.n](py.below, py, 0, below, vectors);
+    if (through) written += rows_for[py.through.n](py.through, py, below, 1, vectors);
+    if (below + through < rows)
+        written += rows_for[py.above.n](py.above, py, below + through, rows - below - through, vectors);
     return written;
 }
 #endif

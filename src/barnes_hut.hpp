@@ -80,8 +80,10 @@ private:
     struct Group {
         uint32_t cell, begin, end;
     };
-    // One worker's interaction lists and counts.
-    struct Lists {
+    // One worker's interaction lists and counts, on cache lines of its own:
+    // the walk updates the counts all the time, and another worker's reads of
+    // its own lists would otherwise share their line.
+    struct alignas(64) Lists {
         FloatCloud near_points;  // particles of near leaves, weight 1
         FloatCloud far_points;   // centroids of far cells
         std::vector<float> far_w;  // their particle counts

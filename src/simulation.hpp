@@ -115,7 +115,7 @@ private:
     static constexpr uint32_t min_range_light = 8192, min_range_heavy = 256, min_range_births = 1024;
     // What a worker counted, summed after the parallel part: integers, so the
     // totals are the same for any split.
-    struct WorkerCounts {
+    struct alignas(64) WorkerCounts {  // a cache line each: updated a particle at a time
         uint64_t vortex = 0, drift = 0;
     };
     WorkerCounts worker_counts_[TaskSystem::max_workers];

@@ -243,8 +243,9 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
             }
         };
         // The part of the tile the splats' pixel bounds cover: only it is
-        // cleared, drawn and converted (neither path writes outside a
-        // splat's bounds); the rest of the tile is background.
+        // cleared, drawn and converted (outside a splat's bounds neither
+        // path changes a value: the kernel adds exact zeros there at most);
+        // the rest of the tile is background.
         Rect r{x0 + planes.w, y0 + planes.h, x0 - 1, y0 - 1};
         bool triangles = false;  // some splat here takes the triangle path
         each_splat([&](uint32_t i, const Splat &s) {

@@ -58,7 +58,7 @@ struct RenderScratch {
     // The work of every render so far (flame_stats): the triangle path
     // counts triangles rasterised per tile and pixel (or sample) writes; the
     // splat kernel counts a fan's K triangles for each tile its pixel bounds
-    // touch, and the pixels it writes (its rows' spans).
+    // touch, and the pixels it evaluates.
     uint64_t triangles = 0, pixels = 0;
     uint32_t big_count = 0;              // the last render's big list (tests)
     const TaskSystem *tasks = &TaskSystem::serial();  // the workers a render runs on

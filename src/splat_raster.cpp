@@ -147,11 +147,12 @@ constexpr int lanes = 16;
 
 // A kernel splat's pyramid over its pixel rectangle in one tile: rim edge k's
 // ratio E_k(p) / E_k(S0) is 1 + a_k ux + b_k uy, (ux, uy) = p - S0 in pixels.
-// A row's span (where every ratio is positive) is bounded on the left by the
-// edges with a_k > 0 at ux = -(1 + b_k uy) / a_k = lp + lq uy, on the right by
-// those with a_k < 0 (rp, rq); unused lanes bound nothing. Pixel offsets are
-// multiples of 1/256 well within float's exact range, so a pixel's ux and uy
-// are exact, whichever tile it is reached from.
+// For the portable code, a row's span (where every ratio is positive) is
+// bounded on the left by the edges with a_k > 0 at ux = -(1 + b_k uy) / a_k
+// = lp + lq uy, on the right by those with a_k < 0 (rp, rq); unused lanes
+// bound nothing. Pixel offsets are multiples of 1/256 well within float's
+// exact range, so a pixel's ux and uy are exact, whichever tile it is reached
+// from.
 struct Edges {
     int n;  // at least 3 (repeated edges change no minimum)
     float a[lanes], b[lanes];

@@ -66,8 +66,11 @@ struct Planes {
 };
 
 // Add the kernel splat s (kind kernel or kernel_far) into the pixels of p it
-// covers (into p.weight alone when it is set); returns the pixels it wrote (the rows' spans within the fan's pixel
-// bounds, a little more than those it covers: the work it counts).
+// covers (into p.weight alone when it is set). It may add exact zeros to
+// other pixels of the tile's rows and their slack (the vector code covers the
+// fan's pixel rectangle in whole vectors), which changes no pixel's value.
+// Returns the pixels it evaluated (the portable code's row spans, the vector
+// code's whole vectors): the work it counts.
 uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s,
                          const FanSetup &setup, int32_t width, int32_t height, const Planes &p);
 

@@ -220,10 +220,6 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
         float *acc = sc.worker_planes(worker);
         Planes planes{acc,          acc + pf, acc + 2 * pf, x0, y0, std::min(ts, width - x0), std::min(ts, height - y0),
                       RenderScratch::row_step};
-        if (tint.one_plane) {
-            planes.weight = acc + 3 * pf;
-            planes.weight_channel = tint.weight_channel;
-        }
         Tile t{acc, x0, y0, planes.w, planes.h, width, height};
         t.pixel_step = 1;
         t.channel_step = static_cast<int32_t>(RenderScratch::plane_floats);
@@ -247,9 +243,10 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
         // path changes a value: the kernel adds exact zeros there at most);
         // the rest of the tile is background.
         Rect r{x0 + planes.w, y0 + planes.h, x0 - 1, y0 - 1};
-        bool triangles = false;  // some splat here takes the triangle path
+        bool triangles = false, kernels = false;  // some splat here takes that path
         each_splat([&](uint32_t i, const Splat &s) {
             triangles = triangles || sc.setups[i].kind == FanSetup::triangles;
+            kernels = kernels || sc.setups[i].kind != FanSetup::triangles;
             r.x0 = std::min(r.x0, std::max(s.x0, x0));
             r.y0 = std::min(r.y0, std::max(s.y0, y0));
             r.x1 = std::max(r.x1, std::min(s.x1, x0 + planes.w - 1));
@@ -261,6 +258,10 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
         }
         // The planes the tile's splats add into: the weight plane for the
         // kernel's where there is one, red, green and blue for the others.
+        if (tint.one_plane && kernels) {
+            planes.weight = acc + 3 * pf;
+            planes.weight_channel = tint.weight_channel;
+        }
         auto row_at = [&](float *plane, int32_t y) {
             return plane + static_cast<size_t>(y - y0) * RenderScratch::row_step + (r.x0 - x0);
         };

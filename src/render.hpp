@@ -16,7 +16,7 @@ class Simulation;
 // reserve_workers): a render allocates nothing, whatever the image size.
 //
 // The image is cut into tiles of tile_size^2 pixels, grouped into at most
-// max_bins bins (one tile each up to 4096 x 4096 pixels). Each splat is
+// max_bins bins (one tile each up to 8192 x 8192 pixels). Each splat is
 // listed in every bin its pixel bounds touch, in splat order, as long as the
 // entries (room for entries_per_splat per splat) last; the splats that do not
 // fit go to the big list, which every bin scans too. A tile adds its splats in

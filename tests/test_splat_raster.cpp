@@ -526,41 +526,47 @@ static void test_splat_tint(void **) {
 // channel within float rounding, the 8-bit images within 1.
 static void test_one_plane_vs_three(void **) {
     const int w = 320, h = 240;
-    for (double closer : {1.0, 0.25, 0.05}) {
-        const auto simp = stepped("candle", 60);
-        const Simulation &sim = *simp;
-        const Tint tint = splat_tint(sim);
-        assert_true(tint.one_plane);
-        const flame_camera cam = default_cam(sim, closer, 0.01);
-        std::vector<float> img[2];
-        std::vector<uint8_t> rgba[2];
-        for (int one = 0; one < 2; ++one) {
-            RenderScratch scratch(4096);
-            scratch.one_plane = one == 1;
-            img[one].assign(size_t(w) * h * 4, -1.0f);
-            rgba[one].assign(size_t(w) * h * 4, 0xAB);
-            render_float(sim, cam, img[one].data(), w, h, w * 16, scratch);
-            render_rgba(sim, cam, rgba[one].data(), w, h, w * 4, scratch);
+    const KernelIsa isa = kernel_isa();
+    for (KernelIsa use : {KernelIsa::portable, KernelIsa::avx512}) {
+        for (double closer : {1.0, 0.25, 0.05}) {
+            force_kernel_isa(use);
+            const auto simp = stepped("candle", 60);
+            const Simulation &sim = *simp;
+            const Tint tint = splat_tint(sim);
+            assert_true(tint.one_plane);
+            const flame_camera cam = default_cam(sim, closer, 0.01);
+            std::vector<float> img[2];
+            std::vector<uint8_t> rgba[2];
+            for (int one = 0; one < 2; ++one) {
+                RenderScratch scratch(4096);
+                scratch.one_plane = one == 1;
+                img[one].assign(size_t(w) * h * 4, -1.0f);
+                rgba[one].assign(size_t(w) * h * 4, 0xAB);
+                render_float(sim, cam, img[one].data(), w, h, w * 16, scratch);
+                render_rgba(sim, cam, rgba[one].data(), w, h, w * 4, scratch);
+            }
+            float worst = 0, peak = 0;
+            int worst8 = 0;
+            for (size_t i = 0; i < img[0].size(); ++i) {
+                // Alpha is the largest channel, the weight channel (red) in both.
+                // From inside the flame some splats take the triangle path,
+                // whose sums are then added in another order.
+                if (closer > 0.1 && (int(i % 4) == tint.weight_channel || (i % 4 == 3 && tint.weight_channel == 0)))
+                    assert_memory_equal(&img[0][i], &img[1][i], sizeof(float));
+                worst = std::max(worst, std::fabs(img[0][i] - img[1][i]) / std::max(1.0f, img[0][i]));
+                peak = std::max(peak, img[0][i]);
+                worst8 = std::max(worst8, std::abs(int(rgba[0][i]) - int(rgba[1][i])));
+            }
+            print_message("%s, candle at %g: peak %g, one plane vs three %g (relative to max(1, value)), 8-bit %d\n",
+                          kernel_isa() == KernelIsa::avx512 ? "AVX-512" : "portable", closer, double(peak), double(worst),
+                          worst8);
+            assert_true(peak > 0.1f);
+            assert_true(worst <= 1e-6f);
+            assert_true(worst > 0.0f);  // the other channels' rounding: the weight plane was used
+            assert_true(worst8 <= 1);
         }
-        float worst = 0, peak = 0;
-        int worst8 = 0;
-        for (size_t i = 0; i < img[0].size(); ++i) {
-            // Alpha is the largest channel, the weight channel (red) in both.
-            // From inside the flame some splats take the triangle path,
-            // whose sums are then added in another order.
-            if (closer > 0.1 && (int(i % 4) == tint.weight_channel || (i % 4 == 3 && tint.weight_channel == 0)))
-                assert_memory_equal(&img[0][i], &img[1][i], sizeof(float));
-            worst = std::max(worst, std::fabs(img[0][i] - img[1][i]) / std::max(1.0f, img[0][i]));
-            peak = std::max(peak, img[0][i]);
-            worst8 = std::max(worst8, std::abs(int(rgba[0][i]) - int(rgba[1][i])));
-        }
-        print_message("candle at %g: peak %g, one plane vs three %g (relative to max(1, value)), 8-bit %d\n", closer,
-                      double(peak), double(worst), worst8);
-        assert_true(peak > 0.1f);
-        assert_true(worst <= 1e-6f);
-        assert_true(worst > 0.0f);  // the other channels' rounding: the weight plane was used
-        assert_true(worst8 <= 1);
     }
+    force_kernel_isa(isa);
 }
 
 // A host whose enqueue runs the ranges in reverse, one item each, on worker

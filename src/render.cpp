@@ -380,19 +380,22 @@ FLAME_AVX512 __m512i to8(__m512 v) {
         _mm512_setzero_si512(), 0xFFFF,
         _mm512_add_ps(_mm512_mul_ps(v, _mm512_set1_ps(255.0f)), _mm512_set1_ps(0.5f)));
 }
+// 16 pixels of clamped channels to RGBA bytes, alpha the largest channel's;
+// the first min(left, 16) stored.
+FLAME_AVX512 void store_rgba(__m512 r, __m512 g, __m512 b, int32_t left, uint8_t *dst) {
+    const __m512 a = _mm512_mask_max_ps(r, 0xFFFF, _mm512_mask_max_ps(r, 0xFFFF, r, g), b);
+    const __m512i px = _mm512_or_si512(_mm512_or_si512(to8(r), _mm512_maskz_slli_epi32(0xFFFF, to8(g), 8)),
+                                       _mm512_or_si512(_mm512_maskz_slli_epi32(0xFFFF, to8(b), 16),
+                                                       _mm512_maskz_slli_epi32(0xFFFF, to8(a), 24)));
+    const __mmask16 in = left >= 16 ? static_cast<__mmask16>(0xFFFF) : static_cast<__mmask16>((1u << left) - 1u);
+    _mm512_mask_storeu_epi32(dst, in, px);
+}
 #undef FLAME_AVX512
 __attribute__((target("avx512f"))) void row_to_rgba_avx512(const float *R, const float *G, const float *B,
                                                            int32_t n, uint8_t *dst) {
-    for (int32_t x = 0; x < n; x += 16) {
-        const __m512 r = clamp01(_mm512_loadu_ps(R + x)), g = clamp01(_mm512_loadu_ps(G + x)),
-                     b = clamp01(_mm512_loadu_ps(B + x));
-        const __m512 a = _mm512_mask_max_ps(r, 0xFFFF, _mm512_mask_max_ps(r, 0xFFFF, r, g), b);
-        const __m512i w = _mm512_or_si512(_mm512_or_si512(to8(r), _mm512_maskz_slli_epi32(0xFFFF, to8(g), 8)),
-                                          _mm512_or_si512(_mm512_maskz_slli_epi32(0xFFFF, to8(b), 16), _mm512_maskz_slli_epi32(0xFFFF, to8(a), 24)));
-        const int32_t left = n - x;
-        const __mmask16 in = left >= 16 ? static_cast<__mmask16>(0xFFFF) : static_cast<__mmask16>((1u << left) - 1u);
-        _mm512_mask_storeu_epi32(dst + 4 * static_cast<size_t>(x), in, w);
-    }
+    for (int32_t x = 0; x < n; x += 16)
+        store_rgba(clamp01(_mm512_loadu_ps(R + x)), clamp01(_mm512_loadu_ps(G + x)), clamp01(_mm512_loadu_ps(B + x)),
+                   n - x, dst + 4 * static_cast<size_t>(x));
 }
 // The weight plane's row: the same operations on tint[c] * w.
 __attribute__((target("avx512f"))) void weight_to_rgba_avx512(const float *W, const float tint[3], int32_t n,
@@ -400,14 +403,8 @@ __attribute__((target("avx512f"))) void weight_to_rgba_avx512(const float *W, co
     const __m512 tr = _mm512_set1_ps(tint[0]), tg = _mm512_set1_ps(tint[1]), tb = _mm512_set1_ps(tint[2]);
     for (int32_t x = 0; x < n; x += 16) {
         const __m512 w = _mm512_loadu_ps(W + x);
-        const __m512 r = clamp01(_mm512_mul_ps(w, tr)), g = clamp01(_mm512_mul_ps(w, tg)),
-                     b = clamp01(_mm512_mul_ps(w, tb));
-        const __m512 a = _mm512_mask_max_ps(r, 0xFFFF, _mm512_mask_max_ps(r, 0xFFFF, r, g), b);
-        const __m512i px = _mm512_or_si512(_mm512_or_si512(to8(r), _mm512_maskz_slli_epi32(0xFFFF, to8(g), 8)),
-                                           _mm512_or_si512(_mm512_maskz_slli_epi32(0xFFFF, to8(b), 16), _mm512_maskz_slli_epi32(0xFFFF, to8(a), 24)));
-        const int32_t left = n - x;
-        const __mmask16 in = left >= 16 ? static_cast<__mmask16>(0xFFFF) : static_cast<__mmask16>((1u << left) - 1u);
-        _mm512_mask_storeu_epi32(dst + 4 * static_cast<size_t>(x), in, px);
+        store_rgba(clamp01(_mm512_mul_ps(w, tr)), clamp01(_mm512_mul_ps(w, tg)), clamp01(_mm512_mul_ps(w, tb)), n - x,
+                   dst + 4 * static_cast<size_t>(x));
     }
 }
 #endif

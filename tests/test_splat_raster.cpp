@@ -104,6 +104,17 @@ static float max_diff(const Image &a, const Image &b, int *lit_a = nullptr) {
     return d;
 }
 
+// The setup of s for the whole image: s's bounds as make_splat gives them
+// (the image), then narrowed by the setup.
+static FanSetup setup_whole(const flame_camera &cam, const Fan &fan, Splat &s) {
+    s.x0 = s.y0 = 0;
+    s.x1 = W - 1;
+    s.y1 = H - 1;
+    FanSetup f;
+    setup_fan(cam, fan, s, W, H, true, f);
+    return f;
+}
+
 struct Tally {
     int kernel = 0, kernel_far = 0, triangles = 0, none = 0;
     float worst = 0;
@@ -111,13 +122,7 @@ struct Tally {
 
 // One splat both ways; the kernel's kind must be one the splat allows.
 static void check_splat(const flame_camera &cam, const Fan &fan, Splat s, Tally &t, bool may_kernel) {
-    // Bounds as make_splat gives them, then narrowed by the setup.
-    s.x0 = 0;
-    s.y0 = 0;
-    s.x1 = W - 1;
-    s.y1 = H - 1;
-    FanSetup f;
-    setup_fan(cam, fan, s, W, H, true, f);
+    const FanSetup f = setup_whole(cam, fan, s);
     Image tri;
     draw_triangles(cam, fan, s, tri);
     switch (f.kind) {
@@ -276,11 +281,7 @@ static void test_portable_kernel(void **) {
     for (int i = 0; i < 100; ++i) {
         const Fan fan(cam, 10, float(0.005 + 0.3 * (0.5 + 0.5 * u(rng))));
         Splat s = splat_at(0.8 * u(rng), 0.5 * u(rng), -4 + u(rng), rng);
-        s.x0 = s.y0 = 0;
-        s.x1 = W - 1;
-        s.y1 = H - 1;
-        FanSetup f;
-        setup_fan(cam, fan, s, W, H, true, f);
+        const FanSetup f = setup_whole(cam, fan, s);
         if (f.kind != FanSetup::kernel) continue;
         Image a, b;
         force_kernel_isa(KernelIsa::portable);
@@ -309,11 +310,7 @@ static void test_weight_plane_kernel(void **) {
             const flame_camera cam = i % 3 ? perspective(0.2 * i) : orthographic(0.2 * i);
             const Fan fan(cam, 3 + i % 14, float(0.003 + 0.4 * (0.5 + 0.5 * u(rng))));
             Splat s = splat_at(0.8 * u(rng), 0.5 * u(rng), -4 + u(rng), rng);
-            s.x0 = s.y0 = 0;
-            s.x1 = W - 1;
-            s.y1 = H - 1;
-            FanSetup f;
-            setup_fan(cam, fan, s, W, H, true, f);
+            const FanSetup f = setup_whole(cam, fan, s);
             if (f.kind != FanSetup::kernel && f.kind != FanSetup::kernel_far) continue;
             const int channel = i % 3;
             Image three, one;
@@ -360,11 +357,7 @@ static void test_snapped_rim_exact(void **) {
             const Fan fan(cam, K, float(0.002 + 0.3 * (0.5 + 0.5 * u(rng))));
             const double z = -(1 + 5 * (0.5 + 0.5 * u(rng)));
             Splat s = splat_at(0.5 * u(rng), 0.4 * u(rng), z, rng);
-            s.x0 = s.y0 = 0;
-            s.x1 = W - 1;
-            s.y1 = H - 1;
-            FanSetup f;
-            setup_fan(cam, fan, s, W, H, true, f);
+            const FanSetup f = setup_whole(cam, fan, s);
             if (f.kind != FanSetup::kernel) continue;
             ClipVertex v[max_fan_triangles + 1];
             fan_vertices(cam, fan, s, v);

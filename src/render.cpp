@@ -335,7 +335,10 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
 // byte as the conversion is monotonic. Writes n pixels; reads up to 15 floats
 // past them (the planes' rows have kernel_pad of slack). SSE2 is every
 // x86-64's; GCC does not vectorise the clamps of the plain loop (the selects
-// stay branches). The AVX-512 version does the same operations on 16 pixels.
+// stay branches). The AVX-512 version does the same operations on 16 pixels,
+// except that GCC fuses c * 255 + 0.5 into one rounding there (FMA is
+// available in its target); test_rgba_conversion finds the same bytes as the
+// formula's two roundings, rounding boundaries included.
 static_assert(kernel_pad >= 15, "planes_to_rgba reads whole vectors");
 void row_to_rgba_sse(const float *R, const float *G, const float *B, int32_t n, uint8_t *dst) {
     uint32_t px[RenderScratch::tile_size + 4];

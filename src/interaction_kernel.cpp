@@ -18,8 +18,12 @@ FloatFrame FloatFrame::of_bounds(const double lo[3], const double hi[3], double 
         half = std::max(half, 0.5 * hi[a] - 0.5 * lo[a]);
     }
     // The power of two at or above the half extent; a point cloud keeps 1.
+    // An extent below 2^-900 is taken as 2^-900: the scale of a denormal
+    // one (points born in a step of 1e-319 s) overflowed to infinity, and
+    // 0 * inf made the positions NaN. Points that close lie within the frame's
+    // resolution (2^-940) or eps of each other: coincident either way.
     int e = 0;
-    if (half > 0 && std::isfinite(half)) std::frexp(half, &e);
+    if (half > 0 && std::isfinite(half)) std::frexp(std::max(half, 0x1p-900), &e);
     f.inv_scale = std::ldexp(1.0, -e);
     const double e2 = eps * f.inv_scale * eps * f.inv_scale;
     const double floor2 = resolution * resolution;

@@ -324,6 +324,27 @@ static void test_dt_tiny(void **state) {
     flame_destroy(f);
 }
 
+/* A point emitter (emit.size 0) and a denormal step: the particles born in it
+   are 1e-319 apart, and the interaction's float frame for a cloud that small
+   had an infinite scale (positions NaN after the next step; found by
+   fuzz_api). With the interaction exact and by Barnes-Hut, buoyancy on. */
+static void test_denormal_step_point_emitter(void **state) {
+    (void)state;
+    for (int tree = 0; tree < 2; ++tree) {
+        flame_t *f = make("candle", 1, 100);
+        set(f, FLAME_PARAM_EMIT_SIZE, 0);
+        if (tree) set(f, FLAME_PARAM_INTERACTION_THETA, 0.5);
+        assert_ok(flame_step(f, 3.2379086165851934e-319));
+        assert_ok(flame_step(f, 0.099021911620866029));
+        assert_true(flame_particle_count(f) > 1);
+        assert_particles_finite(f);
+        steps(f, 24, STEP);
+        assert_particles_finite(f);
+        assert_counters_consistent(f);
+        flame_destroy(f);
+    }
+}
+
 /* Work per call is bounded: a call needing more than 2^20 substeps is refused
    (state unchanged, the message says how to step instead). dt = 1e6 s is
    refused at the default substep, accepted as 10^6 substeps of 1 s when the
@@ -1104,6 +1125,7 @@ int main(int argc, char **argv) {
         cmocka_unit_test(test_dt_zero),
         cmocka_unit_test(test_dt_tiny),
         cmocka_unit_test(test_dt_huge),
+        cmocka_unit_test(test_denormal_step_point_emitter),
         cmocka_unit_test(test_split_same_boundaries),
         cmocka_unit_test(test_many_tiny_calls),
         cmocka_unit_test(test_lifetime_bounds),

@@ -237,6 +237,19 @@ static void test_kernels_finite(void **) {
                 assert_true(std::hypot(c.vx[i], c.vy[i], c.vz[i]) <= 199 * (1 + 1e-6));
             }
         }
+        // A cloud of denormal extent at the origin (particles born at one
+        // point in a step of 1e-319 s): its frame's scale overflowed to
+        // infinity, and the kernels' positions became 0 * inf = NaN.
+        for (double tiny : {1.6676197744079595e-319, 5e-324, 1e-300}) {
+            Cloud pt(9);
+            pt.y[8] = tiny;
+            pt.x[3] = -tiny;
+            add_float(pt);
+            for (size_t i = 0; i < 9; ++i)
+                assert_true(std::isfinite(pt.vx[i]) && std::isfinite(pt.vy[i]) && std::isfinite(pt.vz[i]));
+            const double lo[3] = {-tiny, 0, 0}, hi[3] = {0, tiny, 0};
+            assert_true(std::isfinite(FloatFrame::of_bounds(lo, hi, 1e-9).inv_scale));
+        }
         // Bounds whose difference overflows a double.
         Cloud wide = shaped(100, uniform, 4);
         wide.x[0] = -1.7e308;
@@ -349,6 +362,12 @@ static void test_tree_big_clump(void **) {
     const Cloud f = tree_forces(c, 0.5, TaskSystem::serial(), &v, &p);
     for (size_t i = 0; i < 1000; ++i) assert_true(std::isfinite(f.vx[i]) && std::isfinite(f.vy[i]));
     assert_true(norm_rel(f, ref) < 0.01);
+    // A clump of denormal extent (the tree's frame is the kernels' too).
+    Cloud pt(5000);
+    pt.y[4999] = 1.6676197744079595e-319;
+    const Cloud g = tree_forces(pt, 0.5, TaskSystem::serial(), &v, &p);
+    for (size_t i = 0; i < 5000; ++i)
+        assert_true(std::isfinite(g.vx[i]) && std::isfinite(g.vy[i]) && std::isfinite(g.vz[i]));
 }
 
 // The simulation on 1 and 3 workers: the same state bit for bit and the same

@@ -243,11 +243,12 @@ __attribute__((target("avx512f"), always_inline)) inline __m512 max16(__m512 a, 
 }
 // Rows [y0, y0 + ny) of a pyramid (relative to its first), all with the same
 // N edges, each in `vectors` whole vectors from the pyramid's first column.
-// No spans: a pixel outside the fan has a negative ratio (a pixel centre
-// outside the snapped rim is at least 1/256 pixel from it, as far as float's
-// rounding of the ratio near 0 allows; test_splat_raster measures the kernel
-// against the triangle path), so it gets 0 and adding it changes nothing;
-// the vectors past the pixel bounds stay within the row and its slack. A
+// No spans: a pixel outside the fan has a ratio below 0, so it gets 0 and
+// adding it changes nothing (only a pixel centre within rounding of the rim
+// may get a tiny value instead, as it did inside the old spans:
+// test_splat_raster bounds the kernel against the triangle path; beyond the
+// pixel bounds every pixel is a clear fraction of the radius outside). The
+// vectors past the pixel bounds stay within the row and its slack. A
 // row's count is then the same for every row of the splat: no branch on it
 // is mispredicted, no access masked. N fixed, so the edges stay in registers
 // across the rows and no loop over them branches; a row's ratios

@@ -246,8 +246,9 @@ __attribute__((target("avx512f"), always_inline)) inline __m512 max16(__m512 a, 
 // No spans: a pixel outside the fan has a ratio below 0, so it gets 0 and
 // adding it changes nothing (only a pixel centre within rounding of the rim
 // may get a tiny value instead, as it did inside the old spans:
-// test_splat_raster bounds the kernel against the triangle path; beyond the
-// pixel bounds every pixel is a clear fraction of the radius outside). The
+// test_splat_raster bounds the kernel against the triangle path; a centre
+// beyond the pixel bounds is at least 1/256 pixel outside the rim's bounding
+// box, its ratio clearly negative). The
 // vectors past the pixel bounds stay within the row and its slack. A
 // row's count is then the same for every row of the splat: no branch on it
 // is mispredicted, no access masked. N fixed, so the edges stay in registers

@@ -79,6 +79,9 @@ set_source_files_properties(src/interaction_kernel.cpp PROPERTIES COMPILE_OPTION
 # same) and -fno-thread-jumps keeps GCC from splitting them into paths first.
 set_source_files_properties(src/vortex_kernel.cpp PROPERTIES COMPILE_OPTIONS
   "-fno-math-errno;-fno-trapping-math;-ffp-contract=off;$<$<CXX_COMPILER_ID:GNU>:-fno-thread-jumps>")
+# The Barnes-Hut walk tests cells in vectors and one at a time: contracting
+# neither into fma keeps their decisions the same (src/barnes_hut.cpp).
+set_source_files_properties(src/barnes_hut.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 # One object library, linked into both the shared and the static library.
 add_library(flame3d_objects OBJECT ${FLAME_SOURCES})

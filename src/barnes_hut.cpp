@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <utility>
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+#endif
 
 namespace flame3d {
 
@@ -13,9 +16,11 @@ constexpr int max_depth = 200;
 }  // namespace
 
 void InteractionTree::reserve(uint32_t n) {
-    const size_t cells = 2 * static_cast<size_t>(n) + 1;
-    nodes_.resize(cells);
-    centroid_lo_.resize(3 * cells);
+    const size_t cells = 2 * static_cast<size_t>(n) + 1 + vector_slack;
+    for (int a = 0; a < 3; ++a)
+        for (auto *v : {&cells_.c[a], &cells_.cl[a], &cells_.lo[a], &cells_.hi[a]}) v->resize(cells);
+    for (auto *v : {&cells_.size2, &cells_.count}) v->resize(cells);
+    for (auto *v : {&cells_.first_child, &cells_.children, &cells_.begin, &cells_.end}) v->resize(cells);
     groups_.resize(n);
     build_tasks_.resize(n / task_min + 8);
     for (auto *v : {&order_, &order_tmp_}) v->resize(n);
@@ -30,10 +35,10 @@ void InteractionTree::reserve_workers(uint32_t workers) {
     // Built aside, so that a failed allocation leaves the tree as it was.
     std::vector<Lists> lists(workers);
     for (Lists &l : lists) {
-        l.near_points.resize(list_size);
-        l.far_points.resize(list_size);
-        l.far_w.resize(list_size);
-        for (auto *v : {&l.dx, &l.dy, &l.dz, &l.dw}) v->resize(list_size);
+        l.near_points.resize(list_size + vector_slack);
+        l.far_points.resize(list_size + vector_slack);
+        l.far_w.resize(list_size + vector_slack);
+        for (auto *v : {&l.dx, &l.dy, &l.dz, &l.dw}) v->resize(list_size + vector_slack);
     }
     lists_.swap(lists);
 }
@@ -201,40 +206,57 @@ uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t en
 }
 
 void InteractionTree::store(uint32_t index, const Cell &cell) {
-    Node &n = nodes_[index];
+    Cells &c = cells_;
     for (int a = 0; a < 3; ++a) {
-        frame_.split(cell.c[a], a, &n.c[a], &centroid_lo_[3 * size_t{index} + a]);
+        frame_.split(cell.c[a], a, &c.c[a][index], &c.cl[a][index]);
         float unused;
-        frame_.split(cell.lo[a], a, &n.lo[a], &unused);
-        frame_.split(cell.hi[a], a, &n.hi[a], &unused);
+        frame_.split(cell.lo[a], a, &c.lo[a][index], &unused);
+        frame_.split(cell.hi[a], a, &c.hi[a][index], &unused);
     }
     const double s = cell.size * frame_.inv_scale;
-    n.size2 = static_cast<float>(s * s);
-    n.count = static_cast<float>(cell.end - cell.begin);
-    n.first_child = cell.first_child;
-    n.children = cell.children;
-    n.begin = cell.begin;
-    n.end = cell.end;
+    c.size2[index] = static_cast<float>(s * s);
+    c.count[index] = static_cast<float>(cell.end - cell.begin);
+    c.first_child[index] = cell.first_child;
+    c.children[index] = cell.children;
+    c.begin[index] = cell.begin;
+    c.end[index] = cell.end;
 }
 
 namespace {
-// The cell as a monopole for every point of group cell g: g's bounds apart
-// from c's, and c small against the distance from its centroid to g's
-// bounds (the nearest any target can be).
-// Returns d^2 if so, else 0.
-template <class Node>
-inline float far_enough(const Node &c, const Node &g, float theta2, float eps2) {
+// The group's bounds, read by every test of its walk.
+struct GroupBox {
+    float lo[3], hi[3];
+};
+// Cell i as a monopole for every point of the group: its bounds apart from
+// the group's, and it small against the distance from its centroid to the
+// group's bounds (the nearest any target can be). Returns d^2 if so, else 0.
+// force_on_group_avx512 does the same operations on the children at once.
+template <class Cells>
+inline float far_enough(const Cells &c, uint32_t i, const GroupBox &g, float theta2, float eps2) {
     float d2 = 0;
     bool apart = false;
     for (int a = 0; a < 3; ++a) {
-        const float t = std::max(std::max(g.lo[a] - c.c[a], c.c[a] - g.hi[a]), 0.0f);
+        const float ca = c.c[a][i];
+        const float t = std::max(std::max(g.lo[a] - ca, ca - g.hi[a]), 0.0f);
         d2 += t * t;
         // | rather than ||: no branches to mispredict.
-        apart = apart | (c.lo[a] > g.hi[a]) | (c.hi[a] < g.lo[a]);
+        apart = apart | (c.lo[a][i] > g.hi[a]) | (c.hi[a][i] < g.lo[a]);
     }
-    const bool far = apart & (d2 > eps2) & (c.size2 < theta2 * d2);
+    const bool far = apart & (d2 > eps2) & (c.size2[i] < theta2 * d2);
     return far ? d2 : 0.0f;
 }
+template <class Cells>
+GroupBox group_box(const Cells &c, uint32_t cell) {
+    GroupBox g;
+    for (int a = 0; a < 3; ++a) {
+        g.lo[a] = c.lo[a][cell];
+        g.hi[a] = c.hi[a][cell];
+    }
+    return g;
+}
+// The walk's stack: at most 7 pending siblings a level, and a vector's slack.
+constexpr int stack_size = 8 * (max_depth + 2) + InteractionTree::vector_slack;
+constexpr float distant2 = InteractionTree::distant_distance * InteractionTree::distant_distance;
 }  // namespace
 
 // Sum the lists into the group's targets and empty them.
@@ -269,62 +291,191 @@ void InteractionTree::add_near(const Group &g, uint32_t b, uint32_t e, Lists &l,
     }
 }
 
-void InteractionTree::force_on_group(const Group &g, double theta2, Lists &l, double *ox,
-                                     double *oy, double *oz) {
-    const Node &gn = nodes_[g.cell];
+// The near leaves among cells first + k, k the set bits of mask, in order.
+void InteractionTree::add_leaves(const Group &g, uint32_t first, uint32_t mask, Lists &l,
+                                 double *ox, double *oy, double *oz) const {
     const uint32_t nt = g.end - g.begin;
+    for (; mask; mask &= mask - 1) {
+        const uint32_t i = first + static_cast<uint32_t>(__builtin_ctz(mask));
+        l.pairs += uint64_t{nt} * (cells_.end[i] - cells_.begin[i]);
+        add_near(g, cells_.begin[i], cells_.end[i], l, ox, oy, oz);
+    }
+}
+
+// The walk pops a cell and tests its children together: the far ones go to
+// the far or distant list in order, then the near leaves' particles, then
+// the cells to open are pushed in order. Each list thus gets the same
+// entries in the same order on both paths, and both flush at the same
+// points (before a cell whose children might not fit), so the forces are
+// the same bit for bit.
+void InteractionTree::force_on_group(const Group &g, double theta2, Lists &l, double *ox,
+                                     double *oy, double *oz) const {
+    const Cells &c = cells_;
+    const GroupBox box = group_box(c, g.cell);
     const float th2 = static_cast<float>(theta2), eps2 = frame_.eps2;
-    // The stack holds cells to open; their children are tested together
-    // (they lie side by side in memory).
-    uint32_t stack[8 * (max_depth + 2)];
+    uint32_t stack[stack_size];
     int top = 0;
     ++l.visited;
-    if (nodes_[0].children == 0) add_near(g, nodes_[0].begin, nodes_[0].end, l, ox, oy, oz);
+    if (c.children[0] == 0) add_leaves(g, 0, 1, l, ox, oy, oz);
     else stack[top++] = 0;
-    if (nodes_[0].children == 0) l.pairs += uint64_t{nt} * (nodes_[0].end - nodes_[0].begin);
     while (top > 0) {
-        const Node &parent = nodes_[stack[--top]];
-        for (uint32_t i = parent.first_child; i < parent.first_child + parent.children; ++i) {
-            const Node &c = nodes_[i];
-            ++l.visited;
-            const float d2 = far_enough(c, gn, th2, eps2);
-            if (d2 >= distant_distance * distant_distance) {
-                if (l.distant == list_size) flush(g, l, ox, oy, oz);
-                l.dx[l.distant] = c.c[0]; l.dy[l.distant] = c.c[1]; l.dz[l.distant] = c.c[2];
-                l.dw[l.distant++] = c.count;
+        const uint32_t p = stack[--top], first = c.first_child[p], n = c.children[p];
+        l.visited += n;
+        if (l.far > list_size - 8 || l.distant > list_size - 8) flush(g, l, ox, oy, oz);
+        uint32_t leaves = 0, open = 0;
+        for (uint32_t k = 0; k < n; ++k) {
+            const uint32_t i = first + k;
+            const float d2 = far_enough(c, i, box, th2, eps2);
+            if (d2 >= distant2) {
+                l.dx[l.distant] = c.c[0][i]; l.dy[l.distant] = c.c[1][i]; l.dz[l.distant] = c.c[2][i];
+                l.dw[l.distant++] = c.count[i];
             } else if (d2 > 0) {
-                if (l.far == list_size) flush(g, l, ox, oy, oz);
                 FloatCloud &f = l.far_points;
-                const float *lo = &centroid_lo_[3 * size_t{i}];
-                f.x[l.far] = c.c[0]; f.y[l.far] = c.c[1]; f.z[l.far] = c.c[2];
-                f.xl[l.far] = lo[0]; f.yl[l.far] = lo[1]; f.zl[l.far] = lo[2];
-                l.far_w[l.far++] = c.count;
-            } else if (c.children == 0) {
-                l.pairs += uint64_t{nt} * (c.end - c.begin);
-                add_near(g, c.begin, c.end, l, ox, oy, oz);
+                f.x[l.far] = c.c[0][i]; f.y[l.far] = c.c[1][i]; f.z[l.far] = c.c[2][i];
+                f.xl[l.far] = c.cl[0][i]; f.yl[l.far] = c.cl[1][i]; f.zl[l.far] = c.cl[2][i];
+                l.far_w[l.far++] = c.count[i];
+            } else if (c.children[i] == 0) {
+                leaves |= 1u << k;
             } else {
-                // Its children are read when it is popped: fetch them now.
-                __builtin_prefetch(&nodes_[c.first_child]);
-                __builtin_prefetch(&nodes_[c.first_child] + 4);
-                stack[top++] = i;
+                open |= 1u << k;
             }
+        }
+        add_leaves(g, first, leaves, l, ox, oy, oz);
+        for (; open; open &= open - 1) {
+            const uint32_t i = first + static_cast<uint32_t>(__builtin_ctz(open));
+            // Its children are read when it is popped: fetch them now.
+            __builtin_prefetch(&c.c[0][c.first_child[i]]);
+            stack[top++] = i;
         }
     }
     flush(g, l, ox, oy, oz);
 }
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define FLAME_AVX512 __attribute__((target("avx512f")))
+namespace {
+// max(a, b) in the masked form: GCC 12 warns of the plain one's undefined
+// pass-through operand.
+FLAME_AVX512 inline __m512 max(__m512 a, __m512 b) { return _mm512_mask_max_ps(a, 0xFFFF, a, b); }
+// The lanes of m, in order, at dst (which has room for 16).
+FLAME_AVX512 inline void put(float *dst, __mmask16 m, __m512 v) {
+    // The register form: on AMD's Zen 4 the compress to memory is microcode.
+    _mm512_storeu_ps(dst, _mm512_maskz_compress_ps(m, v));
+}
+}  // namespace
+
+FLAME_AVX512 void InteractionTree::force_on_group_avx512(const Group &g, double theta2, Lists &l,
+                                                         double *ox, double *oy, double *oz) const {
+    // The arrays' addresses in locals: the stores into the lists could alias
+    // the vectors' own pointers, which would be loaded again at every cell.
+    const float *cc[3], *cl[3], *lo[3], *hi[3];
+    for (int a = 0; a < 3; ++a) {
+        cc[a] = cells_.c[a].data();
+        cl[a] = cells_.cl[a].data();
+        lo[a] = cells_.lo[a].data();
+        hi[a] = cells_.hi[a].data();
+    }
+    const float *size2 = cells_.size2.data(), *count = cells_.count.data();
+    const uint32_t *first_child = cells_.first_child.data(), *children = cells_.children.data();
+    float *const dst_d[4] = {l.dx.data(), l.dy.data(), l.dz.data(), l.dw.data()};
+    float *const dst_f[7] = {l.far_points.x.data(),  l.far_points.y.data(),  l.far_points.z.data(),
+                             l.far_points.xl.data(), l.far_points.yl.data(), l.far_points.zl.data(),
+                             l.far_w.data()};
+    __m512 glo[3], ghi[3];
+    for (int a = 0; a < 3; ++a) {
+        glo[a] = _mm512_set1_ps(lo[a][g.cell]);
+        ghi[a] = _mm512_set1_ps(hi[a][g.cell]);
+    }
+    const __m512 th2 = _mm512_set1_ps(static_cast<float>(theta2)), eps2 = _mm512_set1_ps(frame_.eps2),
+                 dist2 = _mm512_set1_ps(distant2), zero = _mm512_setzero_ps();
+    const __m512i lane = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+    uint32_t stack[stack_size];
+    int top = 0;
+    ++l.visited;
+    if (children[0] == 0) add_leaves(g, 0, 1, l, ox, oy, oz);
+    else stack[top++] = 0;
+    while (top > 0) {
+        const uint32_t p = stack[--top], first = first_child[p], n = children[p];
+        l.visited += n;
+        if (l.far > list_size - 8 || l.distant > list_size - 8) flush(g, l, ox, oy, oz);
+        const auto valid = static_cast<__mmask16>((1u << n) - 1u);
+        __m512 d2 = zero, cv[3];
+        __mmask16 apart = 0;
+        for (int a = 0; a < 3; ++a) {
+            cv[a] = _mm512_maskz_loadu_ps(valid, cc[a] + first);
+            const __m512 t = max(max(_mm512_sub_ps(glo[a], cv[a]), _mm512_sub_ps(cv[a], ghi[a])), zero);
+            d2 = _mm512_add_ps(d2, _mm512_mul_ps(t, t));
+            apart = static_cast<__mmask16>(
+                apart | _mm512_cmp_ps_mask(_mm512_maskz_loadu_ps(valid, lo[a] + first), ghi[a], _CMP_GT_OQ) |
+                _mm512_cmp_ps_mask(_mm512_maskz_loadu_ps(valid, hi[a] + first), glo[a], _CMP_LT_OQ));
+        }
+        const __mmask16 far =
+            apart & valid & _mm512_cmp_ps_mask(d2, eps2, _CMP_GT_OQ) &
+            _mm512_cmp_ps_mask(_mm512_maskz_loadu_ps(valid, size2 + first), _mm512_mul_ps(th2, d2), _CMP_LT_OQ);
+        const __mmask16 distant = far & _mm512_cmp_ps_mask(d2, dist2, _CMP_GE_OQ), near_far = far & ~distant;
+        const __m512 w = _mm512_maskz_loadu_ps(far, count + first);
+        if (distant) {
+            const uint32_t at = l.distant;
+            for (int a = 0; a < 3; ++a) put(dst_d[a] + at, distant, cv[a]);
+            put(dst_d[3] + at, distant, w);
+            l.distant += static_cast<uint32_t>(__builtin_popcount(distant));
+        }
+        if (near_far) {
+            const uint32_t at = l.far;
+            for (int a = 0; a < 3; ++a) {
+                put(dst_f[a] + at, near_far, cv[a]);
+                put(dst_f[3 + a] + at, near_far, _mm512_maskz_loadu_ps(near_far, cl[a] + first));
+            }
+            put(dst_f[6] + at, near_far, w);
+            l.far += static_cast<uint32_t>(__builtin_popcount(near_far));
+        }
+        const __mmask16 inner =
+            valid & ~far & _mm512_cmp_epi32_mask(_mm512_maskz_loadu_epi32(valid, children + first),
+                                                 _mm512_setzero_si512(), _MM_CMPINT_NE);
+        add_leaves(g, first, static_cast<uint32_t>(valid & ~far & ~inner), l, ox, oy, oz);
+        if (inner) {
+            const __m512i idx = _mm512_add_epi32(_mm512_set1_epi32(static_cast<int>(first)), lane);
+            _mm512_storeu_si512(stack + top, _mm512_maskz_compress_epi32(inner, idx));
+            const int pushed = __builtin_popcount(inner);
+            // Their children are read when they are popped: fetch them now.
+            for (int k = top; k < top + pushed; ++k) {
+                const uint32_t f = first_child[stack[k]];
+                for (int a = 0; a < 3; ++a) {
+                    __builtin_prefetch(cc[a] + f);
+                    __builtin_prefetch(lo[a] + f);
+                    __builtin_prefetch(hi[a] + f);
+                }
+                __builtin_prefetch(size2 + f);
+                __builtin_prefetch(children + f);
+            }
+            top += pushed;
+        }
+    }
+    flush(g, l, ox, oy, oz);
+}
+#undef FLAME_AVX512
+#else
+void InteractionTree::force_on_group_avx512(const Group &g, double theta2, Lists &l, double *ox,
+                                            double *oy, double *oz) const {
+    force_on_group(g, theta2, l, ox, oy, oz);
+}
+#endif
 
 uint64_t InteractionTree::add_forces(double k, double theta, double *vx, double *vy, double *vz,
                                      uint64_t *pairs, const TaskSystem &tasks) {
     if (n_ == 0) return 0;
     const double theta2 = theta * theta;
     for (Lists &l : lists_) l.visited = l.pairs = 0;
+    // The walk in vectors where the kernel is (the same lists either way).
+    const bool avx512 = interaction_kernel() == Kernel::avx512;
     // A group's walk and sums are tens of microseconds: a few make a task.
     tasks.parallel_for(groups_used_, 4, [&](uint32_t b, uint32_t e, uint32_t worker) {
         Lists &l = lists_[worker];
         for (uint32_t i = b; i < e; ++i) {
             const Group &g = groups_[i];
             double ox[group_size] = {}, oy[group_size] = {}, oz[group_size] = {};
-            force_on_group(g, theta2, l, ox, oy, oz);
+            if (avx512) force_on_group_avx512(g, theta2, l, ox, oy, oz);
+            else force_on_group(g, theta2, l, ox, oy, oz);
             for (uint32_t j = g.begin; j < g.end; ++j) {
                 const uint32_t p = order_[j];
                 vx[p] += k * ox[j - g.begin];

@@ -10,7 +10,10 @@
 // The targets of a group (a cell of at most group_size particles) share one
 // walk: its far cells (weighted) and the particles of its near leaves (unit
 // weight) are listed, then summed by the float kernel (interaction_kernel.hpp).
-// Groups run in parallel; each group's result depends on the positions alone.
+// The walk tests a cell's children together, in one AVX-512 vector where the
+// kernel is AVX-512's (no branch a child to mispredict), and lists the same
+// cells either way. Groups run in parallel; each group's result depends on
+// the positions alone.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -31,6 +34,9 @@ public:
     // Sources a list holds before it is summed and emptied: where that
     // happens depends on the walk alone, so results do not change with it.
     static constexpr uint32_t list_size = 4096;
+    // Room past the end of the cell arrays, the lists and the walk's stack:
+    // the walk loads and stores whole vectors.
+    static constexpr uint32_t vector_slack = 16;
     // Far cells at least this far (in the kernel's frame, where the cloud's
     // half extent is 1) are summed from one float a coordinate: rounding
     // moves their direction by < 2^-24 sqrt(3) / d = 1.6e-6 at most.
@@ -59,7 +65,7 @@ public:
                         uint64_t *pairs, const TaskSystem &tasks = TaskSystem::serial());
 
 private:
-    // A cell while it is built (in double); what is kept of it is a Node.
+    // A cell while it is built (in double); what is kept of it is in cells_.
     struct Cell {
         double c[3];            // centroid
         double lo[3], hi[3];    // bounds of its points
@@ -68,13 +74,16 @@ private:
         uint32_t first_child;   // children are cells[first_child .. + children)
         uint32_t children;      // 0: a leaf
     };
-    // What the walks read of a cell, in the kernel's frame: one cache line a
-    // visit. The acceptance test in float differs from double only for cells
-    // within rounding of theta d.
-    struct alignas(64) Node {
-        float c[3], lo[3], hi[3];  // centroid (hi part), bounds
-        float size2, count;
-        uint32_t first_child, children, begin, end;
+    // What the walks read of the cells, one array a field indexed by cell,
+    // so that the children of a cell (side by side) are tested together, in
+    // one vector where there is AVX-512: in the kernel's frame the centroid
+    // (hi and lo parts), the bounds, size^2 and the particle count; then the
+    // links. The acceptance test in float differs from double only for cells
+    // within rounding of theta d. Every array has vector_slack entries more
+    // than there are cells, for whole-vector loads.
+    struct Cells {
+        std::vector<float> c[3], cl[3], lo[3], hi[3], size2, count;
+        std::vector<uint32_t> first_child, children, begin, end;
     };
     // Targets [begin, end) of tree order sharing the walk of `cell`.
     struct Group {
@@ -112,7 +121,11 @@ private:
     void partition(Cell &cell, uint32_t counts[8]);
     void store(uint32_t index, const Cell &cell);
     void force_on_group(const Group &g, double theta2, Lists &l, double *ox, double *oy,
-                        double *oz);
+                        double *oz) const;
+    void force_on_group_avx512(const Group &g, double theta2, Lists &l, double *ox, double *oy,
+                               double *oz) const;
+    void add_leaves(const Group &g, uint32_t first, uint32_t mask, Lists &l, double *ox,
+                    double *oy, double *oz) const;
     void add_near(const Group &g, uint32_t b, uint32_t e, Lists &l, double *ox, double *oy,
                   double *oz) const;
     void flush(const Group &g, Lists &l, double *ox, double *oy, double *oz) const;
@@ -120,8 +133,7 @@ private:
     double eps_ = 0;
     FloatFrame frame_{};
     uint32_t n_ = 0, groups_used_ = 0;
-    std::vector<Node> nodes_;
-    std::vector<float> centroid_lo_;           // 3 a cell, read for far cells only
+    Cells cells_;
     std::vector<Group> groups_;
     std::vector<BuildTask> build_tasks_;  // room for n / task_min + 8
     uint32_t build_tasks_used_ = 0;

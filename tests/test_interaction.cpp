@@ -279,8 +279,11 @@ static Cloud tree_forces(const Cloud &c, double theta, const TaskSystem &tasks, 
 }
 
 // theta -> 0 is the exact sum to float; the error falls with theta; the
-// forces and the counters are the same for 1, 2 and 3 workers.
+// forces and the counters are the same for 1, 2 and 3 workers. The walk in
+// vectors (with the AVX-512 kernel) and the one cell at a time visit the same
+// cells and list the same near pairs.
 static void test_tree_grouped(void **) {
+    uint64_t first_visited = 0, first_pairs = 0;
     for (Kernel k : kernels()) {
         set_interaction_kernel(k);
         const Cloud c = shaped(5000, uniform, 11);
@@ -296,6 +299,11 @@ static void test_tree_grouped(void **) {
         }
         uint64_t v1, p1;
         const Cloud one = tree_forces(c, 0.5, TaskSystem::serial(), &v1, &p1);
+        if (first_visited == 0) {
+            first_visited = v1;
+            first_pairs = p1;
+        }
+        assert_true(v1 == first_visited && p1 == first_pairs);
         for (uint32_t workers : {2u, 3u}) {
             TaskSystem tasks;
             tasks.use_pool(workers);

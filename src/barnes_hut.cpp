@@ -38,6 +38,8 @@ void InteractionTree::reserve_workers(uint32_t workers) {
         l.near_points.resize(list_size + vector_slack);
         l.far_points.resize(list_size + vector_slack);
         l.far_w.resize(list_size + vector_slack);
+        l.exp_points.resize(list_size + vector_slack);
+        l.exp_w.resize(list_size + vector_slack);
         for (auto *v : {&l.dx, &l.dy, &l.dz, &l.dw}) v->resize(list_size + vector_slack);
     }
     lists_.swap(lists);
@@ -223,43 +225,70 @@ void InteractionTree::store(uint32_t index, const Cell &cell) {
 }
 
 namespace {
-// The group's bounds, read by every test of its walk.
+// The group's bounds, read by every test of its walk, and the centre of its
+// expansion (the bounds' centre) with rho2, the squared half diagonal.
 struct GroupBox {
-    float lo[3], hi[3];
+    float lo[3], hi[3], c[3], rho2;
 };
 // Cell i as a monopole for every point of the group: its bounds apart from
 // the group's, and it small against the distance from its centroid to the
 // group's bounds (the nearest any target can be). Returns d^2 if so, else 0.
 // force_on_group_avx512 does the same operations on the children at once.
+//
+// Below theta^2 = 1/3 the bounds' test is implied, so the walks skip it: if
+// a cell's bounds (sides at most s, its centroid inside) met the group's at
+// a point q, then d <= |centroid - q| <= sqrt(3) s, and s < theta d would
+// need theta > 1/sqrt(3). The margin (0.33) covers the float rounding of the
+// bounds, far below it.
+constexpr float apart_implied_theta2 = 0.33f;
 template <class Cells>
-inline float far_enough(const Cells &c, uint32_t i, const GroupBox &g, float theta2, float eps2) {
+inline float far_enough(const Cells &c, uint32_t i, const GroupBox &g, float theta2, float eps2,
+                        bool test_apart) {
     float d2 = 0;
-    bool apart = false;
     for (int a = 0; a < 3; ++a) {
         const float ca = c.c[a][i];
         const float t = std::max(std::max(g.lo[a] - ca, ca - g.hi[a]), 0.0f);
         d2 += t * t;
-        // | rather than ||: no branches to mispredict.
-        apart = apart | (c.lo[a][i] > g.hi[a]) | (c.hi[a][i] < g.lo[a]);
     }
+    bool apart = !test_apart;
+    if (test_apart)
+        for (int a = 0; a < 3; ++a)  // | rather than ||: no branches to mispredict.
+            apart = apart | (c.lo[a][i] > g.hi[a]) | (c.hi[a][i] < g.lo[a]);
     const bool far = apart & (d2 > eps2) & (c.size2[i] < theta2 * d2);
     return far ? d2 : 0.0f;
 }
 template <class Cells>
 GroupBox group_box(const Cells &c, uint32_t cell) {
     GroupBox g;
+    g.rho2 = 0;
     for (int a = 0; a < 3; ++a) {
         g.lo[a] = c.lo[a][cell];
         g.hi[a] = c.hi[a][cell];
+        g.c[a] = 0.5f * (g.lo[a] + g.hi[a]);
+        const float h = std::max(g.hi[a] - g.c[a], g.c[a] - g.lo[a]);
+        g.rho2 += h * h;
     }
     return g;
+}
+// A far cell goes into the group's expansion when its centroid is at least
+// rho / q from the expansion's centre, q = the expansion's ratio for theta.
+// force_on_group_avx512 does the same operations.
+inline bool expand(const float cc[3], const GroupBox &g, float q2) {
+    float r2 = 0;
+    for (int a = 0; a < 3; ++a) r2 += (cc[a] - g.c[a]) * (cc[a] - g.c[a]);
+    return g.rho2 <= q2 * r2;
 }
 // The walk's stack: at most 7 pending siblings a level, and a vector's slack.
 constexpr int stack_size = 8 * (max_depth + 2) + InteractionTree::vector_slack;
 constexpr float distant2 = InteractionTree::distant_distance * InteractionTree::distant_distance;
 }  // namespace
 
-// Sum the lists into the group's targets and empty them.
+double InteractionTree::expansion_ratio(double theta) {
+    return std::min(0.5 * theta, max_expansion_ratio);
+}
+
+// Sum the lists into the group's targets and empty them (the expansion's
+// list into the expansion).
 void InteractionTree::flush(const Group &g, Lists &l, double *ox, double *oy, double *oz) const {
     const FloatPoints targets = points_.points(g.begin, g.end - g.begin);
     if (l.near > 0)
@@ -272,7 +301,25 @@ void InteractionTree::flush(const Group &g, Lists &l, double *ox, double *oy, do
                             l.dw.data(), l.distant};
         interaction_sum(targets, d, frame_.eps2, ox, oy, oz);
     }
-    l.near = l.far = l.distant = 0;
+    if (l.exp > 0) {
+        expansion_add(l.exp_points.points(0, l.exp, l.exp_w.data()), l.centre, frame_.eps2,
+                      l.expansion);
+        l.expanded = true;
+    }
+    l.near = l.far = l.distant = l.exp = 0;
+}
+
+// The start and the end of a group's walk: the expansion emptied, then
+// (after the last flush) added to the targets.
+void InteractionTree::begin_group(const float centre[3], Lists &l) const {
+    l.expansion = LocalExpansion{};
+    l.expanded = false;
+    for (int a = 0; a < 3; ++a) l.centre[a] = centre[a];
+}
+void InteractionTree::end_group(const Group &g, Lists &l, double *ox, double *oy, double *oz) const {
+    flush(g, l, ox, oy, oz);
+    if (l.expanded)
+        expansion_apply(l.expansion, l.centre, points_.points(g.begin, g.end - g.begin), ox, oy, oz);
 }
 
 // Particles [b, e) of tree order onto the near list, flushing it when full.
@@ -313,6 +360,9 @@ void InteractionTree::force_on_group(const Group &g, double theta2, Lists &l, do
     const Cells &c = cells_;
     const GroupBox box = group_box(c, g.cell);
     const float th2 = static_cast<float>(theta2), eps2 = frame_.eps2;
+    const bool test_apart = !(th2 <= apart_implied_theta2);
+    const float q = static_cast<float>(expansion_ratio(std::sqrt(theta2))), q2 = q * q;
+    begin_group(box.c, l);
     uint32_t stack[stack_size];
     int top = 0;
     ++l.visited;
@@ -321,12 +371,19 @@ void InteractionTree::force_on_group(const Group &g, double theta2, Lists &l, do
     while (top > 0) {
         const uint32_t p = stack[--top], first = c.first_child[p], n = c.children[p];
         l.visited += n;
-        if (l.far > list_size - 8 || l.distant > list_size - 8) flush(g, l, ox, oy, oz);
+        if (l.far > list_size - 8 || l.distant > list_size - 8 || l.exp > list_size - 8)
+            flush(g, l, ox, oy, oz);
         uint32_t leaves = 0, open = 0;
         for (uint32_t k = 0; k < n; ++k) {
             const uint32_t i = first + k;
-            const float d2 = far_enough(c, i, box, th2, eps2);
-            if (d2 >= distant2) {
+            const float d2 = far_enough(c, i, box, th2, eps2, test_apart);
+            const float ci[3] = {c.c[0][i], c.c[1][i], c.c[2][i]};
+            if (d2 > 0 && expand(ci, box, q2)) {
+                FloatCloud &f = l.exp_points;
+                f.x[l.exp] = ci[0]; f.y[l.exp] = ci[1]; f.z[l.exp] = ci[2];
+                f.xl[l.exp] = c.cl[0][i]; f.yl[l.exp] = c.cl[1][i]; f.zl[l.exp] = c.cl[2][i];
+                l.exp_w[l.exp++] = c.count[i];
+            } else if (d2 >= distant2) {
                 l.dx[l.distant] = c.c[0][i]; l.dy[l.distant] = c.c[1][i]; l.dz[l.distant] = c.c[2][i];
                 l.dw[l.distant++] = c.count[i];
             } else if (d2 > 0) {
@@ -348,7 +405,7 @@ void InteractionTree::force_on_group(const Group &g, double theta2, Lists &l, do
             stack[top++] = i;
         }
     }
-    flush(g, l, ox, oy, oz);
+    end_group(g, l, ox, oy, oz);
 }
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
@@ -381,11 +438,20 @@ FLAME_AVX512 void InteractionTree::force_on_group_avx512(const Group &g, double 
     float *const dst_f[7] = {l.far_points.x.data(),  l.far_points.y.data(),  l.far_points.z.data(),
                              l.far_points.xl.data(), l.far_points.yl.data(), l.far_points.zl.data(),
                              l.far_w.data()};
-    __m512 glo[3], ghi[3];
+    float *const dst_e[7] = {l.exp_points.x.data(),  l.exp_points.y.data(),  l.exp_points.z.data(),
+                             l.exp_points.xl.data(), l.exp_points.yl.data(), l.exp_points.zl.data(),
+                             l.exp_w.data()};
+    const GroupBox box = group_box(cells_, g.cell);
+    begin_group(box.c, l);
+    const float qs = static_cast<float>(expansion_ratio(std::sqrt(theta2)));
+    const __m512 q2 = _mm512_set1_ps(qs * qs), rho2 = _mm512_set1_ps(box.rho2);
+    __m512 glo[3], ghi[3], gc[3];
     for (int a = 0; a < 3; ++a) {
-        glo[a] = _mm512_set1_ps(lo[a][g.cell]);
-        ghi[a] = _mm512_set1_ps(hi[a][g.cell]);
+        glo[a] = _mm512_set1_ps(box.lo[a]);
+        ghi[a] = _mm512_set1_ps(box.hi[a]);
+        gc[a] = _mm512_set1_ps(box.c[a]);
     }
+    const bool test_apart = !(static_cast<float>(theta2) <= apart_implied_theta2);
     const __m512 th2 = _mm512_set1_ps(static_cast<float>(theta2)), eps2 = _mm512_set1_ps(frame_.eps2),
                  dist2 = _mm512_set1_ps(distant2), zero = _mm512_setzero_ps();
     const __m512i lane = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
@@ -397,23 +463,41 @@ FLAME_AVX512 void InteractionTree::force_on_group_avx512(const Group &g, double 
     while (top > 0) {
         const uint32_t p = stack[--top], first = first_child[p], n = children[p];
         l.visited += n;
-        if (l.far > list_size - 8 || l.distant > list_size - 8) flush(g, l, ox, oy, oz);
+        if (l.far > list_size - 8 || l.distant > list_size - 8 || l.exp > list_size - 8)
+            flush(g, l, ox, oy, oz);
         const auto valid = static_cast<__mmask16>((1u << n) - 1u);
-        __m512 d2 = zero, cv[3];
-        __mmask16 apart = 0;
+        __m512 d2 = zero, r2 = zero, cv[3];
         for (int a = 0; a < 3; ++a) {
             cv[a] = _mm512_maskz_loadu_ps(valid, cc[a] + first);
             const __m512 t = max(max(_mm512_sub_ps(glo[a], cv[a]), _mm512_sub_ps(cv[a], ghi[a])), zero);
             d2 = _mm512_add_ps(d2, _mm512_mul_ps(t, t));
-            apart = static_cast<__mmask16>(
-                apart | _mm512_cmp_ps_mask(_mm512_maskz_loadu_ps(valid, lo[a] + first), ghi[a], _CMP_GT_OQ) |
-                _mm512_cmp_ps_mask(_mm512_maskz_loadu_ps(valid, hi[a] + first), glo[a], _CMP_LT_OQ));
+            const __m512 u = _mm512_sub_ps(cv[a], gc[a]);
+            r2 = _mm512_add_ps(r2, _mm512_mul_ps(u, u));
+        }
+        __mmask16 apart = valid;
+        if (test_apart) {
+            apart = 0;
+            for (int a = 0; a < 3; ++a)
+                apart = static_cast<__mmask16>(
+                    apart | _mm512_cmp_ps_mask(_mm512_maskz_loadu_ps(valid, lo[a] + first), ghi[a], _CMP_GT_OQ) |
+                    _mm512_cmp_ps_mask(_mm512_maskz_loadu_ps(valid, hi[a] + first), glo[a], _CMP_LT_OQ));
         }
         const __mmask16 far =
             apart & valid & _mm512_cmp_ps_mask(d2, eps2, _CMP_GT_OQ) &
             _mm512_cmp_ps_mask(_mm512_maskz_loadu_ps(valid, size2 + first), _mm512_mul_ps(th2, d2), _CMP_LT_OQ);
-        const __mmask16 distant = far & _mm512_cmp_ps_mask(d2, dist2, _CMP_GE_OQ), near_far = far & ~distant;
+        const __mmask16 expanded = far & _mm512_cmp_ps_mask(rho2, _mm512_mul_ps(q2, r2), _CMP_LE_OQ),
+                        rest = far & ~expanded,
+                        distant = rest & _mm512_cmp_ps_mask(d2, dist2, _CMP_GE_OQ), near_far = rest & ~distant;
         const __m512 w = _mm512_maskz_loadu_ps(far, count + first);
+        if (expanded) {
+            const uint32_t at = l.exp;
+            for (int a = 0; a < 3; ++a) {
+                put(dst_e[a] + at, expanded, cv[a]);
+                put(dst_e[3 + a] + at, expanded, _mm512_maskz_loadu_ps(expanded, cl[a] + first));
+            }
+            put(dst_e[6] + at, expanded, w);
+            l.exp += static_cast<uint32_t>(__builtin_popcount(expanded));
+        }
         if (distant) {
             const uint32_t at = l.distant;
             for (int a = 0; a < 3; ++a) put(dst_d[a] + at, distant, cv[a]);
@@ -440,18 +524,14 @@ FLAME_AVX512 void InteractionTree::force_on_group_avx512(const Group &g, double 
             // Their children are read when they are popped: fetch them now.
             for (int k = top; k < top + pushed; ++k) {
                 const uint32_t f = first_child[stack[k]];
-                for (int a = 0; a < 3; ++a) {
-                    __builtin_prefetch(cc[a] + f);
-                    __builtin_prefetch(lo[a] + f);
-                    __builtin_prefetch(hi[a] + f);
-                }
+                for (int a = 0; a < 3; ++a) __builtin_prefetch(cc[a] + f);
                 __builtin_prefetch(size2 + f);
                 __builtin_prefetch(children + f);
             }
             top += pushed;
         }
     }
-    flush(g, l, ox, oy, oz);
+    end_group(g, l, ox, oy, oz);
 }
 #undef FLAME_AVX512
 #else

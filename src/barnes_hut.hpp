@@ -41,6 +41,22 @@ public:
     // half extent is 1) are summed from one float a coordinate: rounding
     // moves their direction by < 2^-24 sqrt(3) / d = 1.6e-6 at most.
     static constexpr float distant_distance = 0.0625f;
+    // A far cell is summed into the group's second-order local expansion
+    // about the centre of the group's bounds, not pair by pair, when the
+    // bounds' half diagonal is at most q times the distance from that centre
+    // to the cell's centroid, q = expansion_ratio(theta) = min(theta / 2,
+    // 0.25). Its term is then within 2 q^3 / (1 - q) of the count times the
+    // unit vector at each target (interaction_kernel.hpp) and at most
+    // (1 + q + q^2 / sqrt(3)) times the count long (1.29 at q = 0.25); q -> 0
+    // with theta. Measured at theta 0.5 (RMS relative force error against
+    // the exact sum; forces on two threads, the benchmark's 1e6 column):
+    //   q = 0 (none)   3,000-point flame 0.00446   1e6 0.007057   400 ms
+    //   q = 0.25                         0.00456       0.007065   333 ms
+    //   q = 0.35                         0.00500       0.007068   296 ms
+    //   q = 0.5                          0.00629       0.00707    272 ms
+    // Where groups are large against the cloud the error grows fast with q.
+    static constexpr double max_expansion_ratio = 0.25;
+    static double expansion_ratio(double theta);
 
     // Room for n particles, and the lists of one worker. Allocates.
     void reserve(uint32_t n);
@@ -98,7 +114,14 @@ private:
         std::vector<float> far_w;  // their particle counts
         // Far cells beyond distant_distance: hi parts alone.
         std::vector<float> dx, dy, dz, dw;
-        uint32_t near = 0, far = 0, distant = 0;
+        // Far cells far from the whole group too: summed into the group's
+        // local expansion about `centre` (added to its targets at the end).
+        FloatCloud exp_points;
+        std::vector<float> exp_w;
+        LocalExpansion expansion{};
+        float centre[3] = {0, 0, 0};
+        bool expanded = false;
+        uint32_t near = 0, far = 0, distant = 0, exp = 0;
         uint64_t visited = 0, pairs = 0;
     };
     // Where a build puts cells and groups: the next free of each.
@@ -129,6 +152,8 @@ private:
     void add_near(const Group &g, uint32_t b, uint32_t e, Lists &l, double *ox, double *oy,
                   double *oz) const;
     void flush(const Group &g, Lists &l, double *ox, double *oy, double *oz) const;
+    void begin_group(const float centre[3], Lists &l) const;
+    void end_group(const Group &g, Lists &l, double *ox, double *oy, double *oz) const;
 
     double eps_ = 0;
     FloatFrame frame_{};

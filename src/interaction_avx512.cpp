@@ -110,7 +110,159 @@ FLAME_AVX512 void sum_all(const FloatPoints &t, const FloatPoints &s, float eps2
     }
 }
 
+// a's 16 lanes in double, folded to 8 (lane i + lane i + 8).
+FLAME_AVX512 inline __m512d fold(__m512 a) {
+    const __m512d ad = _mm512_castps_pd(a);
+    const __m512d lo =
+        _mm512_maskz_cvtps_pd(0xff, _mm256_castpd_ps(_mm512_maskz_extractf64x4_pd(0xf, ad, 0)));
+    const __m512d hi =
+        _mm512_maskz_cvtps_pd(0xff, _mm256_castpd_ps(_mm512_maskz_extractf64x4_pd(0xf, ad, 1)));
+    return _mm512_add_pd(lo, hi);
+}
+
+// Lane i of the result: the sum of x_i's lanes, by pairs, in one fixed
+// order (a transposing tree: 21 instructions for 8 sums, not 8 reductions).
+// The maskz forms, as in add_to_double.
+FLAME_AVX512 inline __m512d pairs(__m512d a, __m512d b) {
+    return _mm512_add_pd(_mm512_maskz_unpacklo_pd(0xff, a, b), _mm512_maskz_unpackhi_pd(0xff, a, b));
+}
+FLAME_AVX512 inline __m512d quads(__m512d a, __m512d b) {
+    // 128-bit chunks 0, 2 of each plus chunks 1, 3 of each.
+    return _mm512_add_pd(_mm512_maskz_shuffle_f64x2(0xff, a, b, 0x88),
+                         _mm512_maskz_shuffle_f64x2(0xff, a, b, 0xdd));
+}
+FLAME_AVX512 inline __m512d sums8(__m512 x0, __m512 x1, __m512 x2, __m512 x3, __m512 x4,
+                                  __m512 x5, __m512 x6, __m512 x7) {
+    return quads(quads(pairs(fold(x0), fold(x1)), pairs(fold(x2), fold(x3))),
+                 quads(pairs(fold(x4), fold(x5)), pairs(fold(x6), fold(x7))));
+}
+
+// expansion_add, 16 sources a vector. One source's chain (r0, R^2, rsqrt,
+// Newton, products, sums) is ~55 cycles long, and the 23 sums in registers
+// leave none for a second source in flight: so each block is two passes,
+// r0, w g and g^2 for all its sources into a buffer in L1 (independent
+// iterations), then the sums from it (short chains): 25% faster. With
+// g = 2 / R (the Newton step without its 0.5), m = g^2 r0, wn = w g r0 and
+// b = wn m (j <= k): f = wn, a = w g, b, v = w g m and t = b m are 2, 2, 8,
+// 8 and 32 times the sums, scaled back exactly in double; the fewest
+// multiplies, which bound the second pass. The sums are named vectors (an
+// array of them stayed in memory, stored every iteration). Each block's
+// lanes go into e as 23 doubles in its order.
+template <bool Weighted, bool Split>
+FLAME_AVX512 void expansion_all(const FloatPoints &s, const float c[3], float eps2,
+                                LocalExpansion &e) {
+    double acc[24] = {e.f[0], e.f[1], e.f[2], e.a,    e.b[0], e.b[1], e.b[2], e.b[3],
+                      e.b[4], e.b[5], e.v[0], e.v[1], e.v[2], e.t[0], e.t[1], e.t[2],
+                      e.t[3], e.t[4], e.t[5], e.t[6], e.t[7], e.t[8], e.t[9], 0.0};
+    const __m512d scale0 = _mm512_setr_pd(0.5, 0.5, 0.5, 0.5, 0.125, 0.125, 0.125, 0.125),
+                  scale1 = _mm512_setr_pd(0.125, 0.125, 0.125, 0.125, 0.125, 0.03125, 0.03125,
+                                          0.03125),
+                  scale2 = _mm512_set1_pd(0.03125);
+    const __m512 cx = _mm512_set1_ps(c[0]), cy = _mm512_set1_ps(c[1]), cz = _mm512_set1_ps(c[2]);
+    const __m512 e2 = _mm512_set1_ps(eps2 > expansion_eps2_floor ? eps2 : expansion_eps2_floor);
+    const __m512 three = _mm512_set1_ps(3.0f);
+    for (uint32_t b0 = 0; b0 < s.n; b0 += source_block) {
+        const uint32_t b1 = s.n - b0 < source_block ? s.n : b0 + source_block;
+        __m512 f0, f1, f2, a, b00, b01, b02, b11, b12, b22, v0, v1, v2, t000, t001, t002, t011,
+            t012, t022, t111, t112, t122, t222;
+        f0 = f1 = f2 = a = b00 = b01 = b02 = b11 = b12 = b22 = v0 = v1 = v2 = t000 = t001 =
+            t002 = t011 = t012 = t022 = t111 = t112 = t122 = t222 = _mm512_setzero_ps();
+        alignas(64) float rx_[source_block], ry_[source_block], rz_[source_block],
+            wg_[source_block], g2_[source_block];
+        for (uint32_t j = b0; j < b1; j += 16) {
+            const auto in =
+                static_cast<__mmask16>(b1 - j >= 16 ? 0xffffu : (1u << (b1 - j)) - 1);
+            __m512 rx = _mm512_sub_ps(cx, _mm512_maskz_loadu_ps(in, s.x + j)),
+                   ry = _mm512_sub_ps(cy, _mm512_maskz_loadu_ps(in, s.y + j)),
+                   rz = _mm512_sub_ps(cz, _mm512_maskz_loadu_ps(in, s.z + j));
+            if (Split) {
+                rx = _mm512_sub_ps(rx, _mm512_maskz_loadu_ps(in, s.xl + j));
+                ry = _mm512_sub_ps(ry, _mm512_maskz_loadu_ps(in, s.yl + j));
+                rz = _mm512_sub_ps(rz, _mm512_maskz_loadu_ps(in, s.zl + j));
+            }
+            const __m512 r2 =
+                _mm512_fmadd_ps(rz, rz, _mm512_fmadd_ps(ry, ry, _mm512_mul_ps(rx, rx)));
+            // 2 / R, or 0 for skipped sources and lanes past the list, which
+            // then add exact zeros.
+            const __mmask16 keep = _mm512_mask_cmp_ps_mask(in, r2, e2, _CMP_GT_OQ);
+            const __m512 r = _mm512_maskz_rsqrt14_ps(keep, r2);
+            const __m512 g = _mm512_mul_ps(r, _mm512_fnmadd_ps(r2, _mm512_mul_ps(r, r), three));
+            const uint32_t o = j - b0;
+            _mm512_store_ps(rx_ + o, rx);
+            _mm512_store_ps(ry_ + o, ry);
+            _mm512_store_ps(rz_ + o, rz);
+            _mm512_store_ps(wg_ + o,
+                            Weighted ? _mm512_mul_ps(_mm512_maskz_loadu_ps(in, s.w + j), g) : g);
+            _mm512_store_ps(g2_ + o, _mm512_mul_ps(g, g));
+        }
+        for (uint32_t o = 0; o < b1 - b0; o += 16) {
+            const __m512 rx = _mm512_load_ps(rx_ + o), ry = _mm512_load_ps(ry_ + o),
+                         rz = _mm512_load_ps(rz_ + o), wg = _mm512_load_ps(wg_ + o),
+                         g2 = _mm512_load_ps(g2_ + o);
+            a = _mm512_add_ps(a, wg);
+            const __m512 wx = _mm512_mul_ps(wg, rx), wy = _mm512_mul_ps(wg, ry),
+                         wz = _mm512_mul_ps(wg, rz);
+            f0 = _mm512_add_ps(f0, wx);
+            f1 = _mm512_add_ps(f1, wy);
+            f2 = _mm512_add_ps(f2, wz);
+            const __m512 mx = _mm512_mul_ps(g2, rx), my = _mm512_mul_ps(g2, ry),
+                         mz = _mm512_mul_ps(g2, rz);
+            v0 = _mm512_fmadd_ps(wg, mx, v0);
+            v1 = _mm512_fmadd_ps(wg, my, v1);
+            v2 = _mm512_fmadd_ps(wg, mz, v2);
+            __m512 p = _mm512_mul_ps(wx, mx);
+            b00 = _mm512_add_ps(b00, p);
+            t000 = _mm512_fmadd_ps(mx, p, t000);
+            p = _mm512_mul_ps(wx, my);
+            b01 = _mm512_add_ps(b01, p);
+            t001 = _mm512_fmadd_ps(mx, p, t001);
+            p = _mm512_mul_ps(wx, mz);
+            b02 = _mm512_add_ps(b02, p);
+            t002 = _mm512_fmadd_ps(mx, p, t002);
+            p = _mm512_mul_ps(wy, my);
+            b11 = _mm512_add_ps(b11, p);
+            t011 = _mm512_fmadd_ps(mx, p, t011);
+            t111 = _mm512_fmadd_ps(my, p, t111);
+            p = _mm512_mul_ps(wy, mz);
+            b12 = _mm512_add_ps(b12, p);
+            t012 = _mm512_fmadd_ps(mx, p, t012);
+            t112 = _mm512_fmadd_ps(my, p, t112);
+            p = _mm512_mul_ps(wz, mz);
+            b22 = _mm512_add_ps(b22, p);
+            t022 = _mm512_fmadd_ps(mx, p, t022);
+            t122 = _mm512_fmadd_ps(my, p, t122);
+            t222 = _mm512_fmadd_ps(mz, p, t222);
+        }
+        const __m512 zero = _mm512_setzero_ps();
+        _mm512_storeu_pd(acc, _mm512_fmadd_pd(sums8(f0, f1, f2, a, b00, b01, b02, b11), scale0,
+                                              _mm512_loadu_pd(acc)));
+        _mm512_storeu_pd(acc + 8,
+                         _mm512_fmadd_pd(sums8(b12, b22, v0, v1, v2, t000, t001, t002), scale1,
+                                         _mm512_loadu_pd(acc + 8)));
+        _mm512_storeu_pd(acc + 16,
+                         _mm512_fmadd_pd(sums8(t011, t012, t022, t111, t112, t122, t222, zero),
+                                         scale2, _mm512_loadu_pd(acc + 16)));
+    }
+    double *const to[23] = {&e.f[0], &e.f[1], &e.f[2], &e.a,    &e.b[0], &e.b[1],
+                            &e.b[2], &e.b[3], &e.b[4], &e.b[5], &e.v[0], &e.v[1],
+                            &e.v[2], &e.t[0], &e.t[1], &e.t[2], &e.t[3], &e.t[4],
+                            &e.t[5], &e.t[6], &e.t[7], &e.t[8], &e.t[9]};
+    for (int k = 0; k < 23; ++k) *to[k] = acc[k];
+}
+
 }  // namespace
+
+FLAME_AVX512 void expansion_add_avx512(const FloatPoints &s, const float c[3], float eps2,
+                                       LocalExpansion &e) {
+    if (s.w && s.xl)
+        expansion_all<true, true>(s, c, eps2, e);
+    else if (s.w)
+        expansion_all<true, false>(s, c, eps2, e);
+    else if (s.xl)
+        expansion_all<false, true>(s, c, eps2, e);
+    else
+        expansion_all<false, false>(s, c, eps2, e);
+}
 
 FLAME_AVX512 void interaction_sum_avx512(const FloatPoints &t, const FloatPoints &s, float eps2,
                                          double *ox, double *oy, double *oz) {
@@ -141,6 +293,10 @@ namespace flame3d {
 void interaction_sum_avx512(const FloatPoints &t, const FloatPoints &s, float eps2, double *ox,
                             double *oy, double *oz) {
     interaction_sum_portable(t, s, eps2, ox, oy, oz);
+}
+
+void expansion_add_avx512(const FloatPoints &s, const float c[3], float eps2, LocalExpansion &e) {
+    expansion_add_portable(s, c, eps2, e);
 }
 
 bool avx512_kernel_available() { return false; }

@@ -85,6 +85,20 @@ void sum_chunk(const FloatPoints &t, uint32_t b, uint32_t nt, const FloatPoints 
     }
 }
 
+// The expansion's sources, 16 a lane each: r0 = c - s, and the weight; lanes
+// past the list have r0 = 0 and w = 0, so they are skipped.
+void expansion_lanes(const FloatPoints &s, const float c[3], uint32_t b, uint32_t n, float *rx,
+                     float *ry, float *rz, float *w) {
+    for (uint32_t l = 0; l < lanes; ++l) {
+        const uint32_t m = b + l;
+        const bool in = l < n;
+        rx[l] = in ? (c[0] - s.x[m]) - (s.xl ? s.xl[m] : 0.0f) : 0.0f;
+        ry[l] = in ? (c[1] - s.y[m]) - (s.xl ? s.yl[m] : 0.0f) : 0.0f;
+        rz[l] = in ? (c[2] - s.z[m]) - (s.xl ? s.zl[m] : 0.0f) : 0.0f;
+        w[l] = in ? (s.w ? s.w[m] : 1.0f) : 0.0f;
+    }
+}
+
 Kernel best_kernel() { return avx512_kernel_available() ? Kernel::avx512 : Kernel::portable; }
 
 std::atomic<Kernel> &kernel_in_use() {
@@ -99,6 +113,92 @@ void interaction_sum_portable(const FloatPoints &t, const FloatPoints &s, float 
     for (uint32_t b = 0; b < t.n; b += lanes) {
         const uint32_t n = std::min(lanes, t.n - b);
         sum_chunk(t, b, n, s, eps2, ox + b, oy + b, oz + b);
+    }
+}
+
+void expansion_add_portable(const FloatPoints &s, const float c[3], float eps2,
+                            LocalExpansion &e) {
+    const float e2 = std::max(eps2, expansion_eps2_floor);
+    for (uint32_t b0 = 0; b0 < s.n; b0 += source_block) {
+        const uint32_t b1 = std::min(s.n, b0 + source_block);
+        // The 23 sums in LocalExpansion's order, a lane each.
+        float f[3][lanes] = {}, a[lanes] = {}, bb[6][lanes] = {}, v[3][lanes] = {},
+              t[10][lanes] = {};
+        for (uint32_t m = b0; m < b1; m += lanes) {
+            float rx[lanes], ry[lanes], rz[lanes], w[lanes];
+            expansion_lanes(s, c, m, std::min(lanes, b1 - m), rx, ry, rz, w);
+            for (uint32_t l = 0; l < lanes; ++l) {
+                const float r2 = rx[l] * rx[l] + ry[l] * ry[l] + rz[l] * rz[l];
+                // 1 / R, or 0: the skipped sources then add exact zeros.
+                const float u = 1.0f / std::sqrt(r2 > e2 ? r2 : INFINITY);
+                const float nx = rx[l] * u, ny = ry[l] * u, nz = rz[l] * u;
+                const float wr = w[l] * u, wr2 = wr * u;  // w / R, w / R^2
+                const float xx = nx * nx, xy = nx * ny, xz = nx * nz, yy = ny * ny,
+                            yz = ny * nz, zz = nz * nz;
+                const float vx = wr2 * nx, vy = wr2 * ny, vz = wr2 * nz;
+                f[0][l] += wr * rx[l];
+                f[1][l] += wr * ry[l];
+                f[2][l] += wr * rz[l];
+                a[l] += wr;
+                bb[0][l] += wr * xx;
+                bb[1][l] += wr * xy;
+                bb[2][l] += wr * xz;
+                bb[3][l] += wr * yy;
+                bb[4][l] += wr * yz;
+                bb[5][l] += wr * zz;
+                v[0][l] += vx;
+                v[1][l] += vy;
+                v[2][l] += vz;
+                t[0][l] += vx * xx;
+                t[1][l] += vx * xy;
+                t[2][l] += vx * xz;
+                t[3][l] += vx * yy;
+                t[4][l] += vx * yz;
+                t[5][l] += vx * zz;
+                t[6][l] += vy * yy;
+                t[7][l] += vy * yz;
+                t[8][l] += vy * zz;
+                t[9][l] += vz * zz;
+            }
+        }
+        // Each lane into double, in lane order.
+        for (uint32_t l = 0; l < lanes; ++l) {
+            for (int i = 0; i < 3; ++i) e.f[i] += f[i][l];
+            e.a += a[l];
+            for (int i = 0; i < 6; ++i) e.b[i] += bb[i][l];
+            for (int i = 0; i < 3; ++i) e.v[i] += v[i][l];
+            for (int i = 0; i < 10; ++i) e.t[i] += t[i][l];
+        }
+    }
+}
+
+void expansion_add(const FloatPoints &s, const float c[3], float eps2, LocalExpansion &e) {
+    if (kernel_in_use().load(std::memory_order_relaxed) == Kernel::avx512)
+        expansion_add_avx512(s, c, eps2, e);
+    else
+        expansion_add_portable(s, c, eps2, e);
+}
+
+void expansion_apply(const LocalExpansion &e, const float c[3], const FloatPoints &t, double *ox,
+                     double *oy, double *oz) {
+    for (uint32_t i = 0; i < t.n; ++i) {
+        const double dx = (double{t.x[i]} - c[0]) + (t.xl ? t.xl[i] : 0.0);
+        const double dy = (double{t.y[i]} - c[1]) + (t.xl ? t.yl[i] : 0.0);
+        const double dz = (double{t.z[i]} - c[2]) + (t.xl ? t.zl[i] : 0.0);
+        // d d in b's order, the off-diagonal ones twice (they are in t twice).
+        const double xx = dx * dx, xy = 2 * dx * dy, xz = 2 * dx * dz, yy = dy * dy,
+                     yz = 2 * dy * dz, zz = dz * dz;
+        const double vd = e.v[0] * dx + e.v[1] * dy + e.v[2] * dz, d2 = xx + yy + zz;
+        const double *b = e.b, *q = e.t;
+        ox[i] += e.f[0] + e.a * dx - (b[0] * dx + b[1] * dy + b[2] * dz) +
+                 1.5 * (q[0] * xx + q[1] * xy + q[2] * xz + q[3] * yy + q[4] * yz + q[5] * zz) -
+                 dx * vd - 0.5 * e.v[0] * d2;
+        oy[i] += e.f[1] + e.a * dy - (b[1] * dx + b[3] * dy + b[4] * dz) +
+                 1.5 * (q[1] * xx + q[3] * xy + q[4] * xz + q[6] * yy + q[7] * yz + q[8] * zz) -
+                 dy * vd - 0.5 * e.v[1] * d2;
+        oz[i] += e.f[2] + e.a * dz - (b[2] * dx + b[4] * dy + b[5] * dz) +
+                 1.5 * (q[2] * xx + q[4] * xy + q[5] * xz + q[7] * yy + q[8] * yz + q[9] * zz) -
+                 dz * vd - 0.5 * e.v[2] * d2;
     }
 }
 

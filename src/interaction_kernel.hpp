@@ -59,6 +59,41 @@ constexpr uint32_t source_block = 128;
 void interaction_sum(const FloatPoints &targets, const FloatPoints &sources, float eps2,
                      double *ox, double *oy, double *oz);
 
+// A second-order local (Taylor) expansion, about a centre c, of the sum over
+// sources far from c: with r0 = c - s, R = |r0|, n = r0 / R and t = c + d,
+//   (t - s) / |t - s| ~ n + (d - n (n.d)) / R
+//                       + (3 n (n.d)^2 - 2 d (n.d) - n |d|^2) / (2 R^2).
+// Summed with weights, all of it follows from 23 sums: f = w n, a = w / R,
+// b = (w / R) n n, v = (w / R^2) n, t = (w / R^2) n n n (symmetric: b and t
+// in the order xx xy xz yy yz zz and xxx xxy xxz xyy xyz xzz yyy yyz yzz zzz).
+// Accumulated once over a group's far cells and evaluated at each target, it
+// replaces one pair a target and cell. For |d| <= q R (q < 1) over all its
+// sources, a target's error is at most 2 q^3 / (1 - q) of its sum of |w|
+// (the third coefficient in |d| / R of the unit vector is
+// n P3(-cos) + e P2(-cos), Legendre polynomials, at most 2 long).
+// Zero-initialised: empty. Every expansion_add into one must use the same c.
+struct LocalExpansion {
+    double f[3], a, b[6], v[3], t[10];
+};
+
+// Below this, eps2 is taken as this (FloatFrame's never is): w / R^2 stays
+// far inside float's range.
+constexpr float expansion_eps2_floor = 0x1p-80f;
+
+// Adds the sources' sums about c (the kernel frame; c exact floats) to e;
+// sources with |c - s|^2 <= eps2 add nothing, as pairs in interaction_sum.
+// Like interaction_sum: float over blocks of source_block sources, each
+// block's lanes added into e in double in a fixed order. So e depends on
+// the source list alone, and a list cut at a multiple of source_block into
+// two calls gives the same bits (cut elsewhere, the same up to rounding).
+// Finite for weights up to 2^32 (a tree's counts), 2^8 inside float's range.
+void expansion_add(const FloatPoints &sources, const float c[3], float eps2, LocalExpansion &e);
+
+// out[i] += e at targets[i] (hi + lo), i in [0, targets.n): in double, from
+// d = (t_hi - c) + t_lo (targets.w unused).
+void expansion_apply(const LocalExpansion &e, const float c[3], const FloatPoints &targets,
+                     double *ox, double *oy, double *oz);
+
 // Which kernel interaction_sum runs. automatic: AVX-512 where the CPU has it.
 enum class Kernel { automatic, portable, avx512 };
 // For tests and benchmarks: not thread-safe against running sums. A kernel
@@ -74,5 +109,10 @@ void interaction_sum_portable(const FloatPoints &targets, const FloatPoints &sou
 void interaction_sum_avx512(const FloatPoints &targets, const FloatPoints &sources, float eps2,
                             double *ox, double *oy, double *oz);
 bool avx512_kernel_available();
+// expansion_add's, chosen as interaction_sum's. They agree within 1e-6.
+void expansion_add_portable(const FloatPoints &sources, const float c[3], float eps2,
+                            LocalExpansion &e);
+void expansion_add_avx512(const FloatPoints &sources, const float c[3], float eps2,
+                          LocalExpansion &e);
 
 }  // namespace flame3d

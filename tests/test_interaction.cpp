@@ -261,6 +261,331 @@ static void test_kernels_finite(void **) {
     set_interaction_kernel(Kernel::automatic);
 }
 
+// ---- the local expansion ----------------------------------------------------
+
+// Points in the kernel's frame from double positions (hi + lo parts) with
+// weights, viewed with or without the lo parts and the weights.
+struct KernelPoints {
+    std::vector<float> x, y, z, xl, yl, zl, w;
+    void add(double px, double py, double pz, float weight = 1.0f) {
+        const double p[3] = {px, py, pz};
+        std::vector<float> *hi[3] = {&x, &y, &z}, *lo[3] = {&xl, &yl, &zl};
+        for (int a = 0; a < 3; ++a) {
+            const auto h = static_cast<float>(p[a]);
+            hi[a]->push_back(h);
+            lo[a]->push_back(static_cast<float>(p[a] - double{h}));
+        }
+        w.push_back(weight);
+    }
+    uint32_t size() const { return static_cast<uint32_t>(x.size()); }
+    // [b, b + n), n = UINT32_MAX: to the end.
+    FloatPoints view(bool lo, bool weighted, uint32_t b = 0, uint32_t n = UINT32_MAX) const {
+        if (n == UINT32_MAX) n = size() - b;
+        return {x.data() + b,
+                y.data() + b,
+                z.data() + b,
+                lo ? xl.data() + b : nullptr,
+                lo ? yl.data() + b : nullptr,
+                lo ? zl.data() + b : nullptr,
+                weighted ? w.data() + b : nullptr,
+                n};
+    }
+    // Point i as the kernels see it: hi + lo, or hi alone.
+    void at(uint32_t i, bool lo, double p[3]) const {
+        p[0] = double{x[i]} + (lo ? double{xl[i]} : 0.0);
+        p[1] = double{y[i]} + (lo ? double{yl[i]} : 0.0);
+        p[2] = double{z[i]} + (lo ? double{zl[i]} : 0.0);
+    }
+};
+
+// The force at t in double, sum_s w_s (t - s) / |t - s| over the sources as
+// the kernels see them; *wsum = sum |w_s|.
+static void direct_sum(const KernelPoints &s, bool lo, bool weighted, const double t[3],
+                       double out[3], double *wsum) {
+    out[0] = out[1] = out[2] = *wsum = 0;
+    for (uint32_t i = 0; i < s.size(); ++i) {
+        double p[3];
+        s.at(i, lo, p);
+        const double w = weighted ? double{s.w[i]} : 1.0;
+        const double d[3] = {t[0] - p[0], t[1] - p[1], t[2] - p[2]};
+        const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        for (int a = 0; a < 3; ++a) out[a] += w * d[a] / r;
+        *wsum += std::fabs(w);
+    }
+}
+
+// The expansion about c at the one target c + d (hi + lo parts).
+static void apply_at(const LocalExpansion &e, const float c[3], const double d[3], double out[3],
+                     double t[3]) {
+    KernelPoints tp;
+    tp.add(double{c[0]} + d[0], double{c[1]} + d[1], double{c[2]} + d[2]);
+    tp.at(0, true, t);
+    out[0] = out[1] = out[2] = 0;
+    expansion_apply(e, c, tp.view(true, false), &out[0], &out[1], &out[2]);
+}
+
+// n sources uniform in a ball of radius `radius` about c + dist u, weights
+// whole numbers in [1, 1000].
+static KernelPoints ball(uint32_t n, const float c[3], const double u[3], double dist,
+                         double radius, uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> uni(-1, 1), wd(1, 1001);
+    KernelPoints s;
+    while (s.size() < n) {
+        const double p[3] = {uni(rng), uni(rng), uni(rng)};
+        if (p[0] * p[0] + p[1] * p[1] + p[2] * p[2] > 1) continue;
+        s.add(double{c[0]} + dist * u[0] + radius * p[0], double{c[1]} + dist * u[1] + radius * p[1],
+              double{c[2]} + dist * u[2] + radius * p[2], static_cast<float>(std::floor(wd(rng))));
+    }
+    return s;
+}
+
+static const float expansion_c[3] = {0.1f, -0.2f, 0.3f};
+static const double towards[3] = {1.0 / 3, 2.0 / 3, -2.0 / 3};  // a unit vector
+
+// A cluster (200 sources within 0.05 of a point 0.5 from c) seen from
+// c + d, |d| = h, h/2, h/4, in four directions: the error against the double
+// sum falls as |d|^3 (the expansion is second order: each halving divides it
+// by ~8), and stays within the header's bound 2 q^3 / (1 - q) sum |w|.
+static void test_expansion_converges(void **) {
+    const float *c = expansion_c;
+    const KernelPoints s = ball(200, c, towards, 0.5, 0.05, 31);
+    double rmin = 1e300;
+    for (uint32_t i = 0; i < s.size(); ++i) {
+        double p[3];
+        s.at(i, true, p);
+        rmin = std::min(rmin, std::hypot(c[0] - p[0], c[1] - p[1], c[2] - p[2]));
+    }
+    // Across the cluster and oblique to it (cos -0.33, -0.13 and 0.71). Not
+    // along it: there the unit vectors hardly turn, and the error is noise.
+    const double dirs[4][3] = {{2.0 / 3, 1.0 / 3, 2.0 / 3},
+                               {0.6, 0.0, 0.8},
+                               {0.0, 0.6, 0.8},
+                               {std::sqrt(0.5), std::sqrt(0.5), 0.0}};
+    const double h = 0.04;
+    double lo_ratio = 1e300, hi_ratio = 0, worst_bound = 0, smallest = 1e300;
+    for (Kernel k : kernels()) {
+        set_interaction_kernel(k);
+        for (bool weighted : {false, true}) {
+            LocalExpansion e{};
+            expansion_add(s.view(true, weighted), c, 0x1p-80f, e);
+            for (const auto &dir : dirs) {
+                double err[3];
+                for (int j = 0; j < 3; ++j) {
+                    const double hj = std::ldexp(h, -j);
+                    const double d[3] = {hj * dir[0], hj * dir[1], hj * dir[2]};
+                    double got[3], t[3], ref[3], wsum;
+                    apply_at(e, c, d, got, t);
+                    direct_sum(s, true, weighted, t, ref, &wsum);
+                    err[j] = std::hypot(got[0] - ref[0], got[1] - ref[1], got[2] - ref[2]) / wsum;
+                    const double q = hj / rmin, bound = 2 * q * q * q / (1 - q);
+                    if (!(err[j] <= bound))
+                        fail_msg("%s, |d| %g: error %g of sum |w| > bound %g",
+                                 interaction_kernel_name(), hj, err[j], bound);
+                    worst_bound = std::max(worst_bound, err[j] / bound);
+                    smallest = std::min(smallest, err[j]);
+                }
+                // Far above float noise (~1e-7), so the ratios are the truncation's.
+                assert_true(err[2] > 1e-6);
+                for (int j = 0; j < 2; ++j) {
+                    const double ratio = err[j] / err[j + 1];
+                    if (!(ratio > 5 && ratio < 11))
+                        fail_msg("%s, weighted %d: errors %g %g %g, ratio %g not ~8",
+                                 interaction_kernel_name(), weighted, err[0], err[1], err[2], ratio);
+                    lo_ratio = std::min(lo_ratio, ratio);
+                    hi_ratio = std::max(hi_ratio, ratio);
+                }
+            }
+        }
+    }
+    set_interaction_kernel(Kernel::automatic);
+    print_message("expansion: error ratios per halving of |d| %.3f .. %.3f, smallest error %.3g "
+                  "of sum |w|, at most %.3f of the bound\n",
+                  lo_ratio, hi_ratio, smallest, worst_bound);
+}
+
+// At d = 0 (the target on c) the expansion is f = sum w n alone: the direct
+// sum to float rounding (1e-6 of sum |w|), for near and far sources alike.
+static void test_expansion_at_centre(void **) {
+    const float *c = expansion_c;
+    // 1000 sources (8 blocks) from 0.05 to 1.55 away: a ball of radius 0.75
+    // at 0.8, weights 1 to 1000.
+    const KernelPoints s = ball(1000, c, towards, 0.8, 0.75, 32);
+    for (Kernel k : kernels()) {
+        set_interaction_kernel(k);
+        for (bool lo : {false, true}) {
+            for (bool weighted : {false, true}) {
+                LocalExpansion e{};
+                expansion_add(s.view(lo, weighted), c, 0x1p-80f, e);
+                const double zero[3] = {0, 0, 0};
+                double got[3], t[3], ref[3], wsum;
+                apply_at(e, c, zero, got, t);
+                direct_sum(s, lo, weighted, t, ref, &wsum);
+                const double err =
+                    std::hypot(got[0] - ref[0], got[1] - ref[1], got[2] - ref[2]) / wsum;
+                if (!(err <= 1e-6))
+                    fail_msg("%s, lo %d, weighted %d: error %g of sum |w|", interaction_kernel_name(),
+                             lo, weighted, err);
+            }
+        }
+    }
+    set_interaction_kernel(Kernel::automatic);
+}
+
+// The 23 sums of e as an array, in LocalExpansion's order.
+static std::vector<double> sums_of(const LocalExpansion &e) {
+    std::vector<double> v(e.f, e.f + 3);
+    v.push_back(e.a);
+    v.insert(v.end(), e.b, e.b + 6);
+    v.insert(v.end(), e.v, e.v + 3);
+    v.insert(v.end(), e.t, e.t + 10);
+    return v;
+}
+
+// Portable and AVX-512 sums agree within 1e-6 of their scale (sum |w| R^-p,
+// p = 0 for f, 1 for a and b, 2 for v and t) at list lengths about the vector
+// (16) and block (128) edges, with and without lo parts and weights.
+static void test_expansion_kernels_agree(void **) {
+    if (!avx512_kernel_available()) {
+        print_message("no AVX-512 here: only the portable expansion\n");
+        return;
+    }
+    const float *c = expansion_c;
+    std::mt19937_64 rng(33);
+    std::uniform_real_distribution<double> uni(-1, 1), wd(1, 100);
+    KernelPoints s;
+    while (s.size() < 300) {
+        const double p[3] = {uni(rng), uni(rng), uni(rng)};
+        if (std::hypot(p[0] - c[0], p[1] - c[1], p[2] - c[2]) < 0.05) continue;
+        s.add(p[0], p[1], p[2], static_cast<float>(wd(rng)));
+    }
+    double worst = 0;
+    for (uint32_t n : {0u, 1u, 15u, 16u, 17u, 127u, 128u, 129u, 300u}) {
+        for (bool lo : {false, true}) {
+            for (bool weighted : {false, true}) {
+                const FloatPoints v = s.view(lo, weighted, 0, n);
+                LocalExpansion ep{}, ea{};
+                expansion_add_portable(v, c, 0x1p-80f, ep);
+                expansion_add_avx512(v, c, 0x1p-80f, ea);
+                double scale[3] = {0, 0, 0};
+                for (uint32_t i = 0; i < n; ++i) {
+                    double p[3];
+                    s.at(i, lo, p);
+                    const double r = std::hypot(c[0] - p[0], c[1] - p[1], c[2] - p[2]);
+                    const double w = weighted ? double{s.w[i]} : 1.0;
+                    scale[0] += w;
+                    scale[1] += w / r;
+                    scale[2] += w / (r * r);
+                }
+                const std::vector<double> a = sums_of(ep), b = sums_of(ea);
+                for (size_t i = 0; i < a.size(); ++i) {
+                    const double sc = scale[i < 3 ? 0 : i < 10 ? 1 : 2];
+                    const double diff = std::fabs(a[i] - b[i]);
+                    if (!(diff <= 1e-6 * sc))
+                        fail_msg("n %u, lo %d, weighted %d, sum %zu: portable %.9g, AVX-512 %.9g",
+                                 n, lo, weighted, i, a[i], b[i]);
+                    if (sc > 0) worst = std::max(worst, diff / sc);
+                }
+            }
+        }
+    }
+    print_message("expansion: portable vs AVX-512 at most %.3g of scale\n", worst);
+}
+
+// Sources with |c - s|^2 <= eps2 add nothing (e the same bits with them
+// appended as without); an empty list adds nothing; a list cut at 128 into
+// two calls gives the same bits as one call (the header's promises).
+static void test_expansion_skips_and_cuts(void **) {
+    const float *c = expansion_c;
+    const float eps2 = 0x1p-20f;
+    const KernelPoints s = ball(300, c, towards, 0.5, 0.4, 34);
+    for (Kernel k : kernels()) {
+        set_interaction_kernel(k);
+        for (bool lo : {false, true}) {
+            for (bool weighted : {false, true}) {
+                LocalExpansion whole{};
+                expansion_add(s.view(lo, weighted), c, eps2, whole);
+                // Heavy sources on c, at |c - s|^2 = eps2 exactly, inside it,
+                // and (with lo parts) one whose hi and lo cancel on c.
+                KernelPoints more = s;
+                more.add(c[0], c[1], c[2], 1e6f);
+                more.add(c[0], double{c[1]} + 0x1p-10, c[2], 1e6f);
+                more.add(double{c[0]} - 0x1p-12, double{c[1]} + 0x1p-12, c[2], 1e6f);
+                if (lo) {
+                    more.add(double{c[0]} + 0x1p-8, c[1], c[2], 1e6f);
+                    more.xl.back() = static_cast<float>(-0x1p-8);  // hi + lo = c
+                }
+                LocalExpansion with{};
+                expansion_add(more.view(lo, weighted), c, eps2, with);
+                assert_memory_equal(&whole, &with, sizeof whole);
+                // Below the floor eps2 counts as the floor: a source 2^-41
+                // from c adds nothing even with eps2 = 0.
+                KernelPoints tiny = s;
+                tiny.add(c[0], c[1], double{c[2]} + 0x1p-41, 1e6f);
+                LocalExpansion a{}, b{};
+                expansion_add(s.view(lo, weighted), c, 0.0f, a);
+                expansion_add(tiny.view(lo, weighted), c, 0.0f, b);
+                assert_memory_equal(&a, &b, sizeof a);
+                // An empty list: e stays zero, or as it was.
+                LocalExpansion empty{}, zero{};
+                expansion_add(s.view(lo, weighted, 0, 0), c, eps2, empty);
+                assert_memory_equal(&empty, &zero, sizeof zero);
+                LocalExpansion same = whole;
+                expansion_add(s.view(lo, weighted, 0, 0), c, eps2, same);
+                assert_memory_equal(&same, &whole, sizeof whole);
+                // Cut at 128 and at 256.
+                for (uint32_t cut : {128u, 256u}) {
+                    LocalExpansion two{};
+                    expansion_add(s.view(lo, weighted, 0, cut), c, eps2, two);
+                    expansion_add(s.view(lo, weighted, cut), c, eps2, two);
+                    assert_memory_equal(&two, &whole, sizeof whole);
+                }
+            }
+        }
+    }
+    set_interaction_kernel(Kernel::automatic);
+}
+
+// Weights up to 2^32 at distances just above sqrt(eps2) = 2^-40 (the
+// smallest eps2, the floor) give 23 finite sums and a finite force: w / R^2
+// is ~2^112, and float overflows at 2^128.
+static void test_expansion_finite(void **) {
+    const float *c = expansion_c;
+    const double r = 0x1p-40 * (1 + 0x1p-20);
+    std::mt19937_64 rng(35);
+    std::normal_distribution<double> g;
+    KernelPoints s;
+    for (uint32_t i = 0; i < 300; ++i) {
+        // Half along +x (their sums all add up), half in random directions
+        // (a little farther, so rounding keeps them above eps2).
+        double d[3] = {1, 0, 0};
+        if (i % 2) {
+            for (double &x : d) x = g(rng);
+            const double l = std::hypot(d[0], d[1], d[2]) / 1.01;
+            for (double &x : d) x /= l;
+        }
+        s.add(double{c[0]} + r * d[0], double{c[1]} + r * d[1], double{c[2]} + r * d[2],
+              0x1p32f);
+    }
+    for (Kernel k : kernels()) {
+        set_interaction_kernel(k);
+        for (bool weighted : {false, true}) {
+            for (float eps2 : {0.0f, 0x1p-80f}) {
+                // Only with lo parts: their hi parts are c itself.
+                LocalExpansion e{};
+                expansion_add(s.view(true, weighted), c, eps2, e);
+                for (double x : sums_of(e)) assert_true(std::isfinite(x));
+                assert_true(e.a > 0);  // they were not skipped
+                const double d[3] = {0x1p-42, 0, 0};
+                double out[3], t[3];
+                apply_at(e, c, d, out, t);
+                assert_true(std::isfinite(out[0]) && std::isfinite(out[1]) && std::isfinite(out[2]));
+            }
+        }
+    }
+    set_interaction_kernel(Kernel::automatic);
+}
+
 // ---- Barnes-Hut with grouped lists ------------------------------------------
 
 static Cloud tree_forces(const Cloud &c, double theta, const TaskSystem &tasks, uint64_t *visited,
@@ -421,6 +746,11 @@ int main(void) {
         cmocka_unit_test(test_kernels_match_double),
         cmocka_unit_test(test_kernels_split_identical),
         cmocka_unit_test(test_kernels_finite),
+        cmocka_unit_test(test_expansion_converges),
+        cmocka_unit_test(test_expansion_at_centre),
+        cmocka_unit_test(test_expansion_kernels_agree),
+        cmocka_unit_test(test_expansion_skips_and_cuts),
+        cmocka_unit_test(test_expansion_finite),
         cmocka_unit_test(test_tree_grouped),
         cmocka_unit_test(test_tree_big_clump),
         cmocka_unit_test(test_tree_parallel_build),

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <utility>
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #include <immintrin.h>
@@ -25,7 +26,7 @@ void InteractionTree::reserve(uint32_t n) {
     build_tasks_.resize(n / task_min + 8);
     for (auto *v : {&order_, &order_tmp_}) v->resize(n);
     for (auto *v : {&px_, &py_, &pz_, &qx_, &qy_, &qz_}) v->resize(n);
-    points_.resize(n);
+    points_.resize(n + vector_slack);  // whole blocks of a leaf's points are copied
     octant_.resize(n);
     reserve_workers(1);
 }
@@ -322,11 +323,23 @@ void InteractionTree::end_group(const Group &g, Lists &l, double *ox, double *oy
         expansion_apply(l.expansion, l.centre, points_.points(g.begin, g.end - g.begin), ox, oy, oz);
 }
 
-// Particles [b, e) of tree order onto the near list, flushing it when full.
+// Particles [b, e) of tree order onto the near list, flushing it when full:
+// a leaf of at most leaf_size (vector_slack) points whole, as one block of
+// vector_slack floats an array (the arrays have the room past their ends);
+// a larger one (coincident points) in parts that fill the list.
 void InteractionTree::add_near(const Group &g, uint32_t b, uint32_t e, Lists &l, double *ox,
                                double *oy, double *oz) const {
     FloatCloud &n = l.near_points;
     const FloatCloud &p = points_;
+    static_assert(leaf_size <= vector_slack, "a leaf's points fit one block");
+    if (e - b <= vector_slack) {
+        if (l.near + (e - b) > list_size) flush(g, l, ox, oy, oz);
+        for (auto [to, from] : {std::pair{&n.x, &p.x}, {&n.y, &p.y}, {&n.z, &p.z},
+                                {&n.xl, &p.xl}, {&n.yl, &p.yl}, {&n.zl, &p.zl}})
+            std::memcpy(to->data() + l.near, from->data() + b, vector_slack * sizeof(float));
+        l.near += e - b;
+        return;
+    }
     while (b < e) {
         if (l.near == list_size) flush(g, l, ox, oy, oz);
         const uint32_t m = std::min(e - b, list_size - l.near);
@@ -556,7 +569,21 @@ uint64_t InteractionTree::add_forces(double k, double theta, double *vx, double 
             double ox[group_size] = {}, oy[group_size] = {}, oz[group_size] = {};
             if (avx512) force_on_group_avx512(g, theta2, l, ox, oy, oz);
             else force_on_group(g, theta2, l, ox, oy, oz);
+            // The velocities are scattered: fetch them ahead.
+            constexpr uint32_t ahead = 16;
+            for (uint32_t j = g.begin; j < std::min(g.end, g.begin + ahead); ++j) {
+                const uint32_t p = order_[j];
+                __builtin_prefetch(vx + p, 1);
+                __builtin_prefetch(vy + p, 1);
+                __builtin_prefetch(vz + p, 1);
+            }
             for (uint32_t j = g.begin; j < g.end; ++j) {
+                if (j + ahead < g.end) {
+                    const uint32_t q = order_[j + ahead];
+                    __builtin_prefetch(vx + q, 1);
+                    __builtin_prefetch(vy + q, 1);
+                    __builtin_prefetch(vz + q, 1);
+                }
                 const uint32_t p = order_[j];
                 vx[p] += k * ox[j - g.begin];
                 vy[p] += k * oy[j - g.begin];

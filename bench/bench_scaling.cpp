@@ -196,14 +196,25 @@ int main(int argc, char **argv) {
                 update_ms[1] = ms[1];
                 update_ms[2] = ms[2];
             }
+            // A part's step can time below 'update''s when the part is far
+            // smaller than the noise: that difference is said to be noise,
+            // not printed as 0, and left out of the CSV (and so the plot).
             double part[3] = {0, ms[1], ms[2]};
             if (p.effects != 0 && p.effects != 0xffffffffu)
-                for (int k = 1; k <= 2; ++k) part[k] = std::max(0.0, ms[k] - update_ms[k]);
-            std::printf("%-18s %8llu %12.4f %12.4f %8.2f\n", p.name, static_cast<unsigned long long>(n),
-                        part[1], part[2], part[2] > 0 ? part[1] / part[2] : 0.0);
+                for (int k = 1; k <= 2; ++k) part[k] = ms[k] - update_ms[k];
+            char col[3][32];
+            for (int k = 1; k <= 2; ++k) {
+                if (part[k] > 0) std::snprintf(col[k], sizeof col[k], "%12.4f", part[k]);
+                else std::snprintf(col[k], sizeof col[k], "%12s", "noise");
+            }
+            if (part[1] > 0 && part[2] > 0) std::snprintf(col[0], sizeof col[0], "%8.2f", part[1] / part[2]);
+            else std::snprintf(col[0], sizeof col[0], "%8s", "-");
+            std::printf("%-18s %8llu %s %s %s\n", p.name, static_cast<unsigned long long>(n), col[1],
+                        col[2], col[0]);
             std::fflush(stdout);
             for (int k = 1; k <= 2; ++k)
-                if (csv) std::fprintf(csv, "%s,%d,%llu,%.6f\n", p.name, k, static_cast<unsigned long long>(n), part[k]);
+                if (csv && part[k] > 0)
+                    std::fprintf(csv, "%s,%d,%llu,%.6f\n", p.name, k, static_cast<unsigned long long>(n), part[k]);
             if (n >= 1000 && part[1] > 0)
                 points[&p - parts].push_back({std::log(static_cast<double>(n)), std::log(part[1])});
         }

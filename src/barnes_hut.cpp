@@ -306,6 +306,7 @@ void InteractionTree::flush(const Group &g, Lists &l, double *ox, double *oy, do
         expansion_add(l.exp_points.points(0, l.exp, l.exp_w.data()), l.centre, frame_.eps2,
                       l.expansion);
         l.expanded = true;
+        l.expanded_cells += l.exp;
     }
     l.near = l.far = l.distant = l.exp = 0;
 }
@@ -318,6 +319,13 @@ void InteractionTree::begin_group(const float centre[3], Lists &l) const {
     for (int a = 0; a < 3; ++a) l.centre[a] = centre[a];
 }
 void InteractionTree::end_group(const Group &g, Lists &l, double *ox, double *oy, double *oz) const {
+    // Few cells for the expansion (and none summed into it yet): their pairs
+    // cost less than the expansion's evaluation at every target.
+    if (!l.expanded && l.exp > 0 && l.exp < expansion_min_cells) {
+        interaction_sum(points_.points(g.begin, g.end - g.begin),
+                        l.exp_points.points(0, l.exp, l.exp_w.data()), frame_.eps2, ox, oy, oz);
+        l.exp = 0;
+    }
     flush(g, l, ox, oy, oz);
     if (l.expanded)
         expansion_apply(l.expansion, l.centre, points_.points(g.begin, g.end - g.begin), ox, oy, oz);
@@ -558,7 +566,7 @@ uint64_t InteractionTree::add_forces(double k, double theta, double *vx, double 
                                      uint64_t *pairs, const TaskSystem &tasks) {
     if (n_ == 0) return 0;
     const double theta2 = theta * theta;
-    for (Lists &l : lists_) l.visited = l.pairs = 0;
+    for (Lists &l : lists_) l.visited = l.pairs = l.expanded_cells = 0;
     // The walk in vectors where the kernel is (the same lists either way).
     const bool avx512 = interaction_kernel() == Kernel::avx512;
     // A group's walk and sums are tens of microseconds: a few make a task.
@@ -592,8 +600,10 @@ uint64_t InteractionTree::add_forces(double k, double theta, double *vx, double 
         }
     });
     uint64_t visited = 0;
+    expanded_cells_ = 0;
     for (const Lists &l : lists_) {
         visited += l.visited;
+        expanded_cells_ += l.expanded_cells;
         *pairs += l.pairs;
     }
     return visited;

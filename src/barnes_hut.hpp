@@ -49,13 +49,18 @@ public:
     // unit vector at each target (interaction_kernel.hpp) and at most
     // (1 + q + q^2 / sqrt(3)) times the count long (1.29 at q = 0.25); q -> 0
     // with theta. Measured at theta 0.5 (RMS relative force error against
-    // the exact sum; forces on two threads, the benchmark's 1e6 column):
+    // the exact sum; forces on two threads, the benchmark's 1e6 column),
+    // every group expanding (before expansion_min_cells):
     //   q = 0 (none)   3,000-point flame 0.00446   1e6 0.007057   400 ms
     //   q = 0.25                         0.00456       0.007065   333 ms
     //   q = 0.35                         0.00500       0.007068   296 ms
     //   q = 0.5                          0.00629       0.00707    272 ms
     // Where groups are large against the cloud the error grows fast with q.
     static constexpr double max_expansion_ratio = 0.25;
+    // A group with fewer cells for its expansion sums them pair by pair
+    // (measured at 10^4 particles: 6% faster at theta 1.2, 1% at 0.5; no
+    // change at 10^5 and 10^6).
+    static constexpr uint32_t expansion_min_cells = 64;
     static double expansion_ratio(double theta);
 
     // Room for n particles, and the lists of one worker. Allocates.
@@ -73,6 +78,8 @@ public:
                const TaskSystem &tasks = TaskSystem::serial());
     // The subtrees the last build left to tasks (tests).
     uint32_t build_tasks() const { return build_tasks_used_; }
+    // The far cells the last add_forces summed into expansions (tests).
+    uint64_t expanded_cells() const { return expanded_cells_; }
     // Add k * (the tree's sum of unit vectors) to v for every particle, on
     // `tasks` (reserve_workers(tasks.workers()) first); returns the cells the
     // walks visited and adds the particle pairs summed to *pairs. Both are
@@ -122,7 +129,7 @@ private:
         float centre[3] = {0, 0, 0};
         bool expanded = false;
         uint32_t near = 0, far = 0, distant = 0, exp = 0;
-        uint64_t visited = 0, pairs = 0;
+        uint64_t visited = 0, pairs = 0, expanded_cells = 0;
     };
     // Where a build puts cells and groups: the next free of each.
     struct BuildAt {
@@ -162,6 +169,7 @@ private:
     std::vector<Group> groups_;
     std::vector<BuildTask> build_tasks_;  // room for n / task_min + 8
     uint32_t build_tasks_used_ = 0;
+    uint64_t expanded_cells_ = 0;
     std::vector<uint32_t> order_, order_tmp_;  // original index of each tree slot
     std::vector<double> px_, py_, pz_;         // positions in tree order
     std::vector<double> qx_, qy_, qz_;         // partition scratch

@@ -327,7 +327,8 @@ static void test_integrators_split_calls(void **) {
 // expansion, q = expansion_ratio(theta)) at most 1 + q + q^2 / sqrt(3) times
 // its count (barnes_hut.hpp), so |F_r| <= |k| (N - 1) (1 + q + q^2 / sqrt(3));
 // and coincident particles (a point source) give a finite zero force in one
-// cell. 2,000 particles: 8 groups at least, so expansions are in play.
+// cell. (Here the groups have too few cells for an expansion;
+// test_interaction.cpp's test_tree_expansions checks the bound with them.)
 static void test_barnes_hut_bounded(void **) {
     const uint32_t n = 2000;
     std::vector<double> x(n), y(n), z(n);

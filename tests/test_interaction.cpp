@@ -679,6 +679,47 @@ static void test_tree_parallel_build(void **) {
     }
 }
 
+// A cloud with enough groups that far cells go into the groups' local
+// expansions, on both kernels: the same cells expanded, visited and paired
+// by both walks, the error against the exact sum small, and every force
+// within the bound that the expansions allow (barnes_hut.hpp).
+static void test_tree_expansions(void **) {
+    constexpr uint32_t n = 20000;
+    const Cloud c = shaped(n, uniform, 5);
+    Cloud ref = c;
+    ref.add(1.0, 1e-9);
+    for (double theta : {0.5, 0.3}) {
+        uint64_t first[3] = {0, 0, 0};
+        for (Kernel k : kernels()) {
+            set_interaction_kernel(k);
+            InteractionTree tree;
+            tree.reserve(n);
+            tree.build(c.x.data(), c.y.data(), c.z.data(), n, 1e-9);
+            Cloud f = c;
+            uint64_t pairs = 0;
+            const uint64_t visited = tree.add_forces(1.0, theta, f.vx.data(), f.vy.data(), f.vz.data(), &pairs);
+            const uint64_t expanded = tree.expanded_cells();
+            assert_true(expanded > 0);
+            if (first[0] == 0) {
+                first[0] = visited; first[1] = pairs; first[2] = expanded;
+            }
+            assert_true(visited == first[0] && pairs == first[1] && expanded == first[2]);
+            const double e = norm_rel(f, ref);
+            print_message("theta %.1f, %s: %llu cells expanded, norm-relative error %.3g\n", theta,
+                          k == Kernel::avx512 ? "avx512" : "portable",
+                          static_cast<unsigned long long>(expanded), e);
+            // Measured: 0.0079 at theta 0.5 (72,000 cells expanded), 0.0030
+            // at 0.3 (87,000), on both kernels.
+            assert_true(e < (theta == 0.5 ? 0.01 : 0.004));
+            const double q = InteractionTree::expansion_ratio(theta);
+            const double bound = (n - 1) * (1 + q + q * q / std::sqrt(3.0)) * (1 + 1e-6);
+            for (uint32_t i = 0; i < n; ++i)
+                assert_true(std::hypot(f.vx[i], f.vy[i], f.vz[i]) <= bound);
+        }
+    }
+    set_interaction_kernel(Kernel::automatic);
+}
+
 // A coincident clump larger than a group (a point emitter): cut into several
 // groups, still a finite zero force within it.
 static void test_tree_big_clump(void **) {
@@ -752,6 +793,7 @@ int main(void) {
         cmocka_unit_test(test_expansion_skips_and_cuts),
         cmocka_unit_test(test_expansion_finite),
         cmocka_unit_test(test_tree_grouped),
+        cmocka_unit_test(test_tree_expansions),
         cmocka_unit_test(test_tree_big_clump),
         cmocka_unit_test(test_tree_parallel_build),
         cmocka_unit_test(test_simulation_workers),

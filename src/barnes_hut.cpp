@@ -440,6 +440,17 @@ FLAME_AVX512 inline void put(float *dst, __mmask16 m, __m512 v) {
     // The register form: on AMD's Zen 4 the compress to memory is microcode.
     _mm512_storeu_ps(dst, _mm512_maskz_compress_ps(m, v));
 }
+// The cells `first + lane` of mask m onto a list with lo parts and weights
+// (dst: x, y, z, xl, yl, zl, w) of n entries.
+FLAME_AVX512 inline void put_split(float *const dst[7], uint32_t &n, __mmask16 m, const __m512 cv[3],
+                                   const float *const cl[3], uint32_t first, __m512 w) {
+    for (int a = 0; a < 3; ++a) {
+        put(dst[a] + n, m, cv[a]);
+        put(dst[3 + a] + n, m, _mm512_maskz_loadu_ps(m, cl[a] + first));
+    }
+    put(dst[6] + n, m, w);
+    n += static_cast<uint32_t>(__builtin_popcount(m));
+}
 }  // namespace
 
 FLAME_AVX512 void InteractionTree::force_on_group_avx512(const Group &g, double theta2, Lists &l,
@@ -510,30 +521,14 @@ FLAME_AVX512 void InteractionTree::force_on_group_avx512(const Group &g, double 
                         rest = far & ~expanded,
                         distant = rest & _mm512_cmp_ps_mask(d2, dist2, _CMP_GE_OQ), near_far = rest & ~distant;
         const __m512 w = _mm512_maskz_loadu_ps(far, count + first);
-        if (expanded) {
-            const uint32_t at = l.exp;
-            for (int a = 0; a < 3; ++a) {
-                put(dst_e[a] + at, expanded, cv[a]);
-                put(dst_e[3 + a] + at, expanded, _mm512_maskz_loadu_ps(expanded, cl[a] + first));
-            }
-            put(dst_e[6] + at, expanded, w);
-            l.exp += static_cast<uint32_t>(__builtin_popcount(expanded));
-        }
+        if (expanded) put_split(dst_e, l.exp, expanded, cv, cl, first, w);
         if (distant) {
             const uint32_t at = l.distant;
             for (int a = 0; a < 3; ++a) put(dst_d[a] + at, distant, cv[a]);
             put(dst_d[3] + at, distant, w);
             l.distant += static_cast<uint32_t>(__builtin_popcount(distant));
         }
-        if (near_far) {
-            const uint32_t at = l.far;
-            for (int a = 0; a < 3; ++a) {
-                put(dst_f[a] + at, near_far, cv[a]);
-                put(dst_f[3 + a] + at, near_far, _mm512_maskz_loadu_ps(near_far, cl[a] + first));
-            }
-            put(dst_f[6] + at, near_far, w);
-            l.far += static_cast<uint32_t>(__builtin_popcount(near_far));
-        }
+        if (near_far) put_split(dst_f, l.far, near_far, cv, cl, first, w);
         const __mmask16 inner =
             valid & ~far & _mm512_cmp_epi32_mask(_mm512_maskz_loadu_epi32(valid, children + first),
                                                  _mm512_setzero_si512(), _MM_CMPINT_NE);

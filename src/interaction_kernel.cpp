@@ -140,25 +140,18 @@ void expansion_add_portable(const FloatPoints &s, const float c[3], float eps2,
                 f[1][l] += wr * ry[l];
                 f[2][l] += wr * rz[l];
                 a[l] += wr;
-                bb[0][l] += wr * xx;
-                bb[1][l] += wr * xy;
-                bb[2][l] += wr * xz;
-                bb[3][l] += wr * yy;
-                bb[4][l] += wr * yz;
-                bb[5][l] += wr * zz;
+                // n n in b's order; t = v n n: x times all six, y times the
+                // last three (yy yz zz), z times zz.
+                const float nn[6] = {xx, xy, xz, yy, yz, zz};
+                for (int k = 0; k < 6; ++k) {
+                    bb[k][l] += wr * nn[k];
+                    t[k][l] += vx * nn[k];
+                }
+                for (int k = 3; k < 6; ++k) t[3 + k][l] += vy * nn[k];
+                t[9][l] += vz * zz;
                 v[0][l] += vx;
                 v[1][l] += vy;
                 v[2][l] += vz;
-                t[0][l] += vx * xx;
-                t[1][l] += vx * xy;
-                t[2][l] += vx * xz;
-                t[3][l] += vx * yy;
-                t[4][l] += vx * yz;
-                t[5][l] += vx * zz;
-                t[6][l] += vy * yy;
-                t[7][l] += vy * yz;
-                t[8][l] += vy * zz;
-                t[9][l] += vz * zz;
             }
         }
         // Each lane into double, in lane order.

@@ -251,11 +251,12 @@ inline float far_enough(const Cells &c, uint32_t i, const GroupBox &g, float the
         const float t = std::max(std::max(g.lo[a] - ca, ca - g.hi[a]), 0.0f);
         d2 += t * t;
     }
-    bool apart = !test_apart;
+    // | on ints rather than ||: no branches to mispredict.
+    int apart = !test_apart;
     if (test_apart)
-        for (int a = 0; a < 3; ++a)  // | rather than ||: no branches to mispredict.
-            apart = apart | (c.lo[a][i] > g.hi[a]) | (c.hi[a][i] < g.lo[a]);
-    const bool far = apart & (d2 > eps2) & (c.size2[i] < theta2 * d2);
+        for (int a = 0; a < 3; ++a)
+            apart |= int{c.lo[a][i] > g.hi[a]} | int{c.hi[a][i] < g.lo[a]};
+    const int far = apart & int{d2 > eps2} & int{c.size2[i] < theta2 * d2};
     return far ? d2 : 0.0f;
 }
 template <class Cells>

@@ -9,7 +9,9 @@
 //
 // The targets of a group (a cell of at most group_size particles) share one
 // walk: its far cells (weighted) and the particles of its near leaves (unit
-// weight) are listed, then summed by the float kernel (interaction_kernel.hpp).
+// weight) are listed, then summed by the float kernel (interaction_kernel.hpp);
+// far cells far from the whole group too go into the group's local expansion
+// instead (max_expansion_ratio below).
 // The walk tests a cell's children together, in one AVX-512 vector where the
 // kernel is AVX-512's (no branch a child to mispredict), and lists the same
 // cells either way. Groups run in parallel; each group's result depends on

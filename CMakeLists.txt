@@ -82,6 +82,11 @@ set_source_files_properties(src/vortex_kernel.cpp PROPERTIES COMPILE_OPTIONS
 # The Barnes-Hut walk tests cells in vectors and one at a time: contracting
 # neither into fma keeps their decisions the same (src/barnes_hut.cpp).
 set_source_files_properties(src/barnes_hut.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# The splat set-up snaps a rim in vectors and one vertex at a time (and the
+# triangle path's vertices by the same scalar code): neither contracted, the
+# same integers with any compiler (test_setup_vector_vs_scalar). The kernels'
+# fused multiply-adds are written out.
+set_source_files_properties(src/splat_raster.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 # One object library, linked into both the shared and the static library.
 add_library(flame3d_objects OBJECT ${FLAME_SOURCES})

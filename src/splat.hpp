@@ -25,7 +25,8 @@ struct Fan {
     // The largest |rim_x clip_right + rim_y clip_up| over the rim, per clip
     // coordinate: how far a rim vertex can lie from the centre.
     double clip_reach[4];
-    float rim_x[max_fan_triangles], rim_y[max_fan_triangles];  // r cos, r sin of each rim angle
+    // r cos, r sin of each rim angle; 0 past the rim (vector code loads 8 at once)
+    float rim_x[max_fan_triangles] = {}, rim_y[max_fan_triangles] = {};
     int triangles;
 
     Fan(const flame_camera &cam, int K, float radius);

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 
 #include "camera.hpp"
 
@@ -51,6 +52,136 @@ void rim_offsets(const flame_camera &cam, const Fan &fan, const Splat &s, const 
     }
 }
 
+#ifdef FLAME_KERNEL_AVX512
+// The shape of setup_fan's rim, as its scalar loops decide it.
+struct RimShape {
+    int64_t minx, maxx, miny, maxy;  // relative to S0, which they include
+    int16_t rim[max_kernel_rim][2];  // where every offset fits 16 bits (small), 0 past the rim
+    bool small;
+};
+
+// The least (or largest) of 8 lanes, by masked forms (GCC 12 warns of the
+// reduce intrinsics' undefined pass-through operand).
+template <bool Max>
+__attribute__((target("avx512f"), always_inline)) inline int64_t reduce_epi64(__m512i v) {
+    for (int shift : {4, 2, 1}) {
+        const __m512i idx = _mm512_setr_epi64(shift, shift + 1, shift + 2, shift + 3, shift + 4, shift + 5, shift + 6,
+                                              shift + 7);
+        const __m512i o = _mm512_mask_permutexvar_epi64(v, 0xFF, _mm512_and_epi64(idx, _mm512_set1_epi64(7)), v);
+        v = Max ? _mm512_mask_max_epi64(v, 0xFF, v, o) : _mm512_mask_min_epi64(v, 0xFF, v, o);
+    }
+    return _mm_cvtsi128_si64(_mm512_maskz_extracti32x4_epi32(0xF, v, 0));
+}
+
+// setup_fan for a fan inside the clip volume (whose vertices it need not
+// test), 8 vertices a vector, the offsets kept in registers: each vertex's
+// clip position, 1 / w and snapped window position by the scalar code's
+// operations in its order (no fused multiply-add, the same division and
+// rounding), so the same integers; then the same tests of the snapped rim in
+// 64-bit integers. False where the scalar code gives up (a vertex that does
+// not snap, a rim not convex around S0).
+__attribute__((target("avx512f,avx512dq"))) bool rim_avx512(const Fan &fan, const double c[4], double iw0,
+                                                           int32_t width, int32_t height, int64_t X0, int64_t Y0,
+                                                           RimShape &out) {
+    const int K = fan.triangles;  // 3 .. 16
+    const __m512d one = _mm512_set1_pd(1.0), half = _mm512_set1_pd(0.5), w_px = _mm512_set1_pd(width),
+                  h_px = _mm512_set1_pd(height), sub = _mm512_set1_pd(256.0), big = _mm512_set1_pd(1e9),
+                  nbig = _mm512_set1_pd(-1e9), zero = _mm512_setzero_pd();
+    const __m512d cw = _mm512_set1_pd(c[3]), iw_c = _mm512_set1_pd(iw0);
+    const __m512i unit = _mm512_set1_epi64(1), none = _mm512_setzero_si512();
+    __m512i D[2][2];  // [half of the rim][x, y]: vertices 0..7, 8..15
+    __mmask8 used[2];
+    for (int h = 0; h < 2; ++h) {
+        const int k = 8 * h;
+        used[h] = static_cast<__mmask8>(K - k >= 8 ? 0xFFu : K > k ? (1u << (K - k)) - 1u : 0u);
+        const __mmask8 m = used[h];
+        const __m512d rx = _mm512_maskz_cvtps_pd(0xFF, _mm256_loadu_ps(fan.rim_x + k));
+        const __m512d ry = _mm512_maskz_cvtps_pd(0xFF, _mm256_loadu_ps(fan.rim_y + k));
+        __m512d v[4];
+        for (int j : {0, 1, 3})
+            v[j] = _mm512_add_pd(_mm512_add_pd(_mm512_set1_pd(c[j]), _mm512_mul_pd(rx, _mm512_set1_pd(fan.clip_right[j]))),
+                                 _mm512_mul_pd(ry, _mm512_set1_pd(fan.clip_up[j])));
+        // Lanes past the rim: w = 1, so that they divide by nothing odd.
+        const __m512d w = _mm512_mask_mov_pd(one, m, v[3]);
+        const __m512d iw = _mm512_mask_mov_pd(_mm512_div_pd(one, w), _mm512_cmp_pd_mask(w, cw, _CMP_EQ_OQ), iw_c);
+        const __m512d X = _mm512_mul_pd(_mm512_mul_pd(_mm512_add_pd(_mm512_mul_pd(v[0], iw), one), half), w_px);
+        const __m512d Y = _mm512_mul_pd(_mm512_mul_pd(_mm512_add_pd(_mm512_mul_pd(v[1], iw), one), half), h_px);
+        const __mmask8 good = _mm512_cmp_pd_mask(w, zero, _CMP_GT_OQ) & _mm512_cmp_pd_mask(X, nbig, _CMP_GE_OQ) &
+                              _mm512_cmp_pd_mask(X, big, _CMP_LE_OQ) & _mm512_cmp_pd_mask(Y, nbig, _CMP_GE_OQ) &
+                              _mm512_cmp_pd_mask(Y, big, _CMP_LE_OQ);
+        if ((m & ~good) != 0) return false;
+        // round_half_away: truncate, then a step where the rest is half or more.
+        for (int a = 0; a < 2; ++a) {
+            const __m512d t = _mm512_mul_pd(a == 0 ? X : Y, sub);
+            __m512i i = _mm512_maskz_cvttpd_epi64(m, t);
+            const __m512d frac = _mm512_sub_pd(t, _mm512_maskz_cvtepi64_pd(0xFF, i));
+            i = _mm512_mask_add_epi64(i, _mm512_cmp_pd_mask(frac, half, _CMP_GE_OQ), i, unit);
+            i = _mm512_mask_sub_epi64(i, _mm512_cmp_pd_mask(frac, _mm512_set1_pd(-0.5), _CMP_LE_OQ), i, unit);
+            D[h][a] = _mm512_maskz_sub_epi64(m, i, _mm512_set1_epi64(a == 0 ? X0 : Y0));
+        }
+    }
+    // Lane k's vertices k + 1 and k + 2 (mod K), from both halves.
+    const __m512i iota = _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 6, 7), kk = _mm512_set1_epi64(K);
+    int64_t sign = 0;
+    int crossings = 0;
+    __m512i lo_x = none, hi_x = none, lo_y = none, hi_y = none;
+    for (int h = 0; h < 2 && used[h]; ++h) {
+        const __mmask8 m = used[h];
+        const __m512i k = _mm512_add_epi64(iota, _mm512_set1_epi64(8 * h));
+        __m512i k1 = _mm512_add_epi64(k, unit);
+        k1 = _mm512_mask_sub_epi64(k1, _mm512_cmpge_epi64_mask(k1, kk), k1, kk);
+        __m512i k2 = _mm512_add_epi64(k1, unit);
+        k2 = _mm512_mask_sub_epi64(k2, _mm512_cmpge_epi64_mask(k2, kk), k2, kk);
+        const __m512i x = D[h][0], y = D[h][1];
+        const __m512i x1 = _mm512_permutex2var_epi64(D[0][0], k1, D[1][0]);
+        const __m512i y1 = _mm512_permutex2var_epi64(D[0][1], k1, D[1][1]);
+        const __m512i x2 = _mm512_permutex2var_epi64(D[0][0], k2, D[1][0]);
+        const __m512i y2 = _mm512_permutex2var_epi64(D[0][1], k2, D[1][1]);
+        const __m512i ex = _mm512_sub_epi64(x1, x), ey = _mm512_sub_epi64(y1, y);
+        const __m512i e0 = _mm512_sub_epi64(_mm512_mullo_epi64(ey, x), _mm512_mullo_epi64(ex, y));
+        const __m512i turn = _mm512_sub_epi64(_mm512_mullo_epi64(ex, _mm512_sub_epi64(y2, y1)),
+                                              _mm512_mullo_epi64(ey, _mm512_sub_epi64(x2, x1)));
+        const __mmask8 pos = _mm512_cmpgt_epi64_mask(e0, none), neg = _mm512_cmplt_epi64_mask(e0, none);
+        if (sign == 0) sign = (pos & 1) ? 1 : (neg & 1) ? -1 : 0;
+        if (sign == 0) return false;  // e0 == 0 at vertex 0
+        // Every e0 of the sign of vertex 0's; every turn of that sign or 0.
+        if ((m & (sign > 0 ? pos : neg)) != m) return false;
+        const __mmask8 against = sign > 0 ? _mm512_cmplt_epi64_mask(turn, none) : _mm512_cmpgt_epi64_mask(turn, none);
+        if ((m & against) != 0) return false;
+        crossings += __builtin_popcount(
+            static_cast<unsigned>(m & (_mm512_cmplt_epi64_mask(y, none) ^ _mm512_cmplt_epi64_mask(y1, none))));
+        // Lanes past the rim hold 0, as S0 does.
+        lo_x = _mm512_mask_min_epi64(lo_x, 0xFF, lo_x, x);
+        hi_x = _mm512_mask_max_epi64(hi_x, 0xFF, hi_x, x);
+        lo_y = _mm512_mask_min_epi64(lo_y, 0xFF, lo_y, y);
+        hi_y = _mm512_mask_max_epi64(hi_y, 0xFF, hi_y, y);
+    }
+    if (crossings != 2) return false;
+    out.minx = reduce_epi64<false>(lo_x);
+    out.maxx = reduce_epi64<true>(hi_x);
+    out.miny = reduce_epi64<false>(lo_y);
+    out.maxy = reduce_epi64<true>(hi_y);
+    out.small = std::max({-out.minx, out.maxx, -out.miny, out.maxy}) <= INT16_MAX;
+    if (out.small) {
+        // x0 y0 x1 y1 ...: each half's 8 offsets to 16 bits, interleaved.
+        for (int h = 0; h < 2; ++h) {
+            const __m128i x = _mm512_maskz_cvtepi64_epi16(0xFF, D[h][0]), y = _mm512_maskz_cvtepi64_epi16(0xFF, D[h][1]);
+            _mm_storeu_si128(reinterpret_cast<__m128i *>(&out.rim[8 * h][0]), _mm_unpacklo_epi16(x, y));
+            _mm_storeu_si128(reinterpret_cast<__m128i *>(&out.rim[8 * h + 4][0]), _mm_unpackhi_epi16(x, y));
+        }
+    }
+    return true;
+}
+
+bool cpu_has_avx512dq() {
+    static const bool has = [] {
+        __builtin_cpu_init();
+        return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
+    }();
+    return has;
+}
+#endif
+
 }  // namespace
 
 void setup_fan(const flame_camera &cam, const Fan &fan, Splat &s, int32_t width, int32_t height,
@@ -79,42 +210,55 @@ void setup_fan(const flame_camera &cam, const Fan &fan, Splat &s, int32_t width,
         room(g * c[3] - c[1], d[1] + g * d[3], std::fabs(c[1]) + g * std::fabs(c[3])) &&
         d[3] * (1 + 1e-9) <= 1e-6 * c[3];
     int64_t dx[max_kernel_rim], dy[max_kernel_rim];
-    for (int k = 0; k < K; ++k) {
-        double r[4];
-        fan.rim_clip(c, k, r);
-        const ClipVertex v{r[0], r[1], r[2], r[3], {0.0f, 0.0f, 0.0f}};
-        // The fan's plane faces the camera, so w differs only by the float
-        // camera's rounding; a projection whose w depends on x or y (an
-        // oblique one) makes the interpolation perspective: triangles.
-        if (!all_inside && (!inside_clip_volume(v) || !(std::fabs(v.w - c0.w) <= 1e-6 * c0.w))) return;
-        int64_t x = 0, y = 0;
-        // The same 1 / w as snap_vertex's own when w is the centre's.
-        if (!snap_vertex(v, v.w == c0.w ? iw0 : 1.0 / v.w, width, height, x, y)) return;
-        dx[k] = x - X0;
-        dy[k] = y - Y0;
-    }
-    // The snapped rim: S0 strictly inside every edge (no triangle of zero
-    // area), turning one way only (convex), around S0 once (it crosses the
-    // horizontal line through S0 twice).
-    int64_t sign = 0;
-    int crossings = 0;
     int64_t minx = 0, maxx = 0, miny = 0, maxy = 0;  // relative to S0, which they include
-    for (int k = 0; k < K; ++k) {
-        const int k1 = k + 1 < K ? k + 1 : 0, k2 = k1 + 1 < K ? k1 + 1 : 0;
-        const int64_t ex = dx[k1] - dx[k], ey = dy[k1] - dy[k];
-        const int64_t e0 = ey * dx[k] - ex * dy[k];
-        if (e0 == 0) return;
-        if (sign == 0) sign = e0 > 0 ? 1 : -1;
-        if ((e0 > 0) != (sign > 0)) return;
-        const int64_t turn = ex * (dy[k2] - dy[k1]) - ey * (dx[k2] - dx[k1]);
-        if (turn * sign < 0) return;
-        crossings += (dy[k] < 0) != (dy[k1] < 0);
-        minx = std::min(minx, dx[k]);
-        maxx = std::max(maxx, dx[k]);
-        miny = std::min(miny, dy[k]);
-        maxy = std::max(maxy, dy[k]);
+#ifdef FLAME_KERNEL_AVX512
+    RimShape shape;
+    const bool vector = all_inside && kernel_isa() == KernelIsa::avx512 && cpu_has_avx512dq();
+    if (vector) {
+        if (!rim_avx512(fan, c, iw0, width, height, X0, Y0, shape)) return;
+        minx = shape.minx;
+        maxx = shape.maxx;
+        miny = shape.miny;
+        maxy = shape.maxy;
+    } else
+#endif
+    {
+        for (int k = 0; k < K; ++k) {
+            double r[4];
+            fan.rim_clip(c, k, r);
+            const ClipVertex v{r[0], r[1], r[2], r[3], {0.0f, 0.0f, 0.0f}};
+            // The fan's plane faces the camera, so w differs only by the float
+            // camera's rounding; a projection whose w depends on x or y (an
+            // oblique one) makes the interpolation perspective: triangles.
+            if (!all_inside && (!inside_clip_volume(v) || !(std::fabs(v.w - c0.w) <= 1e-6 * c0.w))) return;
+            int64_t x = 0, y = 0;
+            // The same 1 / w as snap_vertex's own when w is the centre's.
+            if (!snap_vertex(v, v.w == c0.w ? iw0 : 1.0 / v.w, width, height, x, y)) return;
+            dx[k] = x - X0;
+            dy[k] = y - Y0;
+        }
+        // The snapped rim: S0 strictly inside every edge (no triangle of zero
+        // area), turning one way only (convex), around S0 once (it crosses the
+        // horizontal line through S0 twice).
+        int64_t sign = 0;
+        int crossings = 0;
+        for (int k = 0; k < K; ++k) {
+            const int k1 = k + 1 < K ? k + 1 : 0, k2 = k1 + 1 < K ? k1 + 1 : 0;
+            const int64_t ex = dx[k1] - dx[k], ey = dy[k1] - dy[k];
+            const int64_t e0 = ey * dx[k] - ex * dy[k];
+            if (e0 == 0) return;
+            if (sign == 0) sign = e0 > 0 ? 1 : -1;
+            if ((e0 > 0) != (sign > 0)) return;
+            const int64_t turn = ex * (dy[k2] - dy[k1]) - ey * (dx[k2] - dx[k1]);
+            if (turn * sign < 0) return;
+            crossings += (dy[k] < 0) != (dy[k1] < 0);
+            minx = std::min(minx, dx[k]);
+            maxx = std::max(maxx, dx[k]);
+            miny = std::min(miny, dy[k]);
+            maxy = std::max(maxy, dy[k]);
+        }
+        if (crossings != 2) return;
     }
-    if (crossings != 2) return;
     // The pixels whose centre lies within the fan's bounds, as the triangle
     // path's per-triangle bounds cover them together.
     const int64_t ix0 = std::max<int64_t>(0, ceil_div(X0 + minx - 128, 256));
@@ -134,6 +278,10 @@ void setup_fan(const flame_camera &cam, const Fan &fan, Splat &s, int32_t width,
     out.cy = static_cast<int32_t>(Y0);
     const bool small = std::max({-minx, maxx, -miny, maxy}) <= INT16_MAX;
     out.kind = small ? FanSetup::kernel : FanSetup::kernel_far;
+#ifdef FLAME_KERNEL_AVX512
+    if (small && vector) std::memcpy(out.rim, shape.rim, sizeof out.rim);
+    else
+#endif
     if (small)
         for (int k = 0; k < max_kernel_rim; ++k) {  // all of it: the vector code loads it whole
             out.rim[k][0] = static_cast<int16_t>(k < K ? dx[k] : 0);
@@ -190,8 +338,8 @@ inline bool row_span(const Pyramid &py, float uy, int32_t &from, int32_t &to) {
     return true;
 }
 
-// The vector version fuses each ratio's multiply-add, the portable one
-// rounds twice: they may differ in the last bit (test_splat_raster compares
+// The vector version fuses each ratio's multiply-add and the sum into the plane, the
+// portable one rounds twice: they may differ in the last bits (test_splat_raster compares
 // them), each the same for any thread count.
 uint64_t pyramid_portable(const Pyramid &py) {
     uint64_t written = 0;
@@ -286,10 +434,10 @@ __attribute__((target("avx512f"))) uint64_t pyramid_rows(const Edges &E, const P
                 for (int k = 0; k + width < N; k += 2 * width) m[k] = min16(m[k], m[k + width]);
             const __m512 x = max16(m[0], zero);
             ux = _mm512_add_ps(ux, step);
-            _mm512_storeu_ps(R, _mm512_add_ps(_mm512_loadu_ps(R), _mm512_mul_ps(x, c0)));
+            _mm512_storeu_ps(R, _mm512_fmadd_ps(x, c0, _mm512_loadu_ps(R)));
             if (Channels == 1) continue;
-            _mm512_storeu_ps(G, _mm512_add_ps(_mm512_loadu_ps(G), _mm512_mul_ps(x, c1)));
-            _mm512_storeu_ps(B, _mm512_add_ps(_mm512_loadu_ps(B), _mm512_mul_ps(x, c2)));
+            _mm512_storeu_ps(G, _mm512_fmadd_ps(x, c1, _mm512_loadu_ps(G)));
+            _mm512_storeu_ps(B, _mm512_fmadd_ps(x, c2, _mm512_loadu_ps(B)));
         }
     }
     return static_cast<uint64_t>(ny) * static_cast<uint64_t>(vectors) * lanes;

@@ -296,6 +296,48 @@ static void test_portable_kernel(void **) {
     assert_true(worst <= 2 * kernel_tolerance);
 }
 
+// setup_fan's vector code (a fan inside the clip volume, where the CPU has
+// AVX-512) against its scalar loops: the same kind, centre, bounds and rim,
+// bit for bit, over splats of every size and K, in and out of the view.
+static void test_setup_vector_vs_scalar(void **) {
+    const KernelIsa isa = kernel_isa();
+    std::mt19937 rng(4242);
+    std::uniform_real_distribution<double> u(-1, 1);
+    int compared = 0, kernels = 0;
+    for (int cam_kind = 0; cam_kind < 2; ++cam_kind)
+        for (int K : {3, 5, 8, 9, 10, 16}) {
+            const flame_camera cam = cam_kind ? orthographic(0.3 * K) : perspective(0.3 * K);
+            for (int i = 0; i < 400; ++i) {
+                const double radius = std::pow(10.0, -5 + 5 * (0.5 + 0.5 * u(rng)));
+                const Fan fan(cam, K, float(radius));
+                const double z = -(0.2 + 12 * (0.5 + 0.5 * u(rng)));
+                const double reach = cam_kind ? 2.0 : 0.4 * -z;
+                const Splat s0 = splat_at(1.3 * reach * u(rng), 0.9 * reach * u(rng), z, rng);
+                Splat a = s0, b = s0;
+                force_kernel_isa(KernelIsa::portable);
+                const FanSetup fa = setup_whole(cam, fan, a);
+                force_kernel_isa(KernelIsa::avx512);
+                const FanSetup fb = setup_whole(cam, fan, b);
+                force_kernel_isa(isa);
+                assert_int_equal(fa.kind, fb.kind);
+                ++compared;
+                if (fa.kind == FanSetup::triangles) continue;
+                assert_int_equal(a.x0, b.x0);
+                assert_int_equal(a.x1, b.x1);
+                assert_int_equal(a.y0, b.y0);
+                assert_int_equal(a.y1, b.y1);
+                if (fa.kind == FanSetup::none) continue;
+                assert_int_equal(fa.cx, fb.cx);
+                assert_int_equal(fa.cy, fb.cy);
+                if (fa.kind != FanSetup::kernel) continue;
+                ++kernels;
+                assert_memory_equal(fa.rim, fb.rim, sizeof fa.rim);
+            }
+        }
+    print_message("setup, vector vs scalar: %d splats, %d kernels, all equal\n", compared, kernels);
+    assert_true(kernels > 1000);
+}
+
 // Into the weight plane (Planes::weight), both codes add the splat's colour
 // channel weight_channel by the same operations as into that channel's own
 // plane: the same bits; the three planes are not touched.
@@ -660,6 +702,7 @@ int main(void) {
         cmocka_unit_test(test_tile_borders),
         cmocka_unit_test(test_fallbacks),
         cmocka_unit_test(test_portable_kernel),
+        cmocka_unit_test(test_setup_vector_vs_scalar),
         cmocka_unit_test(test_weight_plane_kernel),
         cmocka_unit_test(test_rgba_conversion),
         cmocka_unit_test(test_snapped_rim_exact),

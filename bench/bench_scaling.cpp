@@ -5,7 +5,9 @@
 // the time of a step with no effect (births, the update, deaths: "update").
 // The render is one 512 x 512 flame_render_rgba of the same flame. Euler, so
 // that a step is one force evaluation. Medians over repetitions; 1 and 2
-// threads in the same run. Then the whole candle pipeline (RK2, every effect,
+// threads side by side (a flame of each, their operations alternating, so
+// that both meet the same spells of a noisy host). Then the whole candle
+// pipeline (RK2, every effect,
 // exact interaction up to 10^4 and Barnes-Hut above) on 1 and 2 threads:
 // the speed-up, and the state hashes, which must be equal.
 //
@@ -123,6 +125,22 @@ int reps_for(uint64_t n, double quick) {
     return std::max(1, static_cast<int>(r * quick));
 }
 
+// One thread against two, side by side: a flame of each, their timed
+// operations alternating (which one goes first alternating too), so that both
+// meet the same spells of a noisy host; the median of each.
+template <class Op>
+void time_side_by_side(flame_t *const f[3], int reps, Op op, double ms[3]) {
+    std::vector<double> t[3];
+    for (int r = 0; r < reps; ++r)
+        for (int j = 0; j < 2; ++j) {
+            const uint32_t threads = (r + j) % 2 ? 2 : 1;
+            const double t0 = now_ms();
+            op(f[threads]);
+            t[threads].push_back(now_ms() - t0);
+        }
+    for (int k = 1; k <= 2; ++k) ms[k] = median(t[k]);
+}
+
 struct Part {
     const char *name;
     uint32_t effects;  // stepped with these; -1: the render
@@ -173,25 +191,18 @@ int main(int argc, char **argv) {
         for (const Part &p : parts) {
             if (!std::strcmp(p.name, "interaction_exact") && n > exact_max) continue;
             double ms[3] = {0, 0, 0};
-            for (uint32_t threads = 1; threads <= 2; ++threads) {
-                flame_t *f = full_flame(n, 0, p.theta, threads);
-                flame_camera cam;
-                require(flame_default_camera(f, 1.0f, &cam), f, "camera");
-                const int reps = reps_for(n, quick) * (p.effects == 0xffffffffu ? 1 : 1);
-                std::vector<double> t;
-                if (p.effects != 0xffffffffu)
-                    require(flame_set_effects(f, p.effects), f, "effects");
-                for (int r = 0; r < reps; ++r) {
-                    const double t0 = now_ms();
-                    if (p.effects == 0xffffffffu)
-                        require(flame_render_rgba(f, &cam, image.data(), 512, 512, 512 * 4), f, "render");
-                    else
-                        require(flame_step(f, dt), f, "step");
-                    t.push_back(now_ms() - t0);
-                }
-                ms[threads] = median(t);
-                flame_destroy(f);
-            }
+            flame_t *f[3] = {nullptr, full_flame(n, 0, p.theta, 1), full_flame(n, 0, p.theta, 2)};
+            flame_camera cam;
+            require(flame_default_camera(f[1], 1.0f, &cam), f[1], "camera");
+            for (int k = 1; k <= 2; ++k)
+                if (p.effects != 0xffffffffu) require(flame_set_effects(f[k], p.effects), f[k], "effects");
+            time_side_by_side(f, reps_for(n, quick), [&](flame_t *g) {
+                if (p.effects == 0xffffffffu)
+                    require(flame_render_rgba(g, &cam, image.data(), 512, 512, 512 * 4), g, "render");
+                else
+                    require(flame_step(g, dt), g, "step");
+            }, ms);
+            for (int k = 1; k <= 2; ++k) flame_destroy(f[k]);
             if (p.effects == 0) {
                 update_ms[1] = ms[1];
                 update_ms[2] = ms[2];
@@ -244,21 +255,18 @@ int main(int argc, char **argv) {
     for (uint64_t n : {uint64_t{10000}, uint64_t{100000}, uint64_t{1000000}}) {
         double ms[3] = {0, 0, 0};
         uint64_t hash[3] = {0, 0, 0};
-        for (uint32_t threads = 1; threads <= 2; ++threads) {
-            flame_t *f = full_flame(n, 1, n <= 10000 ? 0.0 : 0.5, threads);
-            flame_camera cam;
-            require(flame_default_camera(f, 1.0f, &cam), f, "camera");
-            std::vector<double> t;
-            const int reps = std::max(3, reps_for(n, quick) / 3);
-            for (int r = 0; r < reps; ++r) {
-                const double t0 = now_ms();
-                require(flame_step(f, dt), f, "step");
-                require(flame_render_rgba(f, &cam, image.data(), 512, 512, 512 * 4), f, "render");
-                t.push_back(now_ms() - t0);
-            }
-            ms[threads] = median(t);
-            require(flame_state_hash(f, &hash[threads]), f, "hash");
-            flame_destroy(f);
+        const double theta = n <= 10000 ? 0.0 : 0.5;
+        flame_t *f[3] = {nullptr, full_flame(n, 1, theta, 1), full_flame(n, 1, theta, 2)};
+        flame_camera cam;
+        require(flame_default_camera(f[1], 1.0f, &cam), f[1], "camera");
+        // Both flames take the same steps, so their states must hash alike.
+        time_side_by_side(f, std::max(7, reps_for(n, quick) / 2), [&](flame_t *g) {
+            require(flame_step(g, dt), g, "step");
+            require(flame_render_rgba(g, &cam, image.data(), 512, 512, 512 * 4), g, "render");
+        }, ms);
+        for (int k = 1; k <= 2; ++k) {
+            require(flame_state_hash(f[k], &hash[k]), f[k], "hash");
+            flame_destroy(f[k]);
         }
         std::printf("%8llu %12.3f %12.3f %8.2f %s\n", static_cast<unsigned long long>(n), ms[1], ms[2],
                     ms[1] / ms[2], hash[1] == hash[2] ? "equal" : "DIFFER");

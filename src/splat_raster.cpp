@@ -56,8 +56,7 @@ void rim_offsets(const flame_camera &cam, const Fan &fan, const Splat &s, const 
 // The shape of setup_fan's rim, as its scalar loops decide it.
 struct RimShape {
     int64_t minx, maxx, miny, maxy;  // relative to S0, which they include
-    int16_t rim[max_kernel_rim][2];  // where every offset fits 16 bits (small), 0 past the rim
-    bool small;
+    int16_t rim[max_kernel_rim][2];  // the offsets in 16 bits (used where they fit), 0 past the rim
 };
 
 // The least (or largest) of 8 lanes, by masked forms (GCC 12 warns of the
@@ -161,14 +160,11 @@ __attribute__((target("avx512f,avx512dq"))) bool rim_avx512(const Fan &fan, cons
     out.maxx = reduce_epi64<true>(hi_x);
     out.miny = reduce_epi64<false>(lo_y);
     out.maxy = reduce_epi64<true>(hi_y);
-    out.small = std::max({-out.minx, out.maxx, -out.miny, out.maxy}) <= INT16_MAX;
-    if (out.small) {
-        // x0 y0 x1 y1 ...: each half's 8 offsets to 16 bits, interleaved.
-        for (int h = 0; h < 2; ++h) {
-            const __m128i x = _mm512_maskz_cvtepi64_epi16(0xFF, D[h][0]), y = _mm512_maskz_cvtepi64_epi16(0xFF, D[h][1]);
-            _mm_storeu_si128(reinterpret_cast<__m128i *>(&out.rim[8 * h][0]), _mm_unpacklo_epi16(x, y));
-            _mm_storeu_si128(reinterpret_cast<__m128i *>(&out.rim[8 * h + 4][0]), _mm_unpackhi_epi16(x, y));
-        }
+    // x0 y0 x1 y1 ...: each half's 8 offsets to 16 bits, interleaved.
+    for (int h = 0; h < 2; ++h) {
+        const __m128i x = _mm512_maskz_cvtepi64_epi16(0xFF, D[h][0]), y = _mm512_maskz_cvtepi64_epi16(0xFF, D[h][1]);
+        _mm_storeu_si128(reinterpret_cast<__m128i *>(&out.rim[8 * h][0]), _mm_unpacklo_epi16(x, y));
+        _mm_storeu_si128(reinterpret_cast<__m128i *>(&out.rim[8 * h + 4][0]), _mm_unpackhi_epi16(x, y));
     }
     return true;
 }

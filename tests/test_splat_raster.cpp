@@ -334,7 +334,8 @@ static void test_setup_vector_vs_scalar(void **) {
                 assert_memory_equal(fa.rim, fb.rim, sizeof fa.rim);
             }
         }
-    print_message("setup, vector vs scalar: %d splats, %d kernels, all equal\n", compared, kernels);
+    print_message("setup, %s vs scalar: %d splats, %d kernels, all equal\n",
+                  isa == KernelIsa::avx512 ? "AVX-512" : "scalar (no AVX-512 here)", compared, kernels);
     assert_true(kernels > 1000);
 }
 

@@ -267,7 +267,8 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
         };
         const int32_t rw = r.x1 - r.x0 + 1;
         auto clear_plane = [&](float *plane) {
-            for (int32_t y = r.y0; y <= r.y1; ++y) std::fill_n(row_at(plane, y), rw, 0.0f);
+            zero_rows(reinterpret_cast<unsigned char *>(row_at(plane, r.y0)), static_cast<size_t>(rw) * sizeof(float),
+                      static_cast<ptrdiff_t>(RenderScratch::row_step * sizeof(float)), r.y1 - r.y0 + 1);
         };
         if (planes.weight) clear_plane(planes.weight);
         if (!planes.weight || triangles)
@@ -412,6 +413,59 @@ __attribute__((target("avx512f"))) void weight_to_rgba_avx512(const float *W, co
 }
 #endif
 
+
+// zero_rows' loops. Compilers turn a loop of zero stores, vector ones too,
+// back into a memset call (GCC's loop distribution did), so the loops hide
+// their pointer's recurrence from them with an empty asm.
+#if defined(__GNUC__) || defined(__clang__)
+#define FLAME_OPAQUE(x) __asm__("" : "+r"(x))
+#else
+#define FLAME_OPAQUE(x) (void)0
+#endif
+void zero_rows_sse(unsigned char *p, size_t bytes, ptrdiff_t stride, int32_t rows) {
+#if defined(__SSE2__)
+    const __m128i z = _mm_setzero_si128();
+    const size_t whole = bytes & ~size_t{15};
+    for (int32_t y = 0; y < rows; ++y, p += stride) {
+        for (size_t i = 0; i < whole; i += 16) {
+            FLAME_OPAQUE(i);
+            _mm_storeu_si128(reinterpret_cast<__m128i *>(p + i), z);
+        }
+        for (size_t i = whole; i < bytes; i += 4) std::memset(p + i, 0, 4);
+    }
+#else
+    for (int32_t y = 0; y < rows; ++y, p += stride) std::memset(p, 0, bytes);
+#endif
+}
+
+#ifdef FLAME_RENDER_AVX512
+// Aligned stores between a masked head and tail: an image whose rows are not
+// on 64-byte lines would split every unaligned store over two lines (1.4
+// times the time of the memset calls).
+__attribute__((target("avx512f"))) void zero_rows_avx512(unsigned char *p, size_t bytes, ptrdiff_t stride,
+                                                         int32_t rows) {
+    if ((reinterpret_cast<uintptr_t>(p) | static_cast<uintptr_t>(stride)) & 3u)
+        return zero_rows_sse(p, bytes, stride, rows);  // words not on 4 bytes: lanes cannot mask them
+    const __m512i z = _mm512_setzero_si512();
+    auto lanes = [](size_t b) { return static_cast<__mmask16>((1u << (b / 4)) - 1u); };  // b < 64
+    for (int32_t y = 0; y < rows; ++y, p += stride) {
+        unsigned char *q = p;
+        size_t n = bytes;
+        const size_t head = std::min(n, static_cast<size_t>(-reinterpret_cast<uintptr_t>(q) & 63u));
+        if (head) {
+            _mm512_mask_storeu_epi32(q, lanes(head), z);
+            q += head;
+            n -= head;
+        }
+        for (; n >= 64; n -= 64, q += 64) {
+            FLAME_OPAQUE(q);
+            _mm512_store_si512(q, z);
+        }
+        if (n) _mm512_mask_storeu_epi32(q, lanes(n), z);
+    }
+}
+#endif
+#undef FLAME_OPAQUE
 }  // namespace
 
 void weight_to_rgba(const float *w, const float tint[3], int32_t n, uint8_t *rgba, KernelIsa isa) {
@@ -448,6 +502,19 @@ void planes_to_rgba(const float *r, const float *g, const float *b, int32_t n, u
     planes_to_rgba(r, g, b, n, rgba, kernel_isa());
 }
 
+void zero_rows(unsigned char *p, size_t bytes, ptrdiff_t stride, int32_t rows, KernelIsa isa) {
+#ifdef FLAME_RENDER_AVX512
+    if (isa == KernelIsa::avx512) return zero_rows_avx512(p, bytes, stride, rows);
+#else
+    (void)isa;
+#endif
+    zero_rows_sse(p, bytes, stride, rows);
+}
+
+void zero_rows(unsigned char *p, size_t bytes, ptrdiff_t stride, int32_t rows) {
+    zero_rows(p, bytes, stride, rows, kernel_isa());
+}
+
 void render_rgba(const Simulation &sim, const flame_camera &cam, uint8_t *rgba, int32_t width,
                  int32_t height, int32_t stride_bytes, RenderScratch &scratch) {
     // Window row y (bottom up) is image row height - 1 - y.
@@ -467,7 +534,7 @@ void render_rgba(const Simulation &sim, const flame_camera &cam, uint8_t *rgba, 
             }
         },
         [&](int32_t x0, int32_t y0, int32_t w, int32_t h) {
-            for (int32_t y = 0; y < h; ++y) std::memset(row(x0, y0 + y), 0, static_cast<size_t>(w) * 4);
+            zero_rows(row(x0, y0), static_cast<size_t>(w) * 4, -static_cast<ptrdiff_t>(stride_bytes), h);
         });
 }
 
@@ -503,7 +570,8 @@ void render_float(const Simulation &sim, const flame_camera &cam, float *rgba, i
             }
         },
         [&](int32_t x0, int32_t y0, int32_t w, int32_t h) {
-            for (int32_t y = 0; y < h; ++y) std::memset(row(x0, y0 + y), 0, static_cast<size_t>(w) * 16);
+            zero_rows(reinterpret_cast<unsigned char *>(row(x0, y0)), static_cast<size_t>(w) * 16,
+                      -static_cast<ptrdiff_t>(stride_bytes), h);
         });
 }
 

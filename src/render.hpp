@@ -1,5 +1,6 @@
 // Rendering a flame: splats -> triangles -> the CPU rasteriser or a mesh.
 #pragma once
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -89,6 +90,15 @@ void planes_to_rgba(const float *r, const float *g, const float *b, int32_t n, u
 // The same from the weight plane: channel c is tint[c] * w[x].
 void weight_to_rgba(const float *w, const float tint[3], int32_t n, uint8_t *rgba);
 void weight_to_rgba(const float *w, const float tint[3], int32_t n, uint8_t *rgba, KernelIsa isa);
+
+// Zero `rows` rows of `bytes` bytes each (a multiple of 4), the first at p,
+// each `stride` bytes after the one before (negative: upwards in memory): the
+// image's background and the planes' clearing. Vector stores (AVX-512 or
+// SSE2, as kernel_isa() or the given isa says), not a memset call a row:
+// glibc's costs about 15 ns for a row of 512 bytes on this project's machine
+// against 4 for a loop of stores (docs/performance.md).
+void zero_rows(unsigned char *p, size_t bytes, ptrdiff_t stride, int32_t rows);
+void zero_rows(unsigned char *p, size_t bytes, ptrdiff_t stride, int32_t rows, KernelIsa isa);
 
 // Where every splat's colour is a multiple of one colour: the colour ramp's
 // stops are all multiples of one (the default ramp, the paper's rule, is),

@@ -387,6 +387,44 @@ static void test_weight_plane_kernel(void **) {
 
 // The setup's stored rim (snapped in vectors where the CPU has AVX-512) is
 // the triangle path's snapping of the same vertices, exactly.
+// zero_rows (the background and the planes' clearing): exactly the rows'
+// bytes become 0, for every alignment of the first byte (AVX-512's masked
+// head and tail, and the words off 4 bytes that take the SSE2 loop), up and
+// down the image, on both paths.
+static void test_zero_rows(void **) {
+    const KernelIsa isa = kernel_isa();
+    std::mt19937 rng(23);
+    std::vector<unsigned char> buf(8 * 1024);
+    int checked = 0;
+    for (int trial = 0; trial < 400; ++trial) {
+        const size_t bytes = 4 * (rng() % 160);
+        const ptrdiff_t gap = static_cast<ptrdiff_t>(rng() % 80);
+        const int32_t rows = 1 + static_cast<int32_t>(rng() % 5);
+        const bool up = rng() % 2;
+        const ptrdiff_t stride = (static_cast<ptrdiff_t>(bytes) + gap) * (up ? -1 : 1);
+        const size_t first = 768 + rng() % 64;  // any byte of a line: those off 4 bytes take the fallback
+        for (KernelIsa use : {KernelIsa::portable, KernelIsa::avx512}) {
+            force_kernel_isa(use);
+            std::fill(buf.begin(), buf.end(), 0xAB);
+            unsigned char *p = buf.data() + first;
+            if (up) p += static_cast<size_t>(-stride) * static_cast<size_t>(rows - 1);
+            zero_rows(p, bytes, stride, rows, kernel_isa());
+            for (size_t i = 0; i < buf.size(); ++i) {
+                const ptrdiff_t off = static_cast<ptrdiff_t>(i) - (p - buf.data());
+                bool in = false;
+                for (int32_t y = 0; y < rows; ++y) {
+                    const ptrdiff_t at = off - y * stride;
+                    in = in || (at >= 0 && at < static_cast<ptrdiff_t>(bytes));
+                }
+                if (buf[i] != (in ? 0 : 0xAB)) fail_msg("byte %zu: %d (bytes %zu stride %td rows %d)", i, buf[i], bytes, stride, rows);
+            }
+            ++checked;
+        }
+    }
+    force_kernel_isa(isa);
+    assert_int_equal(checked, 800);
+}
+
 static void test_snapped_rim_exact(void **) {
     const KernelIsa isa = kernel_isa();
     std::mt19937 rng(5);
@@ -706,6 +744,7 @@ int main(void) {
         cmocka_unit_test(test_setup_vector_vs_scalar),
         cmocka_unit_test(test_weight_plane_kernel),
         cmocka_unit_test(test_rgba_conversion),
+        cmocka_unit_test(test_zero_rows),
         cmocka_unit_test(test_snapped_rim_exact),
         cmocka_unit_test(test_render_kernel_vs_triangles),
         cmocka_unit_test(test_splat_tint),

@@ -299,6 +299,13 @@ constexpr int lanes = 16;
 // from.
 struct Edges {
     int n;  // at least 3 (repeated edges change no minimum)
+    // The vector code's quadrants (below or above alone; 0: none): the list
+    // is ordered so that [0, q) holds every edge whose wedge meets the open
+    // quadrant left of S0 on this side, and [n - q, n) every one meeting the
+    // right one. A pixel there lies in one of those wedges, whose edge gives
+    // the minimum (inside the fan and out), so a vector wholly left or right
+    // of S0 needs only q edges (quadrant_order).
+    int q;
     float a[lanes], b[lanes];
 };
 struct Pyramid {
@@ -316,6 +323,7 @@ struct Pyramid {
     int channels;      // 3, or 1: c[0] into R alone (Planes::weight)
     float *R, *G, *B;  // pixel (ix0, iy0) in the planes
     size_t row_step;
+    bool quadrants;  // the vector code may take the quadrant kernels
 };
 
 // The row's span, relative to ix0; false when empty.
@@ -399,11 +407,50 @@ __attribute__((target("avx512f"), always_inline)) inline __m512 max16(__m512 a, 
 // across the rows and no loop over them branches; a row's ratios
 // 1 + a_k ux + b_k uy start from r_k = 1 + b_k uy; the minima in a tree (min
 // is exact, so any order gives the same value). Returns the pixels evaluated.
-template <int N, int Channels>
-__attribute__((target("avx512f"))) uint64_t pyramid_rows(const Edges &E, const Pyramid &py, int32_t y0,
-                                                       int32_t ny, int32_t vectors) {
+// One vector of a row: edges [First, First + Count) of the row's ratios
+// r_k = 1 + b_k uy (Rk) at the pixel offsets ux, added into the planes.
+template <int First, int Count, int Channels>
+__attribute__((target("avx512f"), always_inline)) inline void pyramid_vector(const __m512 A[], const __m512 Rk[],
+                                                                            __m512 ux, __m512 c0, __m512 c1,
+                                                                            __m512 c2, float *R, float *G, float *B) {
+    __m512 m[Count];
+#pragma GCC unroll 16
+    for (int k = 0; k < Count; ++k) m[k] = _mm512_fmadd_ps(A[First + k], ux, Rk[First + k]);
+#pragma GCC unroll 4
+    for (int width = 1; width < Count; width *= 2)
+#pragma GCC unroll 16
+        for (int k = 0; k + width < Count; k += 2 * width) m[k] = min16(m[k], m[k + width]);
+    const __m512 x = max16(m[0], _mm512_setzero_ps());
+    _mm512_storeu_ps(R, _mm512_fmadd_ps(x, c0, _mm512_loadu_ps(R)));
+    if (Channels == 1) return;
+    _mm512_storeu_ps(G, _mm512_fmadd_ps(x, c1, _mm512_loadu_ps(G)));
+    _mm512_storeu_ps(B, _mm512_fmadd_ps(x, c2, _mm512_loadu_ps(B)));
+}
+
+// Rows [y0, y0 + ny) of a pyramid (relative to its first), all with the same
+// N edges, each in `vectors` whole vectors from the pyramid's first column.
+// No spans: a pixel outside the fan has a ratio below 0, so it gets 0 and
+// adding it changes nothing (only a pixel centre within rounding of the rim
+// may get a tiny value instead, as it did inside the old spans:
+// test_splat_raster bounds the kernel against the triangle path; a centre
+// beyond the pixel bounds is at least 1/256 pixel outside the rim's bounding
+// box, its ratio clearly negative). The
+// vectors past the pixel bounds stay within the row and its slack. A
+// row's count is then the same for every row of the splat: no branch on it
+// is mispredicted, no access masked. N fixed, so the edges stay in registers
+// across the rows and no loop over them branches; a row's ratios
+// 1 + a_k ux + b_k uy start from r_k = 1 + b_k uy; the minima in a tree (min
+// is exact, so any order gives the same value). With Q < N (pyramid_quads),
+// each row's first `left` vectors, wholly left of S0, take only edges [0, Q),
+// the next `mid` all N and the last `right`, wholly right of S0, [N - Q, N)
+// (Edges::q <= Q): the same minimum where the list holds the edge that gives
+// it, which it does (Edges::q), and the same counts every row. Returns the
+// pixels evaluated.
+template <int N, int Q, int Channels>
+__attribute__((target("avx512f"))) uint64_t pyramid_run(const Edges &E, const Pyramid &py, int32_t y0, int32_t ny,
+                                                      int32_t left, int32_t mid, int32_t right) {
     const __m512 iota = _mm512_setr_ps(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-    const __m512 zero = _mm512_setzero_ps(), one = _mm512_set1_ps(1.0f);
+    const __m512 one = _mm512_set1_ps(1.0f);
     const __m512 ux0 = _mm512_add_ps(iota, _mm512_set1_ps(py.ux0)), step = _mm512_set1_ps(static_cast<float>(lanes));
     const __m512 c0 = _mm512_set1_ps(py.c[0]), c1 = _mm512_set1_ps(py.c[1]), c2 = _mm512_set1_ps(py.c[2]);
     __m512 A[N], Bk[N];
@@ -412,6 +459,7 @@ __attribute__((target("avx512f"))) uint64_t pyramid_rows(const Edges &E, const P
         A[k] = _mm512_set1_ps(E.a[k]);
         Bk[k] = _mm512_set1_ps(E.b[k]);
     }
+    const int32_t vectors = left + mid + right;
     for (int32_t j = 0; j < ny; ++j) {
         const __m512 vy = _mm512_set1_ps(static_cast<float>(y0 + j) + py.uy0);
         __m512 Rk[N];
@@ -420,23 +468,32 @@ __attribute__((target("avx512f"))) uint64_t pyramid_rows(const Edges &E, const P
         const size_t at = static_cast<size_t>(y0 + j) * py.row_step;
         float *R = py.R + at, *G = py.G + at, *B = py.B + at;
         __m512 ux = ux0;  // pixel offsets up to 2^16: exact in float, added or not
-        for (int32_t v = 0; v < vectors; ++v, R += lanes, G += lanes, B += lanes) {
-            __m512 m[N];
-#pragma GCC unroll 16
-            for (int k = 0; k < N; ++k) m[k] = _mm512_fmadd_ps(A[k], ux, Rk[k]);
-#pragma GCC unroll 4
-            for (int width = 1; width < N; width *= 2)
-#pragma GCC unroll 16
-                for (int k = 0; k + width < N; k += 2 * width) m[k] = min16(m[k], m[k + width]);
-            const __m512 x = max16(m[0], zero);
-            ux = _mm512_add_ps(ux, step);
-            _mm512_storeu_ps(R, _mm512_fmadd_ps(x, c0, _mm512_loadu_ps(R)));
-            if (Channels == 1) continue;
-            _mm512_storeu_ps(G, _mm512_fmadd_ps(x, c1, _mm512_loadu_ps(G)));
-            _mm512_storeu_ps(B, _mm512_fmadd_ps(x, c2, _mm512_loadu_ps(B)));
+        // (No lambda for the step: it would not have the target attribute.)
+#define FLAME_NEXT_VECTOR ux = _mm512_add_ps(ux, step), R += lanes, G += lanes, B += lanes
+        if (Q == N) {
+            for (int32_t v = 0; v < vectors; ++v, FLAME_NEXT_VECTOR)
+                pyramid_vector<0, N, Channels>(A, Rk, ux, c0, c1, c2, R, G, B);
+            continue;
         }
+        for (int32_t v = 0; v < left; ++v, FLAME_NEXT_VECTOR)
+            pyramid_vector<0, Q, Channels>(A, Rk, ux, c0, c1, c2, R, G, B);
+        for (int32_t v = 0; v < mid; ++v, FLAME_NEXT_VECTOR)
+            pyramid_vector<0, N, Channels>(A, Rk, ux, c0, c1, c2, R, G, B);
+        for (int32_t v = 0; v < right; ++v, FLAME_NEXT_VECTOR)
+            pyramid_vector<N - Q, Q, Channels>(A, Rk, ux, c0, c1, c2, R, G, B);
+#undef FLAME_NEXT_VECTOR
     }
     return static_cast<uint64_t>(ny) * static_cast<uint64_t>(vectors) * lanes;
+}
+template <int N, int Channels>
+__attribute__((target("avx512f"))) uint64_t pyramid_rows(const Edges &E, const Pyramid &py, int32_t y0,
+                                                       int32_t ny, int32_t vectors) {
+    return pyramid_run<N, N, Channels>(E, py, y0, ny, 0, vectors, 0);
+}
+template <int N, int Q, int Channels>
+__attribute__((target("avx512f"))) uint64_t pyramid_quads(const Edges &E, const Pyramid &py, int32_t y0,
+                                                        int32_t ny, int32_t left, int32_t mid, int32_t right) {
+    return pyramid_run<N, Q, Channels>(E, py, y0, ny, left, mid, right);
 }
 using PyramidRows = uint64_t (*)(const Edges &, const Pyramid &, int32_t, int32_t, int32_t);
 // By channel count (1 or 3) and edge count: lists hold 3 to 16 edges (Edges::n).
@@ -448,6 +505,28 @@ constexpr PyramidRows pyramid_rows_for[lanes + 1] = {
     pyramid_rows<12, C>,  pyramid_rows<13, C>,  pyramid_rows<14, C>,  pyramid_rows<15, C>,
     pyramid_rows<16, C>};
 
+// The quadrant kernels for lists of 4 to max_quad_edges edges (the paper's
+// K = 10 gives halves of 5 or 6, quadrants of 3 or 4), Q from 2 to N - 1.
+constexpr int max_quad_edges = 8;
+using PyramidQuads = uint64_t (*)(const Edges &, const Pyramid &, int32_t, int32_t, int32_t, int32_t, int32_t);
+template <int N, int Q, int C>
+constexpr PyramidQuads quad_entry = Q >= 2 && Q < N ? pyramid_quads<N, (Q >= 2 && Q < N ? Q : 2), C> : nullptr;
+template <int N, int C>
+constexpr PyramidQuads quads_of[max_quad_edges] = {nullptr,           nullptr,           quad_entry<N, 2, C>,
+                                                   quad_entry<N, 3, C>, quad_entry<N, 4, C>, quad_entry<N, 5, C>,
+                                                   quad_entry<N, 6, C>, quad_entry<N, 7, C>};
+template <int C>
+PyramidQuads quads_for(int n, int q) {
+    switch (n) {
+    case 4: return quads_of<4, C>[q];
+    case 5: return quads_of<5, C>[q];
+    case 6: return quads_of<6, C>[q];
+    case 7: return quads_of<7, C>[q];
+    case 8: return quads_of<8, C>[q];
+    default: return nullptr;
+    }
+}
+
 // The rows in runs of the same edge list: below S0, through it, above it (uy
 // = y + uy0 grows with the row y, exactly: multiples of 1/256 far within
 // float's range).
@@ -457,11 +536,24 @@ __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
     // Rows y < -uy0 are below S0.
     const int32_t below = static_cast<int32_t>(std::min(std::max(std::ceil(-py.uy0), 0.0f), static_cast<float>(rows)));
     const int32_t through = below < rows && static_cast<float>(below) + py.uy0 == 0.0f ? 1 : 0;
+    // Vector v's lanes are ux = ux0 + 16 v + l: wholly left of S0 (ux < 0 in
+    // every lane) for v < left, wholly right (ux > 0) from v = vectors -
+    // right (exact: multiples of 1/256).
+    const float vx = static_cast<float>(vectors);
+    const int32_t left = static_cast<int32_t>(std::min(std::max(std::ceil((-py.ux0 - 15.0f) / 16.0f), 0.0f), vx));
+    const int32_t first_right =
+        std::max(left, static_cast<int32_t>(std::min(std::max(std::floor(-py.ux0 / 16.0f) + 1.0f, 0.0f), vx)));
+    const int32_t right = vectors - first_right, mid = first_right - left;
+    auto run = [&](const Edges &E, int32_t y0, int32_t ny) {
+        if (E.q && left + right > 0 && py.quadrants)
+            if (const PyramidQuads f = py.channels == 1 ? quads_for<1>(E.n, E.q) : quads_for<3>(E.n, E.q))
+                return f(E, py, y0, ny, left, mid, right);
+        return rows_for[E.n](E, py, y0, ny, vectors);
+    };
     uint64_t written = 0;
-    if (below > 0) written += rows_for[py.below.n](py.below, py, 0, below, vectors);
+    if (below > 0) written += run(py.below, 0, below);
     if (through) written += rows_for[py.through.n](py.through, py, below, 1, vectors);
-    if (below + through < rows)
-        written += rows_for[py.above.n](py.above, py, below + through, rows - below - through, vectors);
+    if (below + through < rows) written += run(py.above, below + through, rows - below - through);
     return written;
 }
 #endif
@@ -472,6 +564,7 @@ __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
 void edges_portable(const float ex[], const float ey[], const float e0[], uint32_t below,
                     uint32_t above, Pyramid &py) {
     py.below.n = py.above.n = 0;
+    py.below.q = py.above.q = 0;  // the quadrants are the vector code's
     for (int l = 0; l < lanes; ++l) {
         const float inv = 1.0f / e0[l];
         const float a = -256.0f * ey[l] * inv, b = 256.0f * ex[l] * inv;
@@ -493,23 +586,78 @@ void edges_portable(const float ex[], const float ey[], const float e0[], uint32
     }
 }
 
+// A half's edge list for the quadrant kernels (Edges::q): h the half's edges
+// (bit k: edge k, from rim vertex k to k + 1), left and right those of them
+// with a spoke left (dx < 0) or right (dx > 0) of S0. An edge's wedge, the
+// cone between its two spokes (under 180 degrees: S0 is strictly inside the
+// convex rim), meets the half's open left quadrant only if one spoke is left
+// of S0 and one on the half's side: so `left` holds every edge a pixel there
+// can take (and maybe more). The half's edges are consecutive around the
+// rim, from `start`; in that order (or reversed) the left ones come first and
+// the right ones last. q = 0 where no quadrant list would be shorter than the
+// half or no kernel takes it.
+struct QuadOrder {
+    int q = 0, start = 0;
+    bool reversed = false;
+};
+QuadOrder quadrant_order(uint32_t h, uint32_t left, uint32_t right, int K) {
+    QuadOrder o;
+    const int n = __builtin_popcount(h);
+    if (n < 4 || n > max_quad_edges) return o;
+    const uint32_t all = (1u << K) - 1u;
+    const uint32_t start = h & ~(((h << 1) | (h >> (K - 1))) & all);  // edge k in h, edge k - 1 not
+    if (__builtin_popcount(start) != 1) return o;
+    const int s = __builtin_ctz(start);
+    // Bit i: the half's i-th edge from start.
+    auto rotated = [&](uint32_t m) { return ((m >> s) | (m << (K - s))) & all; };
+    const uint32_t l = rotated(left), r = rotated(right);
+    const int lmin = l ? __builtin_ctz(l) : n, lmax = l ? 31 - __builtin_clz(l) : -1;
+    const int rmin = r ? __builtin_ctz(r) : n, rmax = r ? 31 - __builtin_clz(r) : -1;
+    const int q_forward = std::max(lmax + 1, n - rmin), q_reversed = std::max(n - lmin, rmax + 1);
+    o.reversed = q_reversed < q_forward;
+    const int q = std::max(2, o.reversed ? q_reversed : q_forward);
+    if (q >= n) return o;
+    o.q = q;
+    o.start = s;
+    return o;
+}
+
 #ifdef FLAME_KERNEL_AVX512
+// below, above: the edges with a spoke below or above S0; left, right: with
+// a spoke left or right of it (quadrant_order).
 __attribute__((target("avx512f"))) void edges_avx512(const float ex[], const float ey[],
                                                       const float e0[], uint32_t below,
-                                                      uint32_t above, Pyramid &py) {
+                                                      uint32_t above, uint32_t left, uint32_t right, int K,
+                                                      Pyramid &py) {
     const __m512 one = _mm512_set1_ps(1.0f);
     const __m512 inv = _mm512_div_ps(one, _mm512_load_ps(e0));
     const __m512 a = _mm512_mul_ps(_mm512_mul_ps(_mm512_set1_ps(-256.0f), _mm512_load_ps(ey)), inv);
     const __m512 b = _mm512_mul_ps(_mm512_mul_ps(_mm512_set1_ps(256.0f), _mm512_load_ps(ex)), inv);
     _mm512_storeu_ps(py.through.a, a);
     _mm512_storeu_ps(py.through.b, b);
-    const __mmask16 mb = static_cast<__mmask16>(below), ma = static_cast<__mmask16>(above);
-    _mm512_storeu_ps(py.below.a, _mm512_maskz_compress_ps(mb, a));
-    _mm512_storeu_ps(py.below.b, _mm512_maskz_compress_ps(mb, b));
-    _mm512_storeu_ps(py.above.a, _mm512_maskz_compress_ps(ma, a));
-    _mm512_storeu_ps(py.above.b, _mm512_maskz_compress_ps(ma, b));
-    py.below.n = __builtin_popcount(below);
-    py.above.n = __builtin_popcount(above);
+    for (int half = 0; half < 2; ++half) {
+        const uint32_t h = half ? above : below;
+        Edges &E = half ? py.above : py.below;
+        E.n = __builtin_popcount(h);
+        const QuadOrder o = quadrant_order(h, h & left, h & right, K);
+        E.q = o.q;
+        if (E.q) {
+            // Entry i: edge start + i, or start + n - 1 - i, modulo K (the
+            // entries past n, unused, any edge).
+            const __m512i iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+            __m512i order = o.reversed ? _mm512_sub_epi32(_mm512_set1_epi32(o.start + E.n - 1), iota)
+                                       : _mm512_add_epi32(iota, _mm512_set1_epi32(o.start));
+            const __m512i k = _mm512_set1_epi32(K);
+            order = _mm512_mask_sub_epi32(order, _mm512_cmpge_epi32_mask(order, k), order, k);
+            order = _mm512_mask_add_epi32(order, _mm512_cmplt_epi32_mask(order, _mm512_setzero_si512()), order, k);
+            _mm512_storeu_ps(E.a, _mm512_mask_permutexvar_ps(_mm512_setzero_ps(), 0xFFFF, order, a));
+            _mm512_storeu_ps(E.b, _mm512_mask_permutexvar_ps(_mm512_setzero_ps(), 0xFFFF, order, b));
+        } else {
+            const __mmask16 m = static_cast<__mmask16>(h);
+            _mm512_storeu_ps(E.a, _mm512_maskz_compress_ps(m, a));
+            _mm512_storeu_ps(E.b, _mm512_maskz_compress_ps(m, b));
+        }
+    }
 }
 #endif
 
@@ -559,7 +707,9 @@ __attribute__((target("avx512f"))) void terms_avx512(const FanSetup &f, int K, P
     _mm512_store_ps(fe0, e0);
     const uint32_t below = used & (_mm512_cmplt_epi32_mask(dy, z) | _mm512_cmplt_epi32_mask(dy1, z));
     const uint32_t above = used & (_mm512_cmpgt_epi32_mask(dy, z) | _mm512_cmpgt_epi32_mask(dy1, z));
-    edges_avx512(fex, fey, fe0, below, above, py);
+    const uint32_t left = used & (_mm512_cmplt_epi32_mask(dx, z) | _mm512_cmplt_epi32_mask(dx1, z));
+    const uint32_t right = used & (_mm512_cmpgt_epi32_mask(dx, z) | _mm512_cmpgt_epi32_mask(dx1, z));
+    edges_avx512(fex, fey, fe0, below, above, left, right, K, py);
 }
 
 bool cpu_has_avx512() {
@@ -580,9 +730,13 @@ std::atomic<KernelIsa> &isa_in_use() {
 
 KernelIsa chosen_isa() { return isa_in_use().load(std::memory_order_relaxed); }
 
+std::atomic<bool> quadrants_on{true};
+
 }  // namespace
 
 KernelIsa kernel_isa() { return chosen_isa(); }
+
+void set_kernel_quadrants(bool on) { quadrants_on.store(on, std::memory_order_relaxed); }
 
 void force_kernel_isa(KernelIsa isa) {
     isa_in_use().store(isa == KernelIsa::avx512 && !cpu_has_avx512() ? KernelIsa::portable : isa,
@@ -620,7 +774,7 @@ uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s
         // ratios and span bounds from them in 16 lanes at once (lanes past
         // K bound nothing).
         alignas(64) float ex[lanes], ey[lanes], e0[lanes];
-        uint32_t below = 0, above = 0;
+        uint32_t below = 0, above = 0, left = 0, right = 0;
         for (int k = 0; k < lanes; ++k) {
             if (k >= K) {
                 ex[k] = ey[k] = 0.0f;
@@ -634,9 +788,11 @@ uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s
             e0[k] = static_cast<float>(y * dx[k] - x * dy[k]);
             below |= uint32_t{dy[k] < 0 || dy[k1] < 0} << k;
             above |= uint32_t{dy[k] > 0 || dy[k1] > 0} << k;
+            left |= uint32_t{dx[k] < 0 || dx[k1] < 0} << k;
+            right |= uint32_t{dx[k] > 0 || dx[k1] > 0} << k;
         }
 #ifdef FLAME_KERNEL_AVX512
-        if (chosen_isa() == KernelIsa::avx512) edges_avx512(ex, ey, e0, below, above, py);
+        if (chosen_isa() == KernelIsa::avx512) edges_avx512(ex, ey, e0, below, above, left, right, K, py);
         else
 #endif
             edges_portable(ex, ey, e0, below, above, py);
@@ -667,6 +823,7 @@ uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s
         py.B = p.b + at;
     }
     py.row_step = static_cast<size_t>(p.row_step);
+    py.quadrants = quadrants_on.load(std::memory_order_relaxed);
 #ifdef FLAME_KERNEL_AVX512
     if (chosen_isa() == KernelIsa::avx512) return pyramid_avx512(py);
 #endif

@@ -79,5 +79,9 @@ uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s
 enum class KernelIsa { portable, avx512 };
 KernelIsa kernel_isa();
 void force_kernel_isa(KernelIsa isa);  // avx512 only where the CPU has it
+// The vector code's quadrant kernels (a vector wholly left or right of the
+// splat's centre sums only the edges it can take): on unless a test turns
+// them off to compare.
+void set_kernel_quadrants(bool on);
 
 }  // namespace flame3d

@@ -296,6 +296,42 @@ static void test_portable_kernel(void **) {
     assert_true(worst <= 2 * kernel_tolerance);
 }
 
+// The quadrant kernels (a vector wholly left or right of S0 sums only the
+// edges whose wedges reach its side) against the kernel over every edge of
+// the half: the same bits, since the minimum's edge is always in the list,
+// for splats of many sizes and K, cut by tiles anywhere. Without AVX-512 both
+// runs are the portable code (which has no quadrants).
+static void test_quadrant_kernels(void **) {
+    std::mt19937 rng(515);
+    std::uniform_real_distribution<double> u(-1, 1);
+    int compared = 0, lit_total = 0;
+    for (int K : {6, 7, 8, 10, 12, 14, 16})
+        for (int cam_kind = 0; cam_kind < 2; ++cam_kind) {
+            const flame_camera cam = cam_kind ? orthographic(0.2 * K) : perspective(0.2 * K);
+            for (int i = 0; i < 60; ++i) {
+                const double radius = std::pow(10.0, -2.3 + 2.0 * (0.5 + 0.5 * u(rng)));
+                const Fan fan(cam, K, float(radius));
+                Splat s = splat_at(1.6 * u(rng), 1.0 * u(rng), -4 + u(rng), rng);
+                const FanSetup f = setup_whole(cam, fan, s);
+                if (f.kind != FanSetup::kernel && f.kind != FanSetup::kernel_far) continue;
+                Image on, off;
+                set_kernel_quadrants(true);
+                draw_kernel_tiled(cam, fan, s, f, on);
+                set_kernel_quadrants(false);
+                draw_kernel_tiled(cam, fan, s, f, off);
+                set_kernel_quadrants(true);
+                int lit = 0;
+                const float d = max_diff(on, off, &lit);
+                if (d != 0.0f) fail_msg("quadrants differ by %g: K %d, radius %g, e = %g %g %g", double(d), K, radius, s.e[0], s.e[1], s.e[2]);
+                ++compared;
+                lit_total += lit;
+            }
+        }
+    print_message("quadrant kernels vs all edges (%s): %d splats, %d lit pixels, the same bits\n",
+                  kernel_isa() == KernelIsa::avx512 ? "AVX-512" : "portable code only", compared, lit_total);
+    assert_true(compared > 300);
+}
+
 // setup_fan's vector code (a fan inside the clip volume, where the CPU has
 // AVX-512) against its scalar loops: the same kind, centre, bounds and rim,
 // bit for bit, over splats of every size and K, in and out of the view.
@@ -741,6 +777,7 @@ int main(void) {
         cmocka_unit_test(test_tile_borders),
         cmocka_unit_test(test_fallbacks),
         cmocka_unit_test(test_portable_kernel),
+        cmocka_unit_test(test_quadrant_kernels),
         cmocka_unit_test(test_setup_vector_vs_scalar),
         cmocka_unit_test(test_weight_plane_kernel),
         cmocka_unit_test(test_rgba_conversion),

@@ -28,12 +28,14 @@ RenderScratch::RenderScratch(uint32_t capacity)
 
 void RenderScratch::reserve_workers(uint32_t workers) {
     const size_t floats = static_cast<size_t>(workers) * planes_per_worker * plane_floats + 16;
-    if (tiles.size() >= floats && work.size() >= workers) return;
-    // Both or neither: the new ones are built first, then swapped in.
+    if (tiles.size() >= floats && work.size() >= workers && terms.size() >= workers) return;
+    // All or none: the new ones are built first, then swapped in.
     std::vector<float> t(std::max(floats, tiles.size()));
     std::vector<Work> w(std::max<size_t>(workers, work.size()));
+    std::vector<KernelTermsCache> c(std::max<size_t>(workers, terms.size()));
     tiles.swap(t);
     work.swap(w);
+    terms.swap(c);
 }
 
 Tint splat_tint(const Simulation &sim) {
@@ -213,7 +215,11 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
     sc.big_count = big_count;
 
     const uint32_t workers = tasks.workers();
-    for (uint32_t w = 0; w < workers; ++w) sc.work[w] = RenderScratch::Work{};
+    const uint64_t serial = ++sc.renders;
+    for (uint32_t w = 0; w < workers; ++w) {
+        sc.work[w] = RenderScratch::Work{};
+        sc.terms[w].render = serial;
+    }
     const int32_t ts = RenderScratch::tile_size;
     auto render_tile = [&](int32_t x0, int32_t y0, uint32_t bin, uint32_t worker) {
         constexpr size_t pf = RenderScratch::plane_floats;
@@ -277,7 +283,7 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
             const FanSetup &f = sc.setups[i];
             if (f.kind == FanSetup::kernel || f.kind == FanSetup::kernel_far) {
                 kernel_triangles += static_cast<uint64_t>(fan.triangles);
-                kernel_pixels += draw_fan_kernel(cam, fan, s, f, width, height, planes);
+                kernel_pixels += draw_fan_kernel(cam, fan, s, f, width, height, planes, &sc.terms[worker], i);
                 return;
             }
             ClipVertex v[max_fan_triangles + 1];

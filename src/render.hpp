@@ -56,6 +56,8 @@ struct RenderScratch {
         uint64_t triangles = 0, pixels = 0;
     };
     std::vector<Work> work;  // per worker, summed after each render
+    std::vector<KernelTermsCache> terms;  // per worker
+    uint64_t renders = 0;                 // renders so far: the caches' serial
     // The work of every render so far (flame_stats): the triangle path
     // counts triangles rasterised per tile and pixel (or sample) writes; the
     // splat kernel counts a fan's K triangles for each tile its pixel bounds

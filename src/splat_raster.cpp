@@ -297,25 +297,19 @@ constexpr int lanes = 16;
 // bound nothing. Pixel offsets are multiples of 1/256 well within float's
 // exact range, so a pixel's ux and uy are exact, whichever tile it is reached
 // from.
-struct Edges {
-    int n;  // at least 3 (repeated edges change no minimum)
-    // The vector code's quadrants (below or above alone; 0: none): the list
-    // is ordered so that [0, q) holds every edge whose wedge meets the open
-    // quadrant left of S0 on this side, and [n - q, n) every one meeting the
-    // right one. A pixel there lies in one of those wedges, whose edge gives
-    // the minimum (inside the fan and out), so a vector wholly left or right
-    // of S0 needs only q edges (quadrant_order).
-    int q;
-    float a[lanes], b[lanes];
-};
+using Edges = KernelEdges;
 struct Pyramid {
     // The edges a row needs: a pixel lies in the wedge between two spokes and
     // takes that wedge's rim edge's ratio, and a wedge reaches above S0 only
     // if one of its spokes does. So the rows above S0 need only the edges of
     // those wedges (about half), the rows below likewise; a row through S0
     // takes them all.
-    Edges below, through, above;
-    const Edges &row_edges(float uy) const { return uy < 0.0f ? below : uy > 0.0f ? above : through; }
+    // Where the lists are: own, or a worker's cache entry.
+    KernelTerms own;
+    const KernelTerms *terms;
+    const Edges &row_edges(float uy) const {
+        return uy < 0.0f ? terms->below : uy > 0.0f ? terms->above : terms->through;
+    }
     float lp[lanes], lq[lanes], rp[lanes], rq[lanes];  // the portable code's span bounds
     int32_t ix0, ix1, iy0, iy1;
     float ux0, uy0;  // at pixel (ix0, iy0)
@@ -551,9 +545,10 @@ __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
         return rows_for[E.n](E, py, y0, ny, vectors);
     };
     uint64_t written = 0;
-    if (below > 0) written += run(py.below, 0, below);
-    if (through) written += rows_for[py.through.n](py.through, py, below, 1, vectors);
-    if (below + through < rows) written += run(py.above, below + through, rows - below - through);
+    const KernelTerms &t = *py.terms;
+    if (below > 0) written += run(t.below, 0, below);
+    if (through) written += rows_for[t.through.n](t.through, py, below, 1, vectors);
+    if (below + through < rows) written += run(t.above, below + through, rows - below - through);
     return written;
 }
 #endif
@@ -563,25 +558,26 @@ __attribute__((target("avx512f"))) uint64_t pyramid_avx512(const Pyramid &py) {
 // right one where a < 0, at ux = -1/a - (b/a) uy. Both versions round alike.
 void edges_portable(const float ex[], const float ey[], const float e0[], uint32_t below,
                     uint32_t above, Pyramid &py) {
-    py.below.n = py.above.n = 0;
-    py.below.q = py.above.q = 0;  // the quadrants are the vector code's
+    KernelTerms &t = py.own;
+    t.below.n = t.above.n = 0;
+    t.below.q = t.above.q = 0;  // the quadrants are the vector code's
     for (int l = 0; l < lanes; ++l) {
         const float inv = 1.0f / e0[l];
         const float a = -256.0f * ey[l] * inv, b = 256.0f * ex[l] * inv;
         const float ia = 1.0f / a, nb_ia = -b * ia;
-        py.through.a[l] = a;
-        py.through.b[l] = b;
+        t.through.a[l] = a;
+        t.through.b[l] = b;
         py.lp[l] = a > 0.0f ? -ia : -INFINITY;
         py.lq[l] = a > 0.0f ? nb_ia : 0.0f;
         py.rp[l] = a < 0.0f ? -ia : INFINITY;
         py.rq[l] = a < 0.0f ? nb_ia : 0.0f;
         if (below >> l & 1) {
-            py.below.a[py.below.n] = a;
-            py.below.b[py.below.n++] = b;
+            t.below.a[t.below.n] = a;
+            t.below.b[t.below.n++] = b;
         }
         if (above >> l & 1) {
-            py.above.a[py.above.n] = a;
-            py.above.b[py.above.n++] = b;
+            t.above.a[t.above.n] = a;
+            t.above.b[t.above.n++] = b;
         }
     }
 }
@@ -628,16 +624,16 @@ QuadOrder quadrant_order(uint32_t h, uint32_t left, uint32_t right, int K) {
 __attribute__((target("avx512f"))) void edges_avx512(const float ex[], const float ey[],
                                                       const float e0[], uint32_t below,
                                                       uint32_t above, uint32_t left, uint32_t right, int K,
-                                                      Pyramid &py) {
+                                                      KernelTerms &t) {
     const __m512 one = _mm512_set1_ps(1.0f);
     const __m512 inv = _mm512_div_ps(one, _mm512_load_ps(e0));
     const __m512 a = _mm512_mul_ps(_mm512_mul_ps(_mm512_set1_ps(-256.0f), _mm512_load_ps(ey)), inv);
     const __m512 b = _mm512_mul_ps(_mm512_mul_ps(_mm512_set1_ps(256.0f), _mm512_load_ps(ex)), inv);
-    _mm512_storeu_ps(py.through.a, a);
-    _mm512_storeu_ps(py.through.b, b);
+    _mm512_storeu_ps(t.through.a, a);
+    _mm512_storeu_ps(t.through.b, b);
     for (int half = 0; half < 2; ++half) {
         const uint32_t h = half ? above : below;
-        Edges &E = half ? py.above : py.below;
+        Edges &E = half ? t.above : t.below;
         E.n = __builtin_popcount(h);
         const QuadOrder o = quadrant_order(h, h & left, h & right, K);
         E.q = o.q;
@@ -677,7 +673,7 @@ FLAME_AVX512 __m512i permute(__m512i idx, __m512i v) {
 }
 #undef FLAME_AVX512
 
-__attribute__((target("avx512f"))) void terms_avx512(const FanSetup &f, int K, Pyramid &py) {
+__attribute__((target("avx512f"))) void terms_avx512(const FanSetup &f, int K, KernelTerms &t) {
     const __m512i pairs = _mm512_loadu_si512(f.rim);  // x0 y0 x1 y1 ... (16-bit)
     const __m512i z = _mm512_setzero_si512();
     const __m512i lo = _mm512_mask_cvtepi16_epi32(z, 0xFFFF, low(pairs));
@@ -709,7 +705,7 @@ __attribute__((target("avx512f"))) void terms_avx512(const FanSetup &f, int K, P
     const uint32_t above = used & (_mm512_cmpgt_epi32_mask(dy, z) | _mm512_cmpgt_epi32_mask(dy1, z));
     const uint32_t left = used & (_mm512_cmplt_epi32_mask(dx, z) | _mm512_cmplt_epi32_mask(dx1, z));
     const uint32_t right = used & (_mm512_cmpgt_epi32_mask(dx, z) | _mm512_cmpgt_epi32_mask(dx1, z));
-    edges_avx512(fex, fey, fe0, below, above, left, right, K, py);
+    edges_avx512(fex, fey, fe0, below, above, left, right, K, t);
 }
 
 bool cpu_has_avx512() {
@@ -743,8 +739,13 @@ void force_kernel_isa(KernelIsa isa) {
                        std::memory_order_relaxed);
 }
 
+namespace {
+uint64_t pyramid_from(const FanSetup &setup, const Splat &s, const Planes &p, Pyramid &py);
+}  // namespace
+
 uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s,
-                         const FanSetup &setup, int32_t width, int32_t height, const Planes &p) {
+                         const FanSetup &setup, int32_t width, int32_t height, const Planes &p,
+                         KernelTermsCache *cache, uint32_t index) {
     Pyramid py;
     py.ix0 = std::max(s.x0, p.x0);
     py.ix1 = std::min(s.x1, p.x0 + p.w - 1);
@@ -761,10 +762,23 @@ uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s
     }
 #endif
     const int K = fan.triangles;
-    py.through.n = K;
+    // The vector code's terms are the lists alone (the portable code's span
+    // bounds are not cached): from the worker's cache, or made into it.
+    KernelTerms *t = &py.own;
+    if (cache && chosen_isa() == KernelIsa::avx512) {
+        KernelTermsCache::Entry &slot = cache->entries[index % KernelTermsCache::size];
+        t = &slot.terms;
+        py.terms = t;
+        if (slot.render == cache->render && slot.index == index) return pyramid_from(setup, s, p, py);
+        slot.render = cache->render;
+        slot.index = index;
+    }
+    py.terms = t;
+    t->through.n = K;
+    t->through.q = 0;
 #ifdef FLAME_KERNEL_AVX512
     if (chosen_isa() == KernelIsa::avx512 && setup.kind == FanSetup::kernel) {
-        terms_avx512(setup, K, py);
+        terms_avx512(setup, K, *t);
     } else
 #endif
     {
@@ -792,16 +806,23 @@ uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s
             right |= uint32_t{dx[k] > 0 || dx[k1] > 0} << k;
         }
 #ifdef FLAME_KERNEL_AVX512
-        if (chosen_isa() == KernelIsa::avx512) edges_avx512(ex, ey, e0, below, above, left, right, K, py);
+        if (chosen_isa() == KernelIsa::avx512) edges_avx512(ex, ey, e0, below, above, left, right, K, *t);
         else
 #endif
-            edges_portable(ex, ey, e0, below, above, py);
+            edges_portable(ex, ey, e0, below, above, py);  // into py.own, with the span bounds
     }
-    for (Edges *e : {&py.below, &py.above})
+    for (Edges *e : {&t->below, &t->above})
         for (; e->n < 3; ++e->n) {
             e->a[e->n] = e->a[0];
             e->b[e->n] = e->b[0];
         }
+    return pyramid_from(setup, s, p, py);
+}
+
+namespace {
+
+// The rest of draw_fan_kernel, once the pyramid has its bounds and edges.
+uint64_t pyramid_from(const FanSetup &setup, const Splat &s, const Planes &p, Pyramid &py) {
     auto offset = [](int32_t i, int64_t c) {
         return static_cast<float>(static_cast<double>(int64_t{i} * 256 + 128 - c) / 256.0);
     };
@@ -829,5 +850,7 @@ uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s
 #endif
     return pyramid_portable(py);
 }
+
+}  // namespace
 
 }  // namespace flame3d

@@ -65,14 +65,47 @@ struct Planes {
     int weight_channel = 0;
 };
 
+// A kernel splat's edge lists, which do not depend on the tile: the rows
+// below S0, through it and above it each take one (draw_fan_kernel).
+struct KernelEdges {
+    int n;  // at least 3 (repeated edges change no minimum)
+    // The vector code's quadrants (below or above alone; 0: none): the list
+    // is ordered so that [0, q) holds every edge whose wedge meets the open
+    // quadrant left of S0 on this side, and [n - q, n) every one meeting the
+    // right one. A pixel there lies in one of those wedges, whose edge gives
+    // the minimum (inside the fan and out), so a vector wholly left or right
+    // of S0 needs only q edges.
+    int q;
+    float a[16], b[16];
+};
+struct KernelTerms {
+    KernelEdges below, through, above;
+};
+// A worker's cache of kernel splats' terms for one render, by splat index
+// (direct-mapped): a splat in several tiles computes its terms once a worker
+// instead of once a tile. Entries hold pure functions of the splat, so hits
+// and misses change no pixel.
+struct KernelTermsCache {
+    static constexpr uint32_t size = 128;
+    struct Entry {
+        uint64_t render = 0;  // 0: empty
+        uint32_t index = 0;
+        KernelTerms terms;
+    };
+    uint64_t render = 0;  // the render now drawn: set by the renderer, never 0
+    Entry entries[size];
+};
+
 // Add the kernel splat s (kind kernel or kernel_far) into the pixels of p it
 // covers (into p.weight alone when it is set). It may add exact zeros to
 // other pixels of the tile's rows and their slack (the vector code covers the
 // fan's pixel rectangle in whole vectors), which changes no pixel's value.
 // Returns the pixels it evaluated (the portable code's row spans, the vector
 // code's whole vectors): the work it counts.
+// cache (may be null): the worker's, s being splat `index` of cache->render.
 uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s,
-                         const FanSetup &setup, int32_t width, int32_t height, const Planes &p);
+                         const FanSetup &setup, int32_t width, int32_t height, const Planes &p,
+                         KernelTermsCache *cache = nullptr, uint32_t index = 0);
 
 // Which code the kernel runs (chosen once from the CPU): for tests, which
 // compare the portable code with the vector one.

@@ -732,6 +732,33 @@ static void test_threads_bit_identical(void **) {
     }
 }
 
+// The workers' caches of kernel terms (KernelTermsCache) hold one render's
+// splats: a scratch that rendered earlier frames (and another camera) gives
+// the same bytes as a fresh one, frame after frame, on 1 and 2 workers.
+static void test_terms_cache_per_render(void **) {
+    const int w = 512, h = 512;
+    for (uint32_t workers : {1u, 2u}) {
+        auto sim = stepped("candle", 30);
+        const flame_camera cam = default_cam(*sim, 1.0, 0.1), other = default_cam(*sim, 0.6, 0.1);
+        TaskSystem tasks;
+        tasks.use_pool(workers);
+        RenderScratch kept(4096);
+        kept.reserve_workers(workers);
+        kept.tasks = &tasks;
+        std::vector<uint8_t> a(size_t(w) * h * 4), b(a.size());
+        for (int frame = 0; frame < 12; ++frame) {
+            render_rgba(*sim, frame % 3 == 2 ? other : cam, a.data(), w, h, w * 4, kept);
+            RenderScratch fresh(4096);
+            fresh.reserve_workers(workers);
+            fresh.tasks = &tasks;
+            render_rgba(*sim, frame % 3 == 2 ? other : cam, b.data(), w, h, w * 4, fresh);
+            assert_memory_equal(a.data(), b.data(), a.size());
+            sim->step(1.0 / 24);
+        }
+        assert_int_equal(kept.renders, 12);
+    }
+}
+
 // Bins bounded whatever the image: 65536 pixels wide makes bins of several
 // tiles; a scratch as small as the flame, seen from close by, runs out of
 // entries and puts splats in the big list. The image is the triangle path's.
@@ -787,6 +814,7 @@ int main(void) {
         cmocka_unit_test(test_splat_tint),
         cmocka_unit_test(test_one_plane_vs_three),
         cmocka_unit_test(test_threads_bit_identical),
+        cmocka_unit_test(test_terms_cache_per_render),
         cmocka_unit_test(test_bins_bounded),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);

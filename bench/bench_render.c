@@ -8,13 +8,16 @@
  * (LP_NUM_THREADS=2) and of flame_render_rgba on 1 and 2 threads, their
  * ratio, and the largest 8-bit difference. Then the candle's step + render
  * per frame on one thread, the two apart, and the same with splats of 8 px
- * (the candle's are 43 px). A table, then CSV lines ("csv,...").
+ * (the candle's are 43 px), and the candle's frame again on each CPU in
+ * turn (this machine's two virtual CPUs have run at speeds 12% to 30% apart;
+ * unpinned, a run takes whichever the scheduler gives it). A table, then CSV
+ * lines ("csv,...").
  *
  * llvmpipe is timed two ways: "gl draw" is glClear + glDrawArrays + glFinish
  * alone (what the ratio uses: the harder comparison), "gl frame" adds what the
  * demo does around it (flame_build_mesh twice, the 8-bit conversion).
  */
-#define _POSIX_C_SOURCE 200809L
+#define _GNU_SOURCE /* sched_setaffinity */
 #define GL_GLEXT_PROTOTYPES 1
 
 #include <flame3d.h>
@@ -26,6 +29,7 @@
 #include "gl_additive.h"
 
 #include <math.h>
+#include <sched.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -282,6 +286,28 @@ int main(void)
         printf("csv,candle_step_us,%.2f\ncsv,candle_render_us,%.2f\ncsv,candle_8px_step_render_us,%.2f\n"
                "csv,candle_8px_render_us,%.2f\n", step_us, render_us, small_us, small_render_us);
     }
+#ifdef __linux__
+    {
+        /* The candle's frame pinned to each CPU the process may use, twice
+           in turn (0, 1, 0, 1: the host's speed drifts), then unpinned again. */
+        cpu_set_t all, one_cpu;
+        int c, pass;
+        if (sched_getaffinity(0, sizeof all, &all) == 0) {
+            for (pass = 0; pass < 2; pass++)
+                for (c = 0; c < CPU_SETSIZE && c < 64; c++) {
+                    double us;
+                    if (!CPU_ISSET(c, &all)) continue;
+                    CPU_ZERO(&one_cpu);
+                    CPU_SET(c, &one_cpu);
+                    if (sched_setaffinity(0, sizeof one_cpu, &one_cpu) != 0) continue;
+                    us = candle_frame(cpu, 0.0, 3);
+                    printf("candle on CPU %d (pass %d): step + render %.1f us\ncsv,candle_cpu%d_pass%d_us,%.2f\n", c,
+                           pass + 1, us, c, pass + 1, us);
+                }
+            sched_setaffinity(0, sizeof all, &all);
+        }
+    }
+#endif
 
     printf("\n%9s %8s %12s %13s %10s %10s %10s %10s\n", "particles", "alive", "gl draw ms",
            "gl frame ms", "ours 1t ms", "ours 2t ms", "ratio 2t", "max diff");

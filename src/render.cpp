@@ -407,14 +407,42 @@ __attribute__((target("avx512f"))) void row_to_rgba_avx512(const float *R, const
         store_rgba(clamp01(_mm512_loadu_ps(R + x)), clamp01(_mm512_loadu_ps(G + x)), clamp01(_mm512_loadu_ps(B + x)),
                    n - x, dst + 4 * static_cast<size_t>(x));
 }
-// The weight plane's row: the same operations on tint[c] * w.
-__attribute__((target("avx512f"))) void weight_to_rgba_avx512(const float *W, const float tint[3], int32_t n,
-                                                              uint8_t *dst) {
-    const __m512 tr = _mm512_set1_ps(tint[0]), tg = _mm512_set1_ps(tint[1]), tb = _mm512_set1_ps(tint[2]);
+// The weight plane's row: the same operations on tint[c] * w. A >= 0: tint[A]
+// is 1 and every tint in [0, 1] (splat_tint's always are), so channel A is
+// clamp(w) and no other is larger (t w <= w for w >= 0; NaN and w < 0 give 0
+// in every channel): alpha is its byte, and its product is not formed.
+template <int A>
+__attribute__((target("avx512f"))) void weight_rows_avx512(const float *W, const float tint[3], int32_t n,
+                                                           uint8_t *dst) {
+    const __m512 t[3] = {_mm512_set1_ps(tint[0]), _mm512_set1_ps(tint[1]), _mm512_set1_ps(tint[2])};
     for (int32_t x = 0; x < n; x += 16) {
         const __m512 w = _mm512_loadu_ps(W + x);
-        store_rgba(clamp01(_mm512_mul_ps(w, tr)), clamp01(_mm512_mul_ps(w, tg)), clamp01(_mm512_mul_ps(w, tb)), n - x,
-                   dst + 4 * static_cast<size_t>(x));
+        __m512 c[3];
+        for (int ch = 0; ch < 3; ++ch) c[ch] = clamp01(ch == A ? w : _mm512_mul_ps(w, t[ch]));
+        uint8_t *to = dst + 4 * static_cast<size_t>(x);
+        if (A < 0) {
+            store_rgba(c[0], c[1], c[2], n - x, to);
+            continue;
+        }
+        const __m512i b0 = to8(c[0]), b1 = to8(c[1]), b2 = to8(c[2]), ba = A == 0 ? b0 : A == 1 ? b1 : b2;
+        const __m512i px = _mm512_or_si512(_mm512_or_si512(b0, _mm512_maskz_slli_epi32(0xFFFF, b1, 8)),
+                                           _mm512_or_si512(_mm512_maskz_slli_epi32(0xFFFF, b2, 16),
+                                                           _mm512_maskz_slli_epi32(0xFFFF, ba, 24)));
+        const int32_t left = n - x;
+        _mm512_mask_storeu_epi32(to, left >= 16 ? static_cast<__mmask16>(0xFFFF) : static_cast<__mmask16>((1u << left) - 1u),
+                                 px);
+    }
+}
+void weight_to_rgba_avx512(const float *W, const float tint[3], int32_t n, uint8_t *dst) {
+    int a = -1;
+    if (tint[0] >= 0.0f && tint[0] <= 1.0f && tint[1] >= 0.0f && tint[1] <= 1.0f && tint[2] >= 0.0f &&
+        tint[2] <= 1.0f)
+        a = tint[0] == 1.0f ? 0 : tint[1] == 1.0f ? 1 : tint[2] == 1.0f ? 2 : -1;
+    switch (a) {
+    case 0: return weight_rows_avx512<0>(W, tint, n, dst);
+    case 1: return weight_rows_avx512<1>(W, tint, n, dst);
+    case 2: return weight_rows_avx512<2>(W, tint, n, dst);
+    default: return weight_rows_avx512<-1>(W, tint, n, dst);
     }
 }
 #endif

@@ -534,10 +534,13 @@ static void test_rgba_conversion(void **) {
         }
     }
     // The weight plane's: channel c is the byte of tint[c] * w.
-    const float tints[][3] = {{1.0f, 0.26f / 0.6f, 0.08f / 0.6f}, {0.0f, 1.0f, 0.5f}, {0.25f, 0.125f, 1.0f}};
-    for (int trial = 0; trial < 200; ++trial) {
+    // (Those with a 1 and all in [0, 1] take the vector code's shortcut for
+    // alpha; the others its general code.)
+    const float tints[][3] = {{1.0f, 0.26f / 0.6f, 0.08f / 0.6f}, {0.0f, 1.0f, 0.5f}, {0.25f, 0.125f, 1.0f},
+                              {0.5f, 0.3f, 0.2f}, {1.0f, 1.5f, 0.0f}, {1.0f, 1.0f, 1.0f}};
+    for (int trial = 0; trial < 300; ++trial) {
         const int n = 1 + trial % n_max;
-        const float *tint = tints[trial % 3];
+        const float *tint = tints[trial % 6];
         for (int x = 0; x < n_max + kernel_pad; ++x)
             R[x] = rng() % 4 == 0 ? special[rng() % (sizeof special / sizeof *special)] : u(rng);
         for (KernelIsa use : {KernelIsa::portable, KernelIsa::avx512}) {

@@ -180,7 +180,8 @@ struct Rect {
 };
 
 // Rasterise every tile and hand the part its splats cover to write(planes,
-// rect, tint) and the rest to clear(x0, y0, w, h): the one driver of both
+// rect, tint), which must leave the planes' rect zero (it clears what it
+// reads), and the rest to clear(x0, y0, w, h): the one driver of both
 // outputs. tint null: the image is the planes r, g, b; otherwise channel c is
 // tint[c] times the weight plane.
 template <class Write, class Clear>
@@ -272,13 +273,10 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
             return plane + static_cast<size_t>(y - y0) * RenderScratch::row_step + (r.x0 - x0);
         };
         const int32_t rw = r.x1 - r.x0 + 1;
-        auto clear_plane = [&](float *plane) {
-            zero_rows(reinterpret_cast<unsigned char *>(row_at(plane, r.y0)), static_cast<size_t>(rw) * sizeof(float),
-                      static_cast<ptrdiff_t>(RenderScratch::row_step * sizeof(float)), r.y1 - r.y0 + 1);
-        };
-        if (planes.weight) clear_plane(planes.weight);
-        if (!planes.weight || triangles)
-            for (float *plane : {planes.r, planes.g, planes.b}) clear_plane(plane);
+        // The planes are all zero here: every write() (and the tinting
+        // below) clears what it reads, and nothing is added outside r (the
+        // kernel adds exact zeros past its splats' bounds at most), so no
+        // plane needs clearing first.
         each_splat([&](uint32_t i, const Splat &s) {
             const FanSetup &f = sc.setups[i];
             if (f.kind == FanSetup::kernel || f.kind == FanSetup::kernel_far) {
@@ -307,6 +305,9 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
                     for (int32_t x = 0; x < rw; ++x) dst[x] += tc * wt[x];
                 }
             }
+            zero_rows(reinterpret_cast<unsigned char *>(row_at(planes.weight, r.y0)),
+                      static_cast<size_t>(rw) * sizeof(float),
+                      static_cast<ptrdiff_t>(RenderScratch::row_step * sizeof(float)), r.y1 - r.y0 + 1);
             write(planes, r, static_cast<const float *>(nullptr));
         } else {
             write(planes, r, planes.weight ? tint.tint : static_cast<const float *>(nullptr));
@@ -401,22 +402,31 @@ FLAME_AVX512 void store_rgba(__m512 r, __m512 g, __m512 b, int32_t left, uint8_t
     _mm512_mask_storeu_epi32(dst, in, px);
 }
 #undef FLAME_AVX512
-__attribute__((target("avx512f"))) void row_to_rgba_avx512(const float *R, const float *G, const float *B,
-                                                           int32_t n, uint8_t *dst) {
-    for (int32_t x = 0; x < n; x += 16)
-        store_rgba(clamp01(_mm512_loadu_ps(R + x)), clamp01(_mm512_loadu_ps(G + x)), clamp01(_mm512_loadu_ps(B + x)),
-                   n - x, dst + 4 * static_cast<size_t>(x));
+// Clear: each vector read is then zeroed (16 floats: up to 15 past n, in
+// the row's slack or the part of the tile nothing was added to).
+template <bool Clear>
+__attribute__((target("avx512f"))) void row_to_rgba_avx512(float *R, float *G, float *B, int32_t n, uint8_t *dst) {
+    const __m512 zero = _mm512_setzero_ps();
+    for (int32_t x = 0; x < n; x += 16) {
+        const __m512 r = _mm512_loadu_ps(R + x), g = _mm512_loadu_ps(G + x), b = _mm512_loadu_ps(B + x);
+        if (Clear) {
+            _mm512_storeu_ps(R + x, zero);
+            _mm512_storeu_ps(G + x, zero);
+            _mm512_storeu_ps(B + x, zero);
+        }
+        store_rgba(clamp01(r), clamp01(g), clamp01(b), n - x, dst + 4 * static_cast<size_t>(x));
+    }
 }
 // The weight plane's row: the same operations on tint[c] * w. A >= 0: tint[A]
 // is 1 and every tint in [0, 1] (splat_tint's always are), so channel A is
 // clamp(w) and no other is larger (t w <= w for w >= 0; NaN and w < 0 give 0
 // in every channel): alpha is its byte, and its product is not formed.
-template <int A>
-__attribute__((target("avx512f"))) void weight_rows_avx512(const float *W, const float tint[3], int32_t n,
-                                                           uint8_t *dst) {
+template <int A, bool Clear>
+__attribute__((target("avx512f"))) void weight_rows_avx512(float *W, const float tint[3], int32_t n, uint8_t *dst) {
     const __m512 t[3] = {_mm512_set1_ps(tint[0]), _mm512_set1_ps(tint[1]), _mm512_set1_ps(tint[2])};
     for (int32_t x = 0; x < n; x += 16) {
         const __m512 w = _mm512_loadu_ps(W + x);
+        if (Clear) _mm512_storeu_ps(W + x, _mm512_setzero_ps());
         __m512 c[3];
         for (int ch = 0; ch < 3; ++ch) c[ch] = clamp01(ch == A ? w : _mm512_mul_ps(w, t[ch]));
         uint8_t *to = dst + 4 * static_cast<size_t>(x);
@@ -433,16 +443,17 @@ __attribute__((target("avx512f"))) void weight_rows_avx512(const float *W, const
                                  px);
     }
 }
-void weight_to_rgba_avx512(const float *W, const float tint[3], int32_t n, uint8_t *dst) {
+template <bool Clear>
+void weight_to_rgba_avx512(float *W, const float tint[3], int32_t n, uint8_t *dst) {
     int a = -1;
     if (tint[0] >= 0.0f && tint[0] <= 1.0f && tint[1] >= 0.0f && tint[1] <= 1.0f && tint[2] >= 0.0f &&
         tint[2] <= 1.0f)
         a = tint[0] == 1.0f ? 0 : tint[1] == 1.0f ? 1 : tint[2] == 1.0f ? 2 : -1;
     switch (a) {
-    case 0: return weight_rows_avx512<0>(W, tint, n, dst);
-    case 1: return weight_rows_avx512<1>(W, tint, n, dst);
-    case 2: return weight_rows_avx512<2>(W, tint, n, dst);
-    default: return weight_rows_avx512<-1>(W, tint, n, dst);
+    case 0: return weight_rows_avx512<0, Clear>(W, tint, n, dst);
+    case 1: return weight_rows_avx512<1, Clear>(W, tint, n, dst);
+    case 2: return weight_rows_avx512<2, Clear>(W, tint, n, dst);
+    default: return weight_rows_avx512<-1, Clear>(W, tint, n, dst);
     }
 }
 #endif
@@ -502,9 +513,15 @@ __attribute__((target("avx512f"))) void zero_rows_avx512(unsigned char *p, size_
 #undef FLAME_OPAQUE
 }  // namespace
 
-void weight_to_rgba(const float *w, const float tint[3], int32_t n, uint8_t *rgba, KernelIsa isa) {
+namespace {
+
+// A row of the weight plane, or of the three planes, to RGBA bytes; clear:
+// the floats read are zeroed (the renderer's tiles: the planes stay zero
+// between them).
+void weight_row_out(float *w, const float tint[3], int32_t n, uint8_t *rgba, KernelIsa isa, bool clear) {
 #ifdef FLAME_RENDER_AVX512
-    if (isa == KernelIsa::avx512) return weight_to_rgba_avx512(w, tint, n, rgba);
+    if (isa == KernelIsa::avx512)
+        return clear ? weight_to_rgba_avx512<true>(w, tint, n, rgba) : weight_to_rgba_avx512<false>(w, tint, n, rgba);
 #else
     (void)isa;
 #endif
@@ -517,6 +534,27 @@ void weight_to_rgba(const float *w, const float tint[3], int32_t n, uint8_t *rgb
         b[x] = tint[2] * w[x];
     }
     row_to_rgba_sse(r, g, b, n, rgba);
+    if (clear) zero_rows_sse(reinterpret_cast<unsigned char *>(w), static_cast<size_t>(n) * sizeof(float), 0, 1);
+}
+
+void planes_row_out(float *r, float *g, float *b, int32_t n, uint8_t *rgba, KernelIsa isa, bool clear) {
+#ifdef FLAME_RENDER_AVX512
+    if (isa == KernelIsa::avx512)
+        return clear ? row_to_rgba_avx512<true>(r, g, b, n, rgba) : row_to_rgba_avx512<false>(r, g, b, n, rgba);
+#else
+    (void)isa;
+#endif
+    row_to_rgba_sse(r, g, b, n, rgba);
+    if (clear)
+        for (float *p : {r, g, b})
+            zero_rows_sse(reinterpret_cast<unsigned char *>(p), static_cast<size_t>(n) * sizeof(float), 0, 1);
+}
+
+}  // namespace
+
+// (Without clearing nothing is written to the planes: the casts are safe.)
+void weight_to_rgba(const float *w, const float tint[3], int32_t n, uint8_t *rgba, KernelIsa isa) {
+    weight_row_out(const_cast<float *>(w), tint, n, rgba, isa, false);
 }
 
 void weight_to_rgba(const float *w, const float tint[3], int32_t n, uint8_t *rgba) {
@@ -524,12 +562,7 @@ void weight_to_rgba(const float *w, const float tint[3], int32_t n, uint8_t *rgb
 }
 
 void planes_to_rgba(const float *r, const float *g, const float *b, int32_t n, uint8_t *rgba, KernelIsa isa) {
-#ifdef FLAME_RENDER_AVX512
-    if (isa == KernelIsa::avx512) return row_to_rgba_avx512(r, g, b, n, rgba);
-#else
-    (void)isa;
-#endif
-    row_to_rgba_sse(r, g, b, n, rgba);
+    planes_row_out(const_cast<float *>(r), const_cast<float *>(g), const_cast<float *>(b), n, rgba, isa, false);
 }
 
 void planes_to_rgba(const float *r, const float *g, const float *b, int32_t n, uint8_t *rgba) {
@@ -563,8 +596,8 @@ void render_rgba(const Simulation &sim, const flame_camera &cam, uint8_t *rgba, 
             for (int32_t y = r.y0; y <= r.y1; ++y) {
                 const size_t at = static_cast<size_t>(y - p.y0) * static_cast<size_t>(p.row_step) +
                                   static_cast<size_t>(r.x0 - p.x0);
-                if (tint) weight_to_rgba(p.weight + at, tint, r.x1 - r.x0 + 1, row(r.x0, y), isa);
-                else planes_to_rgba(p.r + at, p.g + at, p.b + at, r.x1 - r.x0 + 1, row(r.x0, y), isa);
+                if (tint) weight_row_out(p.weight + at, tint, r.x1 - r.x0 + 1, row(r.x0, y), isa, true);
+                else planes_row_out(p.r + at, p.g + at, p.b + at, r.x1 - r.x0 + 1, row(r.x0, y), isa, true);
             }
         },
         [&](int32_t x0, int32_t y0, int32_t w, int32_t h) {
@@ -586,20 +619,23 @@ void render_float(const Simulation &sim, const flame_camera &cam, float *rgba, i
                 float *dst = row(r.x0, y);
                 const size_t at = static_cast<size_t>(y - p.y0) * static_cast<size_t>(p.row_step) +
                                   static_cast<size_t>(r.x0 - p.x0);
+                // What is read is cleared (render_tiles' contract).
                 if (tint) {
-                    const float *w = p.weight + at;
+                    float *w = p.weight + at;
                     for (int32_t x = 0; x <= r.x1 - r.x0; ++x, dst += 4) {
                         for (int c = 0; c < 3; ++c) dst[c] = tint[c] * w[x];
                         dst[3] = std::max({dst[0], dst[1], dst[2]});
+                        w[x] = 0.0f;
                     }
                     continue;
                 }
-                const float *R = p.r + at, *G = p.g + at, *B = p.b + at;
+                float *R = p.r + at, *G = p.g + at, *B = p.b + at;
                 for (int32_t x = 0; x <= r.x1 - r.x0; ++x, dst += 4) {
                     dst[0] = R[x];
                     dst[1] = G[x];
                     dst[2] = B[x];
                     dst[3] = std::max({R[x], G[x], B[x]});
+                    R[x] = G[x] = B[x] = 0.0f;
                 }
             }
         },

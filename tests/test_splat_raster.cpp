@@ -735,31 +735,47 @@ static void test_threads_bit_identical(void **) {
     }
 }
 
-// The workers' caches of kernel terms (KernelTermsCache) hold one render's
-// splats: a scratch that rendered earlier frames (and another camera) gives
-// the same bytes as a fresh one, frame after frame, on 1 and 2 workers.
-static void test_terms_cache_per_render(void **) {
-    const int w = 512, h = 512;
-    for (uint32_t workers : {1u, 2u}) {
-        auto sim = stepped("candle", 30);
-        const flame_camera cam = default_cam(*sim, 1.0, 0.1), other = default_cam(*sim, 0.6, 0.1);
-        TaskSystem tasks;
-        tasks.use_pool(workers);
-        RenderScratch kept(4096);
-        kept.reserve_workers(workers);
-        kept.tasks = &tasks;
-        std::vector<uint8_t> a(size_t(w) * h * 4), b(a.size());
-        for (int frame = 0; frame < 12; ++frame) {
-            render_rgba(*sim, frame % 3 == 2 ? other : cam, a.data(), w, h, w * 4, kept);
-            RenderScratch fresh(4096);
-            fresh.reserve_workers(workers);
-            fresh.tasks = &tasks;
-            render_rgba(*sim, frame % 3 == 2 ? other : cam, b.data(), w, h, w * 4, fresh);
-            assert_memory_equal(a.data(), b.data(), a.size());
-            sim->step(1.0 / 24);
+// A scratch that rendered before gives the bytes and floats of a fresh one:
+// the workers' caches of kernel terms (KernelTermsCache) hold one render's
+// splats, and the tiles' planes are left zero by every render (the 8-bit and
+// float outputs clear what they read, the tinting the weight plane). Frame
+// after frame, on 1 and 2 workers, three presets, a camera so close that some
+// fans are clipped (the triangle path, with the kernel's weight plane in the
+// same tiles), both outputs.
+static void test_scratch_reuse(void **) {
+    const int w = 512, h = 384;
+    int frames = 0;
+    for (const char *preset : {"candle", "bonfire", "torch"})
+        for (uint32_t workers : {1u, 2u}) {
+            auto sim = stepped(preset, 30);
+            const flame_camera cams[3] = {default_cam(*sim, 1.0, 0.1), default_cam(*sim, 0.6, 0.1),
+                                          default_cam(*sim, 0.05, 0.01)};
+            TaskSystem tasks;
+            tasks.use_pool(workers);
+            RenderScratch kept(4096);
+            kept.reserve_workers(workers);
+            kept.tasks = &tasks;
+            std::vector<uint8_t> a(size_t(w) * h * 4), b(a.size());
+            std::vector<float> af(size_t(w) * h * 4), bf(af.size());
+            for (int frame = 0; frame < 9; ++frame, ++frames) {
+                const flame_camera &cam = cams[frame % 3];
+                render_rgba(*sim, cam, a.data(), w, h, w * 4, kept);
+                render_float(*sim, cam, af.data(), w, h, w * 16, kept);
+                RenderScratch fresh(4096);
+                fresh.reserve_workers(workers);
+                fresh.tasks = &tasks;
+                render_rgba(*sim, cam, b.data(), w, h, w * 4, fresh);
+                assert_memory_equal(a.data(), b.data(), a.size());
+                RenderScratch fresh_f(4096);
+                fresh_f.reserve_workers(workers);
+                fresh_f.tasks = &tasks;
+                render_float(*sim, cam, bf.data(), w, h, w * 16, fresh_f);
+                assert_memory_equal(af.data(), bf.data(), af.size() * sizeof(float));
+                sim->step(1.0 / 24);
+            }
+            assert_int_equal(kept.renders, 18);
         }
-        assert_int_equal(kept.renders, 12);
-    }
+    print_message("scratch reused: %d frames, bytes and floats those of a fresh scratch\n", frames);
 }
 
 // Bins bounded whatever the image: 65536 pixels wide makes bins of several
@@ -817,7 +833,7 @@ int main(void) {
         cmocka_unit_test(test_splat_tint),
         cmocka_unit_test(test_one_plane_vs_three),
         cmocka_unit_test(test_threads_bit_identical),
-        cmocka_unit_test(test_terms_cache_per_render),
+        cmocka_unit_test(test_scratch_reuse),
         cmocka_unit_test(test_bins_bounded),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);

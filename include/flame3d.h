@@ -386,8 +386,10 @@ typedef struct flame_stats {
     uint64_t buoyancy_evaluations; /**< particles given buoyancy */
     uint64_t wind_evaluations;     /**< particles given wind */
     uint64_t drift_evaluations;    /**< vortex states moved by the drift */
-    uint64_t triangles_drawn;      /**< triangles rasterised (all renders) */
-    uint64_t pixels_shaded;        /**< pixel (or sample) writes of those triangles */
+    uint64_t triangles_drawn;      /**< triangles drawn (all renders), once each a render: after
+                                        clipping, those whose pixel bounds meet the image */
+    uint64_t pixels_shaded;        /**< pixel (or sample) writes of those triangles (the
+                                        pixels of its bounds where a fan is drawn whole) */
     uint64_t tree_nodes_visited;   /**< Barnes-Hut cells looked at */
 } flame_stats;
 

@@ -144,8 +144,14 @@ void raster(Snapped v0, Snapped v1, Snapped v2, Tile &t) {
     const int64_t miny = std::min({v0.y, v1.y, v2.y}), maxy = std::max({v0.y, v1.y, v2.y});
     int64_t ix0 = ceil_div(minx - half, sub), ix1 = floor_div(maxx - half, sub);
     int64_t iy0 = ceil_div(miny - half, sub), iy1 = floor_div(maxy - half, sub);
+    // Counted once, by the tile that holds the first pixel of its bounds in
+    // the image (Tile::triangles): the same count however the image is cut.
+    const int64_t cx = std::max<int64_t>(ix0, 0), cy = std::max<int64_t>(iy0, 0);
+    if (cx > std::min<int64_t>(ix1, t.image_width - 1) || cy > std::min<int64_t>(iy1, t.image_height - 1)) return;
+    const bool counted = cx >= t.x0 && cx < t.x0 + t.w && cy >= t.y0 && cy < t.y0 + t.h;
     ix0 = std::max<int64_t>(ix0, t.x0); iy0 = std::max<int64_t>(iy0, t.y0);
     ix1 = std::min<int64_t>(ix1, t.x0 + t.w - 1); iy1 = std::min<int64_t>(iy1, t.y0 + t.h - 1);
+    t.triangles += counted;
     if (ix0 > ix1 || iy0 > iy1) return;
 
     // Edge i is opposite vertex i; bias makes "on a non-top-left edge" outside.
@@ -160,7 +166,6 @@ void raster(Snapped v0, Snapped v1, Snapped v2, Tile &t) {
         row[i] = edge(a, b, px0, py0) + bias[i];
     }
     const float inv_area = 1.0f / static_cast<float>(area);
-    ++t.triangles;
     uint64_t written = 0;
     if (t.samples > 1) {
         raster_samples(v0, v1, v2, area, t, ix0, ix1, iy0, iy1);

@@ -30,7 +30,8 @@ struct Tile {
     int32_t row_step = 0;       // floats from one row to the next; 0: w * pixel_step
     bool replace = false;       // write instead of add (render.accumulate = 0)
     int samples = 1;            // per pixel: 1 (the centre), 4 or 16 (render.samples)
-    uint64_t triangles = 0;     // triangles rasterised, after clipping
+    uint64_t triangles = 0;     // triangles drawn, after clipping, whose pixel bounds meet the image:
+                                // each counted by the tile holding the bounds' first pixel in the image
     uint64_t pixels = 0;        // pixel writes
 };
 

@@ -27,7 +27,9 @@ RenderScratch::RenderScratch(uint32_t capacity)
 }
 
 void RenderScratch::reserve_workers(uint32_t workers) {
-    const size_t floats = static_cast<size_t>(workers) * planes_per_worker * plane_floats + 16;
+    const size_t floats = std::max(planes_per_worker * layout_for(1).plane_floats,
+                                   static_cast<size_t>(workers) * planes_per_worker * layout_for(2).plane_floats) +
+                          16;
     if (tiles.size() >= floats && work.size() >= workers && terms.size() >= workers) return;
     // All or none: the new ones are built first, then swapped in.
     std::vector<float> t(std::max(floats, tiles.size()));
@@ -79,10 +81,9 @@ Fan make_fan(const Simulation &sim, const flame_camera &cam) {
 // The bins: groups of gw x gh tiles (powers of two), at most max_bins of them.
 struct Bins {
     int32_t tiles_x, tiles_y, gw, gh, nx, ny;
-    int shift_x, shift_y;  // pixel -> bin: log2 of tile_size * gw, tile_size * gh
+    int shift_x, shift_y;  // pixel -> bin: log2 of ts * gw, ts * gh
 
-    Bins(int32_t width, int32_t height) {
-        constexpr int32_t ts = RenderScratch::tile_size;
+    Bins(int32_t width, int32_t height, int32_t ts) {
         tiles_x = (width + ts - 1) / ts;
         tiles_y = (height + ts - 1) / ts;
         gw = gh = 1;
@@ -93,7 +94,9 @@ struct Bins {
             if ((gw <= gh && gw < tiles_x) || gh >= tiles_y) gw *= 2;
             else gh *= 2;
         }
-        static_assert((ts & (ts - 1)) == 0, "tiles of a power of two");
+        static_assert((RenderScratch::tile_size & (RenderScratch::tile_size - 1)) == 0 &&
+                          (RenderScratch::single_tile_size & (RenderScratch::single_tile_size - 1)) == 0,
+                      "tiles of a power of two");
         shift_x = shift_y = 0;
         while ((1 << shift_x) < ts * gw) ++shift_x;
         while ((1 << shift_y) < ts * gh) ++shift_y;
@@ -210,27 +213,28 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
                 f.kind = FanSetup::none;
         }
     });
-    const Bins bins(width, height);
+    const uint32_t workers = tasks.workers();
+    const RenderScratch::Layout lay = RenderScratch::layout_for(workers);
+    const int32_t ts = lay.size;
+    const Bins bins(width, height, ts);
     uint32_t big_count = 0;
     bin_splats(sc, n, bins, big_count);
     sc.big_count = big_count;
 
-    const uint32_t workers = tasks.workers();
     const uint64_t serial = ++sc.renders;
     for (uint32_t w = 0; w < workers; ++w) {
         sc.work[w] = RenderScratch::Work{};
         sc.terms[w].render = serial;
     }
-    const int32_t ts = RenderScratch::tile_size;
     auto render_tile = [&](int32_t x0, int32_t y0, uint32_t bin, uint32_t worker) {
-        constexpr size_t pf = RenderScratch::plane_floats;
-        float *acc = sc.worker_planes(worker);
+        const size_t pf = lay.plane_floats;
+        float *acc = sc.worker_planes(worker, lay);
         Planes planes{acc,          acc + pf, acc + 2 * pf, x0, y0, std::min(ts, width - x0), std::min(ts, height - y0),
-                      RenderScratch::row_step};
+                      lay.row_step};
         Tile t{acc, x0, y0, planes.w, planes.h, width, height};
         t.pixel_step = 1;
-        t.channel_step = static_cast<int32_t>(RenderScratch::plane_floats);
-        t.row_step = RenderScratch::row_step;
+        t.channel_step = static_cast<int32_t>(lay.plane_floats);
+        t.row_step = lay.row_step;
         t.replace = replace;
         t.samples = samples;
         uint64_t kernel_triangles = 0, kernel_pixels = 0;
@@ -270,7 +274,7 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
             planes.weight_channel = tint.weight_channel;
         }
         auto row_at = [&](float *plane, int32_t y) {
-            return plane + static_cast<size_t>(y - y0) * RenderScratch::row_step + (r.x0 - x0);
+            return plane + static_cast<size_t>(y - y0) * static_cast<size_t>(lay.row_step) + (r.x0 - x0);
         };
         const int32_t rw = r.x1 - r.x0 + 1;
         // The planes are all zero here: every write() (and the tinting
@@ -280,8 +284,12 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
         each_splat([&](uint32_t i, const Splat &s) {
             const FanSetup &f = sc.setups[i];
             if (f.kind == FanSetup::kernel || f.kind == FanSetup::kernel_far) {
-                kernel_triangles += static_cast<uint64_t>(fan.triangles);
-                kernel_pixels += draw_fan_kernel(cam, fan, s, f, width, height, planes, &sc.terms[worker], i);
+                // Counted by the tile that holds the splat's first pixel.
+                if (s.x0 >= x0 && s.x0 < x0 + planes.w && s.y0 >= y0 && s.y0 < y0 + planes.h) {
+                    kernel_triangles += static_cast<uint64_t>(fan.triangles);
+                    kernel_pixels += static_cast<uint64_t>(s.x1 - s.x0 + 1) * static_cast<uint64_t>(s.y1 - s.y0 + 1);
+                }
+                draw_fan_kernel(cam, fan, s, f, width, height, planes, &sc.terms[worker], i);
                 return;
             }
             ClipVertex v[max_fan_triangles + 1];
@@ -307,7 +315,7 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
             }
             zero_rows(reinterpret_cast<unsigned char *>(row_at(planes.weight, r.y0)),
                       static_cast<size_t>(rw) * sizeof(float),
-                      static_cast<ptrdiff_t>(RenderScratch::row_step * sizeof(float)), r.y1 - r.y0 + 1);
+                      static_cast<ptrdiff_t>(lay.row_step) * static_cast<ptrdiff_t>(sizeof(float)), r.y1 - r.y0 + 1);
             write(planes, r, static_cast<const float *>(nullptr));
         } else {
             write(planes, r, planes.weight ? tint.tint : static_cast<const float *>(nullptr));
@@ -349,7 +357,7 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
 // formula's two roundings, rounding boundaries included.
 static_assert(kernel_pad >= 15, "planes_to_rgba reads whole vectors");
 void row_to_rgba_sse(const float *R, const float *G, const float *B, int32_t n, uint8_t *dst) {
-    uint32_t px[RenderScratch::tile_size + 4];
+    uint32_t px[RenderScratch::max_tile_size + 4];
 #if defined(__SSE2__)
     const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
     const __m128 scale = _mm_set1_ps(255.0f), half = _mm_set1_ps(0.5f);
@@ -526,8 +534,8 @@ void weight_row_out(float *w, const float tint[3], int32_t n, uint8_t *rgba, Ker
     (void)isa;
 #endif
     // Tinted into rows of three planes, then planes_to_rgba's own.
-    float r[RenderScratch::tile_size + kernel_pad], g[RenderScratch::tile_size + kernel_pad],
-        b[RenderScratch::tile_size + kernel_pad];
+    float r[RenderScratch::max_tile_size + kernel_pad], g[RenderScratch::max_tile_size + kernel_pad],
+        b[RenderScratch::max_tile_size + kernel_pad];
     for (int32_t x = 0; x < (n + 3) / 4 * 4; ++x) {  // whole vectors: the row's slack
         r[x] = tint[0] * w[x];
         g[x] = tint[1] * w[x];

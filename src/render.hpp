@@ -13,31 +13,49 @@ namespace flame3d {
 
 class Simulation;
 
+// One tile's accumulator: planes of `size` rows with the kernel's slack after
+// each: red, green, blue and the weight plane (one channel for all three
+// where every splat's colour is a multiple of one colour). Planes 256 bytes
+// more than their rows apart: 128 rows of 144 floats make a plane 18 x 4096
+// bytes, and the kernel's load of a pixel's green after the store of its red,
+// at the same address modulo 4096, waited on that store (4K aliasing).
+struct TileLayout {
+    int32_t size, row_step;
+    size_t plane_floats;
+};
+constexpr TileLayout tile_layout(int32_t size) {
+    return {size, size + kernel_pad, static_cast<size_t>(size + kernel_pad) * static_cast<size_t>(size) + 64};
+}
+
 // Memory the renderer needs, reserved once at creation (and per worker in
 // reserve_workers): a render allocates nothing, whatever the image size.
 //
-// The image is cut into tiles of tile_size^2 pixels, grouped into at most
-// max_bins bins (one tile each up to 8192 x 8192 pixels). Each splat is
-// listed in every bin its pixel bounds touch, in splat order, as long as the
-// entries (room for entries_per_splat per splat) last; the splats that do not
-// fit go to the big list, which every bin scans too. A tile adds its splats in
-// splat order whoever renders it, so the image is the same bit for bit for
-// any thread count.
+// The image is cut into square tiles, grouped into at most max_bins bins
+// (one tile each up to 8192 x 8192 pixels). Each splat is listed in every
+// bin its pixel bounds touch, in splat order, as long as the entries (room
+// for entries_per_splat per splat) last; the splats that do not fit go to the
+// big list, which every bin scans too. A tile adds its splats in splat order
+// whoever renders it, and a pixel's value does not depend on the tile it is
+// in (the kernel's vectors lie on the image's 16-column grid, the triangle
+// path's edge functions are exact), so the image is the same bit for bit for
+// any thread count and either tile size: tiles of single_tile_size where one
+// worker renders (fewer tiles a splat: less set-up), of tile_size where
+// several share the tiles.
 struct RenderScratch {
-    static constexpr int32_t tile_size = 128;
+    static constexpr int32_t tile_size = 128;         // several workers
+    static constexpr int32_t single_tile_size = 256;  // one worker
+    static constexpr int32_t max_tile_size = single_tile_size;
     static constexpr uint32_t max_bins = 4096;
     static constexpr uint32_t entries_per_splat = 4;
-    // One tile's accumulator: planes of tile_size rows with the kernel's
-    // slack after each: red, green, blue and the weight plane (one channel
-    // for all three where every splat's colour is a multiple of one colour).
-    static constexpr int32_t row_step = tile_size + kernel_pad;
-    // Planes 256 bytes more than their rows apart: tile_size rows of
-    // row_step floats make a plane 18 x 4096 bytes, and the kernel's load of
-    // a pixel's green after the store of its red, at the same address modulo
-    // 4096, waited on that store (4K aliasing).
-    static constexpr size_t plane_floats = static_cast<size_t>(row_step) * tile_size + 64;
+    using Layout = TileLayout;
+    static constexpr Layout layout_for(uint32_t workers) {
+        return tile_layout(workers == 1 ? single_tile_size : tile_size);
+    }
     static constexpr size_t planes_per_worker = 4;
-    static_assert(row_step % 16 == 0 && plane_floats % 16 == 0, "rows of whole 64-byte lines");
+    static_assert(tile_layout(tile_size).row_step % 16 == 0 && tile_layout(tile_size).plane_floats % 16 == 0 &&
+                      tile_layout(single_tile_size).row_step % 16 == 0 &&
+                      tile_layout(single_tile_size).plane_floats % 16 == 0,
+                  "rows of whole 64-byte lines");
 
     std::vector<Splat> splats;        // one per particle of capacity
     std::vector<FanSetup> setups;     // one per splat
@@ -45,12 +63,14 @@ struct RenderScratch {
     std::vector<uint32_t> bin_fill;   // max_bins: a bin's next entry while binning
     std::vector<uint32_t> entries;    // splat indices, bin by bin
     std::vector<uint32_t> big;        // splats in no bin, in splat order
-    std::vector<float> tiles;         // planes_per_worker * plane_floats per worker, and 64 bytes
-    // Worker w's planes: 64-byte aligned, as are their rows (the splat
-    // kernel's vectors then split no cache line).
-    float *worker_planes(uint32_t w) {
+    // The workers' planes, for one worker's layout or several workers' (the
+    // larger), and 64 bytes; all zero between renders.
+    std::vector<float> tiles;
+    // Worker w's planes in layout l: 64-byte aligned, as are their rows (the
+    // splat kernel's vectors then split no cache line).
+    float *worker_planes(uint32_t w, const Layout &l) {
         const size_t skew = (64 - reinterpret_cast<uintptr_t>(tiles.data()) % 64) % 64 / sizeof(float);
-        return tiles.data() + skew + static_cast<size_t>(w) * planes_per_worker * plane_floats;
+        return tiles.data() + skew + static_cast<size_t>(w) * planes_per_worker * l.plane_floats;
     }
     struct alignas(64) Work {
         uint64_t triangles = 0, pixels = 0;
@@ -58,10 +78,11 @@ struct RenderScratch {
     std::vector<Work> work;  // per worker, summed after each render
     std::vector<KernelTermsCache> terms;  // per worker
     uint64_t renders = 0;                 // renders so far: the caches' serial
-    // The work of every render so far (flame_stats): the triangle path
-    // counts triangles rasterised per tile and pixel (or sample) writes; the
-    // splat kernel counts a fan's K triangles for each tile its pixel bounds
-    // touch, and the pixels it evaluates.
+    // The work of every render so far (flame_stats), the same whatever the
+    // tiles (so for any thread count) and on every instruction set: the
+    // triangle path counts its triangles after clipping whose bounds meet the
+    // image, once each, and its pixel (or sample) writes; the splat kernel
+    // counts a fan's K triangles and the pixels of its bounds, once a splat.
     uint64_t triangles = 0, pixels = 0;
     uint32_t big_count = 0;              // the last render's big list (tests)
     const TaskSystem *tasks = &TaskSystem::serial();  // the workers a render runs on
@@ -84,7 +105,7 @@ void render_float(const Simulation &sim, const flame_camera &cam, float *rgba, i
 
 // render_rgba's 8-bit conversion of n pixels of the planes' rows: each
 // channel clamped to [0, 1] (NaN as 0), times 255, plus 0.5, truncated; alpha
-// the largest of the three. n <= RenderScratch::tile_size; reads up to 15
+// the largest of the three. n <= RenderScratch::max_tile_size; reads up to 15
 // floats past the n. The code the CPU runs (kernel_isa()) or the given one
 // (avx512 only where the CPU has it): for tests, which compare them.
 void planes_to_rgba(const float *r, const float *g, const float *b, int32_t n, uint8_t *rgba);

@@ -754,12 +754,13 @@ uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s
     if (py.ix0 > py.ix1 || py.iy0 > py.iy1) return 0;
 #ifdef FLAME_KERNEL_AVX512
     // The vector code starts at a multiple of 16 columns from the tile's
-    // first (the renderer keeps its rows 64-byte aligned: no access splits a
-    // cache line), unless that takes a vector more.
-    if (chosen_isa() == KernelIsa::avx512) {
-        const int32_t a = p.x0 + ((py.ix0 - p.x0) & ~(lanes - 1));
-        if ((py.ix1 - a) / lanes == (py.ix1 - py.ix0) / lanes) py.ix0 = a;
-    }
+    // first, which is one of the image's (the renderer keeps its rows 64-byte
+    // aligned: no access splits a cache line). So a pixel is in the same
+    // vector in any tile, and the quadrant kernels (which depend on where its
+    // vector lies) give it the same value whatever the tiles: the renderer's
+    // tile size may change with its workers. (Starting at the bounds where
+    // that saves a vector was no faster: unaligned accesses split lines.)
+    if (chosen_isa() == KernelIsa::avx512) py.ix0 = p.x0 + ((py.ix0 - p.x0) & ~(lanes - 1));
 #endif
     const int K = fan.triangles;
     // The vector code's terms are the lists alone (the portable code's span

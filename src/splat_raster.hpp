@@ -55,7 +55,8 @@ void setup_fan(const flame_camera &cam, const Fan &fan, Splat &s, int32_t width,
 constexpr int32_t kernel_pad = 16;
 struct Planes {
     float *r, *g, *b;
-    int32_t x0, y0, w, h;  // the tile, window coordinates
+    int32_t x0, y0, w, h;  // the tile, window coordinates; x0 a multiple of 16 (the kernel's vectors
+                           // then lie on the image's 16-column grid, whatever the tile)
     int32_t row_step;      // >= w + kernel_pad
     // One plane instead of three, where every splat's colour is a multiple
     // of one colour (render.cpp's Tint): the kernel adds the splat's colour

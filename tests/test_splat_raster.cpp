@@ -505,7 +505,7 @@ static void test_rgba_conversion(void **) {
     std::uniform_real_distribution<float> u(-0.5f, 1.5f);
     const float special[] = {0.0f, -0.0f, 1.0f, -1.0f, NAN, INFINITY, -INFINITY, 0.5f / 255.0f,
                              1.5f / 255.0f, 254.5f / 255.0f, 1e-30f, 2.0f, 0.9999999f};
-    constexpr int n_max = RenderScratch::tile_size;
+    constexpr int n_max = RenderScratch::max_tile_size;
     std::vector<float> planes(3 * (n_max + kernel_pad));
     float *R = planes.data(), *G = R + n_max + kernel_pad, *B = G + n_max + kernel_pad;
     auto byte = [](float v) {
@@ -797,23 +797,31 @@ static void test_bins_bounded(void **) {
         const Vec3 eye{sp.target.x + c.closer * (sp.eye.x - sp.target.x), sp.target.y + c.closer * (sp.eye.y - sp.target.y),
                        sp.target.z + c.closer * (sp.eye.z - sp.target.z)};
         assert_true(camera_look_at(cam, eye, sp.target, sp.up, sp.fov_y_degrees, double(c.w) / c.h, 0.01, 100).empty());
-        std::vector<uint8_t> img[2];
-        for (int kernel = 0; kernel < 2; ++kernel) {
-            RenderScratch scratch(c.capacity);
-            scratch.kernel = kernel == 1;
-            img[kernel].assign(size_t(c.w) * c.h * 4, 0xAB);
-            render_rgba(sim, cam, img[kernel].data(), c.w, c.h, c.w * 4, scratch);
-            if (kernel) assert_true((scratch.big_count > 0) == c.big);
+        // Two workers: the smaller tiles, whose splats touch more bins (the
+        // big list); one worker's tiles are larger.
+        for (uint32_t workers : {2u, 1u}) {
+            TaskSystem tasks;
+            if (workers > 1) tasks.use_pool(workers);
+            std::vector<uint8_t> img[2];
+            for (int kernel = 0; kernel < 2; ++kernel) {
+                RenderScratch scratch(c.capacity);
+                scratch.reserve_workers(workers);
+                scratch.tasks = &tasks;
+                scratch.kernel = kernel == 1;
+                img[kernel].assign(size_t(c.w) * c.h * 4, 0xAB);
+                render_rgba(sim, cam, img[kernel].data(), c.w, c.h, c.w * 4, scratch);
+                if (kernel && workers > 1) assert_true((scratch.big_count > 0) == c.big);
+            }
+            int worst = 0;
+            size_t lit = 0;
+            for (size_t i = 0; i < img[0].size(); ++i) {
+                worst = std::max(worst, std::abs(int(img[0][i]) - int(img[1][i])));
+                lit += img[1][i] > 0;
+            }
+            print_message("%dx%d, %u worker(s): lit %zu, max 8-bit difference %d\n", c.w, c.h, workers, lit, worst);
+            assert_true(lit > 1000);
+            assert_true(worst <= 1);
         }
-        int worst = 0;
-        size_t lit = 0;
-        for (size_t i = 0; i < img[0].size(); ++i) {
-            worst = std::max(worst, std::abs(int(img[0][i]) - int(img[1][i])));
-            lit += img[1][i] > 0;
-        }
-        print_message("%dx%d: lit %zu, max 8-bit difference %d\n", c.w, c.h, lit, worst);
-        assert_true(lit > 1000);
-        assert_true(worst <= 1);
     }
 }
 

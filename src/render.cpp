@@ -27,9 +27,7 @@ RenderScratch::RenderScratch(uint32_t capacity)
 }
 
 void RenderScratch::reserve_workers(uint32_t workers) {
-    const size_t floats = std::max(planes_per_worker * layout_for(1).plane_floats,
-                                   static_cast<size_t>(workers) * planes_per_worker * layout_for(2).plane_floats) +
-                          16;
+    const size_t floats = static_cast<size_t>(workers) * planes_per_worker * bands.plane_floats + 16;
     if (tiles.size() >= floats && work.size() >= workers && terms.size() >= workers) return;
     // All or none: the new ones are built first, then swapped in.
     std::vector<float> t(std::max(floats, tiles.size()));
@@ -81,11 +79,11 @@ Fan make_fan(const Simulation &sim, const flame_camera &cam) {
 // The bins: groups of gw x gh tiles (powers of two), at most max_bins of them.
 struct Bins {
     int32_t tiles_x, tiles_y, gw, gh, nx, ny;
-    int shift_x, shift_y;  // pixel -> bin: log2 of ts * gw, ts * gh
+    int shift_x, shift_y;  // pixel -> bin: log2 of tw * gw, th * gh
 
-    Bins(int32_t width, int32_t height, int32_t ts) {
-        tiles_x = (width + ts - 1) / ts;
-        tiles_y = (height + ts - 1) / ts;
+    Bins(int32_t width, int32_t height, int32_t tw, int32_t th) {
+        tiles_x = (width + tw - 1) / tw;
+        tiles_y = (height + th - 1) / th;
         gw = gh = 1;
         for (;;) {
             nx = (tiles_x + gw - 1) / gw;
@@ -94,12 +92,13 @@ struct Bins {
             if ((gw <= gh && gw < tiles_x) || gh >= tiles_y) gw *= 2;
             else gh *= 2;
         }
-        static_assert((RenderScratch::tile_size & (RenderScratch::tile_size - 1)) == 0 &&
-                          (RenderScratch::single_tile_size & (RenderScratch::single_tile_size - 1)) == 0,
-                      "tiles of a power of two");
+        constexpr auto pow2 = [](int32_t v) { return v > 0 && (v & (v - 1)) == 0; };
+        static_assert(pow2(RenderScratch::bands.width) && pow2(RenderScratch::bands.height) &&
+                          pow2(RenderScratch::squares.width) && pow2(RenderScratch::squares.height),
+                      "tiles of powers of two");
         shift_x = shift_y = 0;
-        while ((1 << shift_x) < ts * gw) ++shift_x;
-        while ((1 << shift_y) < ts * gh) ++shift_y;
+        while ((1 << shift_x) < tw * gw) ++shift_x;
+        while ((1 << shift_y) < th * gh) ++shift_y;
     }
     uint32_t count() const { return static_cast<uint32_t>(nx * ny); }
     // The bins a splat's pixel bounds touch (shifts: this runs serially, three
@@ -214,9 +213,9 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
         }
     });
     const uint32_t workers = tasks.workers();
-    const RenderScratch::Layout lay = RenderScratch::layout_for(workers);
-    const int32_t ts = lay.size;
-    const Bins bins(width, height, ts);
+    const RenderScratch::Layout lay = RenderScratch::layout_for(workers, width, height);
+    const int32_t tw = lay.width, th = lay.height;
+    const Bins bins(width, height, tw, th);
     uint32_t big_count = 0;
     bin_splats(sc, n, bins, big_count);
     sc.big_count = big_count;
@@ -229,7 +228,7 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
     auto render_tile = [&](int32_t x0, int32_t y0, uint32_t bin, uint32_t worker) {
         const size_t pf = lay.plane_floats;
         float *acc = sc.worker_planes(worker, lay);
-        Planes planes{acc,          acc + pf, acc + 2 * pf, x0, y0, std::min(ts, width - x0), std::min(ts, height - y0),
+        Planes planes{acc,          acc + pf, acc + 2 * pf, x0, y0, std::min(tw, width - x0), std::min(th, height - y0),
                       lay.row_step};
         Tile t{acc, x0, y0, planes.w, planes.h, width, height};
         t.pixel_step = 1;
@@ -337,7 +336,7 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
             const int32_t bx = static_cast<int32_t>(bin) % bins.nx, by = static_cast<int32_t>(bin) / bins.nx;
             for (int32_t ty = by * bins.gh; ty < std::min(bins.tiles_y, (by + 1) * bins.gh); ++ty)
                 for (int32_t tx = bx * bins.gw; tx < std::min(bins.tiles_x, (bx + 1) * bins.gw); ++tx)
-                    render_tile(tx * ts, ty * ts, bin, worker);
+                    render_tile(tx * tw, ty * th, bin, worker);
         }
     });
     for (uint32_t w = 0; w < workers; ++w) {
@@ -357,7 +356,7 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
 // formula's two roundings, rounding boundaries included.
 static_assert(kernel_pad >= 15, "planes_to_rgba reads whole vectors");
 void row_to_rgba_sse(const float *R, const float *G, const float *B, int32_t n, uint8_t *dst) {
-    uint32_t px[RenderScratch::max_tile_size + 4];
+    uint32_t px[RenderScratch::max_tile_width + 4];
 #if defined(__SSE2__)
     const __m128 zero = _mm_setzero_ps(), one = _mm_set1_ps(1.0f);
     const __m128 scale = _mm_set1_ps(255.0f), half = _mm_set1_ps(0.5f);
@@ -534,8 +533,8 @@ void weight_row_out(float *w, const float tint[3], int32_t n, uint8_t *rgba, Ker
     (void)isa;
 #endif
     // Tinted into rows of three planes, then planes_to_rgba's own.
-    float r[RenderScratch::max_tile_size + kernel_pad], g[RenderScratch::max_tile_size + kernel_pad],
-        b[RenderScratch::max_tile_size + kernel_pad];
+    float r[RenderScratch::max_tile_width + kernel_pad], g[RenderScratch::max_tile_width + kernel_pad],
+        b[RenderScratch::max_tile_width + kernel_pad];
     for (int32_t x = 0; x < (n + 3) / 4 * 4; ++x) {  // whole vectors: the row's slack
         r[x] = tint[0] * w[x];
         g[x] = tint[1] * w[x];

@@ -13,49 +13,54 @@ namespace flame3d {
 
 class Simulation;
 
-// One tile's accumulator: planes of `size` rows with the kernel's slack after
-// each: red, green, blue and the weight plane (one channel for all three
-// where every splat's colour is a multiple of one colour). Planes 256 bytes
-// more than their rows apart: 128 rows of 144 floats make a plane 18 x 4096
-// bytes, and the kernel's load of a pixel's green after the store of its red,
-// at the same address modulo 4096, waited on that store (4K aliasing).
+// One tile's accumulator: planes of `height` rows of `width` pixels with the
+// kernel's slack after each: red, green, blue and the weight plane (one
+// channel for all three where every splat's colour is a multiple of one
+// colour). Planes 256 bytes more than their rows apart: 128 rows of 144 or
+// 528 floats make a plane 18 or 66 times 4096 bytes, and the kernel's load of
+// a pixel's green after the store of its red, at the same address modulo
+// 4096, waited on that store (4K aliasing).
 struct TileLayout {
-    int32_t size, row_step;
+    int32_t width, height, row_step;
     size_t plane_floats;
 };
-constexpr TileLayout tile_layout(int32_t size) {
-    return {size, size + kernel_pad, static_cast<size_t>(size + kernel_pad) * static_cast<size_t>(size) + 64};
+constexpr TileLayout tile_layout(int32_t width, int32_t height) {
+    return {width, height, width + kernel_pad,
+            static_cast<size_t>(width + kernel_pad) * static_cast<size_t>(height) + 64};
 }
 
 // Memory the renderer needs, reserved once at creation (and per worker in
 // reserve_workers): a render allocates nothing, whatever the image size.
 //
-// The image is cut into square tiles, grouped into at most max_bins bins
-// (one tile each up to 8192 x 8192 pixels). Each splat is listed in every
-// bin its pixel bounds touch, in splat order, as long as the entries (room
-// for entries_per_splat per splat) last; the splats that do not fit go to the
+// The image is cut into tiles, grouped into at most max_bins bins (one tile
+// each up to 8192 x 8192 pixels). Each splat is listed in every bin its pixel
+// bounds touch, in splat order, as long as the entries (room for
+// entries_per_splat per splat) last; the splats that do not fit go to the
 // big list, which every bin scans too. A tile adds its splats in splat order
 // whoever renders it, and a pixel's value does not depend on the tile it is
 // in (the kernel's vectors lie on the image's 16-column grid, the triangle
 // path's edge functions are exact), so the image is the same bit for bit for
-// any thread count and either tile size: tiles of single_tile_size where one
-// worker renders (fewer tiles a splat: less set-up), of tile_size where
-// several share the tiles.
+// any thread count and either layout. Tiles are bands 512 pixels wide and
+// 128 high (a splat cut by a tile's side costs a second set-up and shorter
+// rows; one cut by its top or bottom only splits its rows: measured, bands
+// of 512 x 128 drew the candle's 512 x 512 frame in 99 to 102 us on one
+// thread, tiles of 256 x 256 in 113, of 128 x 128 in about 118), except where
+// that leaves fewer than two tiles a worker to share: then 128 x 128.
 struct RenderScratch {
-    static constexpr int32_t tile_size = 128;         // several workers
-    static constexpr int32_t single_tile_size = 256;  // one worker
-    static constexpr int32_t max_tile_size = single_tile_size;
+    static constexpr TileLayout bands = tile_layout(512, 128), squares = tile_layout(128, 128);
+    static constexpr int32_t max_tile_width = bands.width;
     static constexpr uint32_t max_bins = 4096;
     static constexpr uint32_t entries_per_splat = 4;
     using Layout = TileLayout;
-    static constexpr Layout layout_for(uint32_t workers) {
-        return tile_layout(workers == 1 ? single_tile_size : tile_size);
+    static constexpr Layout layout_for(uint32_t workers, int32_t image_width, int32_t image_height) {
+        const int64_t tiles = (int64_t{image_width} + bands.width - 1) / bands.width *
+                              ((int64_t{image_height} + bands.height - 1) / bands.height);
+        return workers <= 1 || tiles >= 2 * int64_t{workers} ? bands : squares;
     }
     static constexpr size_t planes_per_worker = 4;
-    static_assert(tile_layout(tile_size).row_step % 16 == 0 && tile_layout(tile_size).plane_floats % 16 == 0 &&
-                      tile_layout(single_tile_size).row_step % 16 == 0 &&
-                      tile_layout(single_tile_size).plane_floats % 16 == 0,
-                  "rows of whole 64-byte lines");
+    static_assert(bands.row_step % 16 == 0 && bands.plane_floats % 16 == 0 && squares.row_step % 16 == 0 &&
+                      squares.plane_floats % 16 == 0 && bands.plane_floats >= squares.plane_floats,
+                  "rows of whole 64-byte lines; the bands' planes the larger");
 
     std::vector<Splat> splats;        // one per particle of capacity
     std::vector<FanSetup> setups;     // one per splat
@@ -105,7 +110,7 @@ void render_float(const Simulation &sim, const flame_camera &cam, float *rgba, i
 
 // render_rgba's 8-bit conversion of n pixels of the planes' rows: each
 // channel clamped to [0, 1] (NaN as 0), times 255, plus 0.5, truncated; alpha
-// the largest of the three. n <= RenderScratch::max_tile_size; reads up to 15
+// the largest of the three. n <= RenderScratch::max_tile_width; reads up to 15
 // floats past the n. The code the CPU runs (kernel_isa()) or the given one
 // (avx512 only where the CPU has it): for tests, which compare them.
 void planes_to_rgba(const float *r, const float *g, const float *b, int32_t n, uint8_t *rgba);

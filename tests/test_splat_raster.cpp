@@ -81,7 +81,7 @@ static void draw_triangles(const flame_camera &cam, const Fan &fan, const Splat 
 }
 
 // The kernel over the image's tiles, as the renderer visits them.
-constexpr int T = RenderScratch::tile_size;
+constexpr int T = RenderScratch::squares.width;  // cut both ways (the bands are 512 wide)
 static uint64_t draw_kernel_tiled(const flame_camera &cam, const Fan &fan, const Splat &s,
                                   const FanSetup &f, Image &img) {
     uint64_t lit = 0;
@@ -505,7 +505,7 @@ static void test_rgba_conversion(void **) {
     std::uniform_real_distribution<float> u(-0.5f, 1.5f);
     const float special[] = {0.0f, -0.0f, 1.0f, -1.0f, NAN, INFINITY, -INFINITY, 0.5f / 255.0f,
                              1.5f / 255.0f, 254.5f / 255.0f, 1e-30f, 2.0f, 0.9999999f};
-    constexpr int n_max = RenderScratch::max_tile_size;
+    constexpr int n_max = RenderScratch::max_tile_width;
     std::vector<float> planes(3 * (n_max + kernel_pad));
     float *R = planes.data(), *G = R + n_max + kernel_pad, *B = G + n_max + kernel_pad;
     auto byte = [](float v) {
@@ -691,9 +691,13 @@ static void *reverse_enqueue(flame_task_fn *task, uint32_t count, uint32_t, void
 }
 static void finish_nothing(void *, void *) {}
 
-// The same bytes and counters for any worker count and split.
+// The same bytes and counters for any worker count and split, and either
+// tile layout: 517 x 389 has 8 bands, enough for 1 to 3 workers; the host's
+// 8 workers take the 128 x 128 squares.
 static void test_threads_bit_identical(void **) {
     const int w = 517, h = 389;  // bins of one tile, ragged edges
+    assert_int_equal(RenderScratch::layout_for(3, w, h).width, RenderScratch::bands.width);
+    assert_int_equal(RenderScratch::layout_for(8, w, h).width, RenderScratch::squares.width);
     for (const char *preset : {"candle", "bonfire"}) {
         const auto simp = stepped(preset, 40);
         const Simulation &sim = *simp;
@@ -706,7 +710,7 @@ static void test_threads_bit_identical(void **) {
             RenderScratch scratch(4096);
             if (run < 3) tasks.use_pool(uint32_t(run + 1));
             else {
-                g_host_workers = run == 3 ? 3 : 1;
+                g_host_workers = run == 3 ? 8 : 1;
                 tasks.use_host(g_host_workers, reverse_enqueue, finish_nothing, nullptr);
             }
             scratch.reserve_workers(tasks.workers());
@@ -730,7 +734,7 @@ static void test_threads_bit_identical(void **) {
             assert_int_equal(tri, ref_tri);
             assert_int_equal(px, ref_px);
         }
-        print_message("%s: 1, 2, 3 pool workers and two host splits: identical (%llu triangles, %llu pixels)\n",
+        print_message("%s: 1, 2, 3 pool workers (bands), hosts of 8 (squares) and 1: identical (%llu triangles, %llu pixels)\n",
                       preset, (unsigned long long)ref_tri, (unsigned long long)ref_px);
     }
 }
@@ -797,11 +801,13 @@ static void test_bins_bounded(void **) {
         const Vec3 eye{sp.target.x + c.closer * (sp.eye.x - sp.target.x), sp.target.y + c.closer * (sp.eye.y - sp.target.y),
                        sp.target.z + c.closer * (sp.eye.z - sp.target.z)};
         assert_true(camera_look_at(cam, eye, sp.target, sp.up, sp.fov_y_degrees, double(c.w) / c.h, 0.01, 100).empty());
-        // Two workers: the smaller tiles, whose splats touch more bins (the
-        // big list); one worker's tiles are larger.
-        for (uint32_t workers : {2u, 1u}) {
+        // Sixteen workers (a host's, run here in turn): too few bands to
+        // share, so the squares, whose splats touch more bins (the big
+        // list); one worker: the bands.
+        for (uint32_t workers : {16u, 1u}) {
             TaskSystem tasks;
-            if (workers > 1) tasks.use_pool(workers);
+            g_host_workers = workers;
+            if (workers > 1) tasks.use_host(workers, reverse_enqueue, finish_nothing, nullptr);
             std::vector<uint8_t> img[2];
             for (int kernel = 0; kernel < 2; ++kernel) {
                 RenderScratch scratch(c.capacity);

@@ -42,10 +42,10 @@ constexpr TileLayout tile_layout(int32_t width, int32_t height) {
 // path's edge functions are exact), so the image is the same bit for bit for
 // any thread count and either layout. Tiles are bands 512 pixels wide and
 // 128 high (a splat cut by a tile's side costs a second set-up and shorter
-// rows; one cut by its top or bottom only splits its rows: measured, bands
-// of 512 x 128 drew the candle's 512 x 512 frame in 99 to 102 us on one
-// thread, tiles of 256 x 256 in 113, of 128 x 128 in about 118), except where
-// that leaves fewer than two tiles a worker to share: then 128 x 128.
+// rows; one cut by its top or bottom only splits its rows: measured side by
+// side, the candle's 512 x 512 frame on one thread took 99 to 102 us in bands
+// of 512 x 128, 113 to 114 in tiles of 256 x 256), except where that leaves
+// fewer than two tiles a worker to share: then 128 x 128.
 struct RenderScratch {
     static constexpr TileLayout bands = tile_layout(512, 128), squares = tile_layout(128, 128);
     static constexpr int32_t max_tile_width = bands.width;

@@ -465,7 +465,6 @@ void weight_to_rgba_avx512(float *W, const float tint[3], int32_t n, uint8_t *ds
 }
 #endif
 
-
 // zero_rows' loops. Compilers turn a loop of zero stores, vector ones too,
 // back into a memset call (GCC's loop distribution did), so the loops hide
 // their pointer's recurrence from them with an empty asm.

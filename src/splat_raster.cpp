@@ -387,20 +387,6 @@ __attribute__((target("avx512f"), always_inline)) inline __m512 min16(__m512 a, 
 __attribute__((target("avx512f"), always_inline)) inline __m512 max16(__m512 a, __m512 b) {
     return _mm512_mask_max_ps(a, 0xFFFF, a, b);
 }
-// Rows [y0, y0 + ny) of a pyramid (relative to its first), all with the same
-// N edges, each in `vectors` whole vectors from the pyramid's first column.
-// No spans: a pixel outside the fan has a ratio below 0, so it gets 0 and
-// adding it changes nothing (only a pixel centre within rounding of the rim
-// may get a tiny value instead, as it did inside the old spans:
-// test_splat_raster bounds the kernel against the triangle path; a centre
-// beyond the pixel bounds is at least 1/256 pixel outside the rim's bounding
-// box, its ratio clearly negative). The
-// vectors past the pixel bounds stay within the row and its slack. A
-// row's count is then the same for every row of the splat: no branch on it
-// is mispredicted, no access masked. N fixed, so the edges stay in registers
-// across the rows and no loop over them branches; a row's ratios
-// 1 + a_k ux + b_k uy start from r_k = 1 + b_k uy; the minima in a tree (min
-// is exact, so any order gives the same value). Returns the pixels evaluated.
 // One vector of a row: edges [First, First + Count) of the row's ratios
 // r_k = 1 + b_k uy (Rk) at the pixel offsets ux, added into the planes.
 template <int First, int Count, int Channels>
@@ -437,7 +423,7 @@ __attribute__((target("avx512f"), always_inline)) inline void pyramid_vector(con
 // is exact, so any order gives the same value). With Q < N (pyramid_quads),
 // each row's first `left` vectors, wholly left of S0, take only edges [0, Q),
 // the next `mid` all N and the last `right`, wholly right of S0, [N - Q, N)
-// (Edges::q <= Q): the same minimum where the list holds the edge that gives
+// (Q = Edges::q): the same minimum where the list holds the edge that gives
 // it, which it does (Edges::q), and the same counts every row. Returns the
 // pixels evaluated.
 template <int N, int Q, int Channels>
@@ -582,6 +568,7 @@ void edges_portable(const float ex[], const float ey[], const float e0[], uint32
     }
 }
 
+#ifdef FLAME_KERNEL_AVX512
 // A half's edge list for the quadrant kernels (Edges::q): h the half's edges
 // (bit k: edge k, from rim vertex k to k + 1), left and right those of them
 // with a spoke left (dx < 0) or right (dx > 0) of S0. An edge's wedge, the
@@ -618,7 +605,6 @@ QuadOrder quadrant_order(uint32_t h, uint32_t left, uint32_t right, int K) {
     return o;
 }
 
-#ifdef FLAME_KERNEL_AVX512
 // below, above: the edges with a spoke below or above S0; left, right: with
 // a spoke left or right of it (quadrant_order).
 __attribute__((target("avx512f"))) void edges_avx512(const float ex[], const float ey[],
@@ -657,6 +643,7 @@ __attribute__((target("avx512f"))) void edges_avx512(const float ex[], const flo
 }
 #endif
 
+#ifdef FLAME_KERNEL_AVX512
 // The same terms as draw_fan_kernel's loop, from a kernel splat's stored rim
 // in vectors: the offsets fit 16 bits, so the products fit 32 and are exact
 // in double; each term rounds to float once, as there.
@@ -707,6 +694,7 @@ __attribute__((target("avx512f"))) void terms_avx512(const FanSetup &f, int K, K
     const uint32_t right = used & (_mm512_cmpgt_epi32_mask(dx, z) | _mm512_cmpgt_epi32_mask(dx1, z));
     edges_avx512(fex, fey, fe0, below, above, left, right, K, t);
 }
+#endif
 
 bool cpu_has_avx512() {
 #ifdef FLAME_KERNEL_AVX512

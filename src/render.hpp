@@ -68,8 +68,8 @@ struct RenderScratch {
     std::vector<uint32_t> bin_fill;   // max_bins: a bin's next entry while binning
     std::vector<uint32_t> entries;    // splat indices, bin by bin
     std::vector<uint32_t> big;        // splats in no bin, in splat order
-    // The workers' planes, for one worker's layout or several workers' (the
-    // larger), and 64 bytes; all zero between renders.
+    // The workers' planes, each worker's sized for the bands (the larger
+    // layout), and 64 bytes; all zero between renders.
     std::vector<float> tiles;
     // Worker w's planes in layout l: 64-byte aligned, as are their rows (the
     // splat kernel's vectors then split no cache line).

@@ -102,7 +102,8 @@ struct KernelTermsCache {
 // other pixels of the tile's rows and their slack (the vector code covers the
 // fan's pixel rectangle in whole vectors), which changes no pixel's value.
 // Returns the pixels it evaluated (the portable code's row spans, the vector
-// code's whole vectors): the work it counts.
+// code's whole vectors; tests compare them). The renderer's work counters do
+// not use it: they count a fan once, whatever the tiles (RenderScratch).
 // cache (may be null): the worker's, s being splat `index` of cache->render.
 uint64_t draw_fan_kernel(const flame_camera &cam, const Fan &fan, const Splat &s,
                          const FanSetup &setup, int32_t width, int32_t height, const Planes &p,

@@ -28,6 +28,7 @@ void InteractionTree::reserve(uint32_t n) {
     for (auto *v : {&px_, &py_, &pz_, &qx_, &qy_, &qz_}) v->resize(n);
     points_.resize(n + vector_slack);  // whole blocks of a leaf's points are copied
     octant_.resize(n);
+    chunks_.resize(n / top_chunk + 1);
     reserve_workers(1);
 }
 
@@ -81,12 +82,15 @@ void InteractionTree::build(const double *x, const double *y, const double *z, u
         }
     }
     frame_ = FloatFrame::of_bounds(lo, hi, eps);
-    // The top of the tree, serially; it leaves the subtrees of task_min to
+    // The top of the tree, a cell at a time (each in chunks on the tasks:
+    // stats, partition); it leaves the subtrees of task_min to
     // task_points points to tasks and gives each the most cells (2m - 1 for
     // m points, as every inner cell has two children at least; the root's is
     // taken already) and groups (one a point) it can need, in order.
     BuildAt at{1, 0};
+    build_on_ = &tasks;
     build_cell(0, 0, n, 0, false, at, true);
+    build_on_ = nullptr;
     const uint32_t top_groups = at.groups;
     for (uint32_t t = 0; t < build_tasks_used_; ++t) {
         BuildTask &bt = build_tasks_[t];
@@ -120,31 +124,129 @@ void InteractionTree::add_groups(uint32_t cell, uint32_t begin, uint32_t end, Bu
         groups_[at.groups++] = {cell, b, std::min(end, b + group_size)};
 }
 
-// Points [begin, end) of tree order by octant around the bounds' centre, kept
-// in their order within an octant; counts[o] the points of octant o. The
-// positions move with their indices, so every pass reads memory in order.
-void InteractionTree::partition(Cell &cell, uint32_t counts[8]) {
-    double mid[3];
-    for (int a = 0; a < 3; ++a) mid[a] = 0.5 * (cell.lo[a] + cell.hi[a]);
-    std::fill_n(counts, 8, 0u);
-    for (uint32_t j = cell.begin; j < cell.end; ++j) {
-        const uint8_t o = static_cast<uint8_t>((px_[j] >= mid[0]) | ((py_[j] >= mid[1]) << 1) |
-                                               ((pz_[j] >= mid[2]) << 2));
-        octant_[j] = o;
-        ++counts[o];
+namespace {
+// The passes of a cell's build over points [b, e) of tree order, on local
+// pointers (the octants' byte stores could alias anything else). The sums
+// and bounds of the points:
+void add_stats(const double *x, const double *y, const double *z, uint32_t b, uint32_t e,
+               double sum[3], double lo[3], double hi[3]) {
+    double s[3] = {sum[0], sum[1], sum[2]}, l[3] = {lo[0], lo[1], lo[2]}, h[3] = {hi[0], hi[1], hi[2]};
+    for (uint32_t j = b; j < e; ++j) {
+        const double p[3] = {x[j], y[j], z[j]};
+        for (int a = 0; a < 3; ++a) {
+            s[a] += p[a];
+            l[a] = std::min(l[a], p[a]);
+            h[a] = std::max(h[a], p[a]);
+        }
     }
-    uint32_t fill[8], at = cell.begin;
-    for (int o = 0; o < 8; ++o) { fill[o] = at; at += counts[o]; }
-    for (uint32_t j = cell.begin; j < cell.end; ++j) {
-        const uint32_t to = fill[octant_[j]]++;
-        order_tmp_[to] = order_[j];
-        qx_[to] = px_[j]; qy_[to] = py_[j]; qz_[to] = pz_[j];
+    for (int a = 0; a < 3; ++a) { sum[a] = s[a]; lo[a] = l[a]; hi[a] = h[a]; }
+}
+// Each point's octant around mid, counted into counts (zeroed first):
+void find_octants(const double *x, const double *y, const double *z, const double mid[3],
+                  uint32_t b, uint32_t e, uint8_t *oct, uint32_t counts[8]) {
+    const double mx = mid[0], my = mid[1], mz = mid[2];
+    uint32_t cnt[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    for (uint32_t j = b; j < e; ++j) {
+        const uint8_t o = static_cast<uint8_t>((x[j] >= mx) | ((y[j] >= my) << 1) | ((z[j] >= mz) << 2));
+        oct[j] = o;
+        ++cnt[o];
     }
-    const uint32_t b = cell.begin, e = cell.end;
+    std::copy_n(cnt, 8, counts);
+}
+}  // namespace
+
+// The points' indices and positions from slot j to the next of its octant's,
+// fill[octant] (advanced), in the partition scratch.
+void InteractionTree::scatter(uint32_t b, uint32_t e, uint32_t fill[8]) {
+    const double *x = px_.data(), *y = py_.data(), *z = pz_.data();
+    double *qx = qx_.data(), *qy = qy_.data(), *qz = qz_.data();
+    const uint8_t *oct = octant_.data();
+    const uint32_t *from = order_.data();
+    uint32_t *to_order = order_tmp_.data(), f[8];
+    std::copy_n(fill, 8, f);
+    for (uint32_t j = b; j < e; ++j) {
+        const uint32_t to = f[oct[j]]++;
+        to_order[to] = from[j];
+        qx[to] = x[j]; qy[to] = y[j]; qz[to] = z[j];
+    }
+    std::copy_n(f, 8, fill);
+}
+
+// The partition scratch's slots [b, e) back.
+void InteractionTree::copy_back(uint32_t b, uint32_t e) {
     std::copy(order_tmp_.begin() + b, order_tmp_.begin() + e, order_.begin() + b);
     std::copy(qx_.begin() + b, qx_.begin() + e, px_.begin() + b);
     std::copy(qy_.begin() + b, qy_.begin() + e, py_.begin() + b);
     std::copy(qz_.begin() + b, qz_.begin() + e, pz_.begin() + b);
+}
+
+// A cell's sums and bounds; a top cell's each chunk's in parallel, then the
+// chunks' in order.
+void InteractionTree::stats(Cell &cell, double sum[3], bool top) {
+    for (int a = 0; a < 3; ++a) { sum[a] = 0; cell.lo[a] = INFINITY; cell.hi[a] = -INFINITY; }
+    if (!top) {
+        add_stats(px_.data(), py_.data(), pz_.data(), cell.begin, cell.end, sum, cell.lo, cell.hi);
+        return;
+    }
+    const uint32_t b0 = cell.begin, nc = (cell.end - b0 + top_chunk - 1) / top_chunk;
+    build_on_->parallel_for(nc, 1, [&](uint32_t cb, uint32_t ce, uint32_t) {
+        for (uint32_t k = cb; k < ce; ++k) {
+            ChunkStats &st = chunks_[k];
+            for (int a = 0; a < 3; ++a) { st.sum[a] = 0; st.lo[a] = INFINITY; st.hi[a] = -INFINITY; }
+            add_stats(px_.data(), py_.data(), pz_.data(), b0 + k * top_chunk,
+                      std::min(cell.end, b0 + (k + 1) * top_chunk), st.sum, st.lo, st.hi);
+        }
+    });
+    for (uint32_t k = 0; k < nc; ++k)
+        for (int a = 0; a < 3; ++a) {
+            sum[a] += chunks_[k].sum[a];
+            cell.lo[a] = std::min(cell.lo[a], chunks_[k].lo[a]);
+            cell.hi[a] = std::max(cell.hi[a], chunks_[k].hi[a]);
+        }
+}
+
+// Points [begin, end) of tree order by octant around the bounds' centre, kept
+// in their order within an octant; counts[o] the points of octant o. The
+// positions move with their indices, so every pass reads memory in order.
+// A top cell's in chunks, each pass in parallel: each chunk's octants and
+// counts, then where each chunk's points of each octant go (octant by
+// octant, chunk by chunk: the same order as one chunk's), then the moves.
+void InteractionTree::partition(Cell &cell, uint32_t counts[8], bool top) {
+    double mid[3];
+    for (int a = 0; a < 3; ++a) mid[a] = 0.5 * (cell.lo[a] + cell.hi[a]);
+    const uint32_t b0 = cell.begin, e0 = cell.end;
+    if (!top) {
+        find_octants(px_.data(), py_.data(), pz_.data(), mid, b0, e0, octant_.data(), counts);
+        uint32_t fill[8], at = b0;
+        for (int o = 0; o < 8; ++o) { fill[o] = at; at += counts[o]; }
+        scatter(b0, e0, fill);
+        copy_back(b0, e0);
+        return;
+    }
+    const uint32_t nc = (e0 - b0 + top_chunk - 1) / top_chunk;
+    auto chunk_end = [&](uint32_t k) { return std::min(e0, b0 + (k + 1) * top_chunk); };
+    build_on_->parallel_for(nc, 1, [&](uint32_t cb, uint32_t ce, uint32_t) {
+        for (uint32_t k = cb; k < ce; ++k)
+            find_octants(px_.data(), py_.data(), pz_.data(), mid, b0 + k * top_chunk, chunk_end(k),
+                         octant_.data(), chunks_[k].counts);
+    });
+    // Each chunk's counts become the first slot of its points of each octant.
+    uint32_t at = b0;
+    for (int o = 0; o < 8; ++o) {
+        counts[o] = 0;
+        for (uint32_t k = 0; k < nc; ++k) {
+            const uint32_t c = chunks_[k].counts[o];
+            chunks_[k].counts[o] = at;
+            at += c;
+            counts[o] += c;
+        }
+    }
+    build_on_->parallel_for(nc, 1, [&](uint32_t cb, uint32_t ce, uint32_t) {
+        for (uint32_t k = cb; k < ce; ++k) scatter(b0 + k * top_chunk, chunk_end(k), chunks_[k].counts);
+    });
+    build_on_->parallel_for(nc, 1, [&](uint32_t cb, uint32_t ce, uint32_t) {
+        copy_back(b0 + cb * top_chunk, chunk_end(ce - 1));
+    });
 }
 
 uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t end, int depth,
@@ -163,16 +265,8 @@ uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t en
     cell.end = end;
     cell.children = 0;
     cell.first_child = 0;
-    double sum[3] = {0, 0, 0};
-    for (int a = 0; a < 3; ++a) { cell.lo[a] = INFINITY; cell.hi[a] = -INFINITY; }
-    for (uint32_t j = begin; j < end; ++j) {
-        const double p[3] = {px_[j], py_[j], pz_[j]};
-        for (int a = 0; a < 3; ++a) {
-            sum[a] += p[a];
-            cell.lo[a] = std::min(cell.lo[a], p[a]);
-            cell.hi[a] = std::max(cell.hi[a], p[a]);
-        }
-    }
+    double sum[3];
+    stats(cell, sum, top);
     const double count = static_cast<double>(end - begin);
     cell.size = 0;
     for (int a = 0; a < 3; ++a) {
@@ -192,7 +286,7 @@ uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t en
     // Split at the centre of the bounds: the points at both ends of the
     // longest side fall on different sides, so there are at least two children.
     uint32_t counts[8];
-    partition(cell, counts);
+    partition(cell, counts, top);
     uint32_t children = 0;
     for (int o = 0; o < 8; ++o) children += counts[o] > 0;
     cell.first_child = at.cells;

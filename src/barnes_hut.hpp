@@ -70,8 +70,9 @@ public:
     // Lists for `workers` workers (only grows). Allocates.
     void reserve_workers(uint32_t workers);
     // Build over positions [0, n) on `tasks`: the cells above task_points
-    // points serially, the subtrees below them as tasks, each into its own
-    // range of cells and groups. The same tree for the same positions, for
+    // points one at a time (each cell's passes over its points split into
+    // fixed chunks run as tasks), the subtrees below them as tasks, each into
+    // its own range of cells and groups. The same tree for the same positions, for
     // any number of workers. Points closer than eps are not told apart.
     // Allocates nothing.
     static constexpr uint32_t task_points = 16384;  // most points a build task takes
@@ -137,7 +138,7 @@ private:
     struct BuildAt {
         uint32_t cells, groups;
     };
-    // A subtree left to a task by the serial top of the build: its root cell
+    // A subtree left to a task by the top of the build: its root cell
     // (stored by the task), its points, its depth and whether it is within a
     // group already, and the ranges of cells and groups it fills.
     struct BuildTask {
@@ -150,7 +151,20 @@ private:
     uint32_t build_cell(uint32_t index, uint32_t begin, uint32_t end, int depth, bool grouped,
                         BuildAt &at, bool top);
     void add_groups(uint32_t cell, uint32_t begin, uint32_t end, BuildAt &at);
-    void partition(Cell &cell, uint32_t counts[8]);
+    // A top cell (more than task_points points) is summed and partitioned in
+    // chunks of top_chunk points on the build's tasks: the same chunks, the
+    // sums in the same order, for any number of workers.
+    static constexpr uint32_t top_chunk = 8192;
+    void stats(Cell &cell, double sum[3], bool top);
+    void partition(Cell &cell, uint32_t counts[8], bool top);
+    void scatter(uint32_t b, uint32_t e, uint32_t fill[8]);
+    void copy_back(uint32_t b, uint32_t e);
+    struct alignas(64) ChunkStats {
+        double sum[3], lo[3], hi[3];
+        uint32_t counts[8];
+    };
+    std::vector<ChunkStats> chunks_;  // room for n / top_chunk + 1
+    const TaskSystem *build_on_ = nullptr;  // the tasks of the build running
     void store(uint32_t index, const Cell &cell);
     void force_on_group(const Group &g, double theta2, Lists &l, double *ox, double *oy,
                         double *oz) const;

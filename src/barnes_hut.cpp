@@ -1,6 +1,7 @@
 #include "barnes_hut.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <utility>
@@ -379,6 +380,11 @@ constexpr int stack_size = 8 * (max_depth + 2) + InteractionTree::vector_slack;
 constexpr float distant2 = InteractionTree::distant_distance * InteractionTree::distant_distance;
 }  // namespace
 
+namespace {
+std::atomic<bool> vector_walk{true};
+}  // namespace
+void InteractionTree::set_vector_walk(bool on) { vector_walk.store(on, std::memory_order_relaxed); }
+
 double InteractionTree::expansion_ratio(double theta) {
     return std::min(0.5 * theta, max_expansion_ratio);
 }
@@ -465,12 +471,12 @@ void InteractionTree::add_leaves(const Group &g, uint32_t first, uint32_t mask, 
     }
 }
 
-// The walk pops a cell and tests its children together: the far ones go to
-// the far or distant list in order, then the near leaves' particles, then
-// the cells to open are pushed in order. Each list thus gets the same
-// entries in the same order on both paths, and both flush at the same
-// points (before a cell whose children might not fit), so the forces are
-// the same bit for bit.
+// The walk pops two cells and tests their children together: the far ones
+// go to the expansion's, the distant or the far list in order, then the near
+// leaves' particles, then the cells to open are pushed in order. Each list
+// thus gets the same entries in the same order on both paths, and both flush
+// at the same points (before two cells whose children might not fit), so
+// the forces are the same bit for bit (test_tree_walks).
 void InteractionTree::force_on_group(const Group &g, double theta2, Lists &l, double *ox,
                                      double *oy, double *oz) const {
     const Cells &c = cells_;
@@ -485,41 +491,51 @@ void InteractionTree::force_on_group(const Group &g, double theta2, Lists &l, do
     if (c.children[0] == 0) add_leaves(g, 0, 1, l, ox, oy, oz);
     else stack[top++] = 0;
     while (top > 0) {
-        const uint32_t p = stack[--top], first = c.first_child[p], n = c.children[p];
-        l.visited += n;
-        if (l.far > list_size - 8 || l.distant > list_size - 8 || l.exp > list_size - 8)
+        // Two cells at a time (the top of the stack, a, and the next, b),
+        // as in one vector of force_on_group_avx512: the far children of a
+        // then b, then the near leaves of a then b, then the cells to open.
+        uint32_t first[2], n[2] = {0, 0};
+        for (int h = 0; h < 2 && top > 0; ++h) {
+            const uint32_t p = stack[--top];
+            first[h] = c.first_child[p];
+            n[h] = c.children[p];
+        }
+        l.visited += n[0] + n[1];
+        if (l.far > list_size - 16 || l.distant > list_size - 16 || l.exp > list_size - 16)
             flush(g, l, ox, oy, oz);
-        uint32_t leaves = 0, open = 0;
-        for (uint32_t k = 0; k < n; ++k) {
-            const uint32_t i = first + k;
-            const float d2 = far_enough(c, i, box, th2, eps2, test_apart);
-            const float ci[3] = {c.c[0][i], c.c[1][i], c.c[2][i]};
-            if (d2 > 0 && expand(ci, box, q2)) {
-                FloatCloud &f = l.exp_points;
-                f.x[l.exp] = ci[0]; f.y[l.exp] = ci[1]; f.z[l.exp] = ci[2];
-                f.xl[l.exp] = c.cl[0][i]; f.yl[l.exp] = c.cl[1][i]; f.zl[l.exp] = c.cl[2][i];
-                l.exp_w[l.exp++] = c.count[i];
-            } else if (d2 >= distant2) {
-                l.dx[l.distant] = c.c[0][i]; l.dy[l.distant] = c.c[1][i]; l.dz[l.distant] = c.c[2][i];
-                l.dw[l.distant++] = c.count[i];
-            } else if (d2 > 0) {
-                FloatCloud &f = l.far_points;
-                f.x[l.far] = c.c[0][i]; f.y[l.far] = c.c[1][i]; f.z[l.far] = c.c[2][i];
-                f.xl[l.far] = c.cl[0][i]; f.yl[l.far] = c.cl[1][i]; f.zl[l.far] = c.cl[2][i];
-                l.far_w[l.far++] = c.count[i];
-            } else if (c.children[i] == 0) {
-                leaves |= 1u << k;
-            } else {
-                open |= 1u << k;
+        uint32_t leaves[2] = {0, 0}, open[2] = {0, 0};
+        for (int h = 0; h < 2; ++h)
+            for (uint32_t k = 0; k < n[h]; ++k) {
+                const uint32_t i = first[h] + k;
+                const float d2 = far_enough(c, i, box, th2, eps2, test_apart);
+                const float ci[3] = {c.c[0][i], c.c[1][i], c.c[2][i]};
+                if (d2 > 0 && expand(ci, box, q2)) {
+                    FloatCloud &f = l.exp_points;
+                    f.x[l.exp] = ci[0]; f.y[l.exp] = ci[1]; f.z[l.exp] = ci[2];
+                    f.xl[l.exp] = c.cl[0][i]; f.yl[l.exp] = c.cl[1][i]; f.zl[l.exp] = c.cl[2][i];
+                    l.exp_w[l.exp++] = c.count[i];
+                } else if (d2 >= distant2) {
+                    l.dx[l.distant] = c.c[0][i]; l.dy[l.distant] = c.c[1][i]; l.dz[l.distant] = c.c[2][i];
+                    l.dw[l.distant++] = c.count[i];
+                } else if (d2 > 0) {
+                    FloatCloud &f = l.far_points;
+                    f.x[l.far] = c.c[0][i]; f.y[l.far] = c.c[1][i]; f.z[l.far] = c.c[2][i];
+                    f.xl[l.far] = c.cl[0][i]; f.yl[l.far] = c.cl[1][i]; f.zl[l.far] = c.cl[2][i];
+                    l.far_w[l.far++] = c.count[i];
+                } else if (c.children[i] == 0) {
+                    leaves[h] |= 1u << k;
+                } else {
+                    open[h] |= 1u << k;
+                }
             }
-        }
-        add_leaves(g, first, leaves, l, ox, oy, oz);
-        for (; open; open &= open - 1) {
-            const uint32_t i = first + static_cast<uint32_t>(__builtin_ctz(open));
-            // Its children are read when it is popped: fetch them now.
-            __builtin_prefetch(&c.c[0][c.first_child[i]]);
-            stack[top++] = i;
-        }
+        for (int h = 0; h < 2; ++h) add_leaves(g, first[h], leaves[h], l, ox, oy, oz);
+        for (int h = 0; h < 2; ++h)
+            for (uint32_t m = open[h]; m; m &= m - 1) {
+                const uint32_t i = first[h] + static_cast<uint32_t>(__builtin_ctz(m));
+                // Its children are read when it is popped: fetch them now.
+                __builtin_prefetch(&c.c[0][c.first_child[i]]);
+                stack[top++] = i;
+            }
     }
     end_group(g, l, ox, oy, oz);
 }
@@ -535,13 +551,13 @@ FLAME_AVX512 inline void put(float *dst, __mmask16 m, __m512 v) {
     // The register form: on AMD's Zen 4 the compress to memory is microcode.
     _mm512_storeu_ps(dst, _mm512_maskz_compress_ps(m, v));
 }
-// The cells `first + lane` of mask m onto a list with lo parts and weights
-// (dst: x, y, z, xl, yl, zl, w) of n entries.
+// The cells of mask m onto a list with lo parts and weights (dst: x, y, z,
+// xl, yl, zl, w) of n entries.
 FLAME_AVX512 inline void put_split(float *const dst[7], uint32_t &n, __mmask16 m, const __m512 cv[3],
-                                   const float *const cl[3], uint32_t first, __m512 w) {
+                                    const __m512 cl[3], __m512 w) {
     for (int a = 0; a < 3; ++a) {
         put(dst[a] + n, m, cv[a]);
-        put(dst[3 + a] + n, m, _mm512_maskz_loadu_ps(m, cl[a] + first));
+        put(dst[3 + a] + n, m, cl[a]);
     }
     put(dst[6] + n, m, w);
     n += static_cast<uint32_t>(__builtin_popcount(m));
@@ -581,21 +597,30 @@ FLAME_AVX512 void InteractionTree::force_on_group_avx512(const Group &g, double 
     const bool test_apart = !(static_cast<float>(theta2) <= apart_implied_theta2);
     const __m512 th2 = _mm512_set1_ps(static_cast<float>(theta2)), eps2 = _mm512_set1_ps(frame_.eps2),
                  dist2 = _mm512_set1_ps(distant2), zero = _mm512_setzero_ps();
-    const __m512i lane = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
     uint32_t stack[stack_size];
     int top = 0;
     ++l.visited;
     if (children[0] == 0) add_leaves(g, 0, 1, l, ox, oy, oz);
     else stack[top++] = 0;
+    const __m512i lane8 = _mm512_set_epi32(7, 6, 5, 4, 3, 2, 1, 0, 7, 6, 5, 4, 3, 2, 1, 0);
     while (top > 0) {
-        const uint32_t p = stack[--top], first = first_child[p], n = children[p];
-        l.visited += n;
-        if (l.far > list_size - 8 || l.distant > list_size - 8 || l.exp > list_size - 8)
+        // Two cells at a time: the children of a in lanes 0-7, of b in 8-15.
+        const uint32_t pa = stack[--top], fa = first_child[pa], na = children[pa];
+        uint32_t fb = fa, nb = 0;
+        if (top > 0) {
+            const uint32_t pb = stack[--top];
+            fb = first_child[pb];
+            nb = children[pb];
+        }
+        l.visited += na + nb;
+        if (l.far > list_size - 16 || l.distant > list_size - 16 || l.exp > list_size - 16)
             flush(g, l, ox, oy, oz);
-        const auto valid = static_cast<__mmask16>((1u << n) - 1u);
+        const auto ma = static_cast<__mmask16>((1u << na) - 1u), mb = static_cast<__mmask16>((1u << nb) - 1u);
+        const auto valid = static_cast<__mmask16>(ma | (mb << 8));
+#define LOAD2(ptr) _mm512_maskz_shuffle_f32x4(0xffff, _mm512_maskz_loadu_ps(ma, (ptr) + fa), _mm512_maskz_loadu_ps(mb, (ptr) + fb), 0x44)
         __m512 d2 = zero, r2 = zero, cv[3];
         for (int a = 0; a < 3; ++a) {
-            cv[a] = _mm512_maskz_loadu_ps(valid, cc[a] + first);
+            cv[a] = LOAD2(cc[a]);
             const __m512 t = max(max(_mm512_sub_ps(glo[a], cv[a]), _mm512_sub_ps(cv[a], ghi[a])), zero);
             d2 = _mm512_add_ps(d2, _mm512_mul_ps(t, t));
             const __m512 u = _mm512_sub_ps(cv[a], gc[a]);
@@ -606,30 +631,38 @@ FLAME_AVX512 void InteractionTree::force_on_group_avx512(const Group &g, double 
             apart = 0;
             for (int a = 0; a < 3; ++a)
                 apart = static_cast<__mmask16>(
-                    apart | _mm512_cmp_ps_mask(_mm512_maskz_loadu_ps(valid, lo[a] + first), ghi[a], _CMP_GT_OQ) |
-                    _mm512_cmp_ps_mask(_mm512_maskz_loadu_ps(valid, hi[a] + first), glo[a], _CMP_LT_OQ));
+                    apart | _mm512_cmp_ps_mask(LOAD2(lo[a]), ghi[a], _CMP_GT_OQ) |
+                    _mm512_cmp_ps_mask(LOAD2(hi[a]), glo[a], _CMP_LT_OQ));
         }
         const __mmask16 far =
             apart & valid & _mm512_cmp_ps_mask(d2, eps2, _CMP_GT_OQ) &
-            _mm512_cmp_ps_mask(_mm512_maskz_loadu_ps(valid, size2 + first), _mm512_mul_ps(th2, d2), _CMP_LT_OQ);
+            _mm512_cmp_ps_mask(LOAD2(size2), _mm512_mul_ps(th2, d2), _CMP_LT_OQ);
         const __mmask16 expanded = far & _mm512_cmp_ps_mask(rho2, _mm512_mul_ps(q2, r2), _CMP_LE_OQ),
                         rest = far & ~expanded,
                         distant = rest & _mm512_cmp_ps_mask(d2, dist2, _CMP_GE_OQ), near_far = rest & ~distant;
-        const __m512 w = _mm512_maskz_loadu_ps(far, count + first);
-        if (expanded) put_split(dst_e, l.exp, expanded, cv, cl, first, w);
-        if (distant) {
-            const uint32_t at = l.distant;
-            for (int a = 0; a < 3; ++a) put(dst_d[a] + at, distant, cv[a]);
-            put(dst_d[3] + at, distant, w);
-            l.distant += static_cast<uint32_t>(__builtin_popcount(distant));
+        if (far) {
+            const __m512 w = LOAD2(count);
+            const __m512 cl2[3] = {LOAD2(cl[0]), LOAD2(cl[1]), LOAD2(cl[2])};
+            if (expanded) put_split(dst_e, l.exp, expanded, cv, cl2, w);
+            if (distant) {
+                const uint32_t at = l.distant;
+                for (int a = 0; a < 3; ++a) put(dst_d[a] + at, distant, cv[a]);
+                put(dst_d[3] + at, distant, w);
+                l.distant += static_cast<uint32_t>(__builtin_popcount(distant));
+            }
+            if (near_far) put_split(dst_f, l.far, near_far, cv, cl2, w);
         }
-        if (near_far) put_split(dst_f, l.far, near_far, cv, cl, first, w);
-        const __mmask16 inner =
-            valid & ~far & _mm512_cmp_epi32_mask(_mm512_maskz_loadu_epi32(valid, children + first),
-                                                 _mm512_setzero_si512(), _MM_CMPINT_NE);
-        add_leaves(g, first, static_cast<uint32_t>(valid & ~far & ~inner), l, ox, oy, oz);
+#undef LOAD2
+        const __m512i ch = _mm512_maskz_shuffle_i32x4(0xffff, _mm512_maskz_loadu_epi32(ma, children + fa),
+                                                _mm512_maskz_loadu_epi32(mb, children + fb), 0x44);
+        const __mmask16 inner = valid & ~far & _mm512_cmp_epi32_mask(ch, _mm512_setzero_si512(), _MM_CMPINT_NE);
+        const auto leaves = static_cast<uint32_t>(valid & ~far & ~inner);
+        add_leaves(g, fa, leaves & 0xff, l, ox, oy, oz);
+        add_leaves(g, fb, leaves >> 8, l, ox, oy, oz);
         if (inner) {
-            const __m512i idx = _mm512_add_epi32(_mm512_set1_epi32(static_cast<int>(first)), lane);
+            const __m512i base = _mm512_mask_set1_epi32(_mm512_set1_epi32(static_cast<int>(fa)), 0xff00,
+                                                        static_cast<int>(fb));
+            const __m512i idx = _mm512_add_epi32(base, lane8);
             _mm512_storeu_si512(stack + top, _mm512_maskz_compress_epi32(inner, idx));
             const int pushed = __builtin_popcount(inner);
             // Their children are read when they are popped: fetch them now.
@@ -658,7 +691,7 @@ uint64_t InteractionTree::add_forces(double k, double theta, double *vx, double 
     const double theta2 = theta * theta;
     for (Lists &l : lists_) l.visited = l.pairs = l.expanded_cells = 0;
     // The walk in vectors where the kernel is (the same lists either way).
-    const bool avx512 = interaction_kernel() == Kernel::avx512;
+    const bool avx512 = interaction_kernel() == Kernel::avx512 && vector_walk.load(std::memory_order_relaxed);
     // A group's walk and sums are tens of microseconds: a few make a task.
     tasks.parallel_for(groups_used_, 4, [&](uint32_t b, uint32_t e, uint32_t worker) {
         Lists &l = lists_[worker];

@@ -12,9 +12,9 @@
 // weight) are listed, then summed by the float kernel (interaction_kernel.hpp);
 // far cells far from the whole group too go into the group's local expansion
 // instead (max_expansion_ratio below).
-// The walk tests a cell's children together, in one AVX-512 vector where the
-// kernel is AVX-512's (no branch a child to mispredict), and lists the same
-// cells either way. Groups run in parallel; each group's result depends on
+// The walk tests the children of two cells together (at most 8 each), in one
+// AVX-512 vector where the kernel is AVX-512's (no branch a child to
+// mispredict), and lists the same cells in the same order either way. Groups run in parallel; each group's result depends on
 // the positions alone.
 #pragma once
 #include <cstdint>
@@ -81,6 +81,9 @@ public:
                const TaskSystem &tasks = TaskSystem::serial());
     // The subtrees the last build left to tasks (tests).
     uint32_t build_tasks() const { return build_tasks_used_; }
+    // The walk in vectors where the kernel is AVX-512's: on unless a test
+    // turns it off to compare (not thread-safe against running walks).
+    static void set_vector_walk(bool on);
     // The far cells the last add_forces summed into expansions (tests).
     uint64_t expanded_cells() const { return expanded_cells_; }
     // Add k * (the tree's sum of unit vectors) to v for every particle, on

@@ -720,6 +720,46 @@ static void test_tree_expansions(void **) {
     set_interaction_kernel(Kernel::automatic);
 }
 
+// The walk in vectors and the walk a cell at a time, both with the AVX-512
+// kernel: the same cells listed in the same order, so the same forces bit for
+// bit, and the same counters, over clouds with far, near, coincident and
+// expanded cells, at thetas that do (1.0, 1.5) and do not (0.3, 0.5) test the
+// bounds apart. Where the CPU lacks AVX-512 there is one walk: skipped.
+static void test_tree_walks(void **) {
+    if (!avx512_kernel_available()) {
+        print_message("no AVX-512 here: one walk only\n");
+        return;
+    }
+    set_interaction_kernel(Kernel::avx512);
+    for (Shape shape : {uniform, coincident, near_and_far}) {
+        const Cloud c = shaped(shape == uniform ? 20000 : 6000, shape, 41);
+        for (double theta : {0.3, 0.5, 1.0, 1.5}) {
+            uint64_t visited[2], pairs[2], expanded[2];
+            Cloud f[2] = {c, c};
+            for (int vector = 0; vector < 2; ++vector) {
+                InteractionTree::set_vector_walk(vector == 1);
+                const auto n = static_cast<uint32_t>(c.x.size());
+                InteractionTree tree;
+                tree.reserve(n);
+                tree.build(c.x.data(), c.y.data(), c.z.data(), n, 1e-9);
+                pairs[vector] = 0;
+                visited[vector] = tree.add_forces(1.0, theta, f[vector].vx.data(), f[vector].vy.data(),
+                                                  f[vector].vz.data(), &pairs[vector]);
+                expanded[vector] = tree.expanded_cells();
+            }
+            assert_true(visited[0] == visited[1] && pairs[0] == pairs[1] && expanded[0] == expanded[1]);
+            assert_true(pairs[0] > 0);
+            if (shape == uniform && theta == 0.5) assert_true(expanded[0] > 0);
+            const size_t bytes = c.x.size() * sizeof(double);
+            assert_memory_equal(f[0].vx.data(), f[1].vx.data(), bytes);
+            assert_memory_equal(f[0].vy.data(), f[1].vy.data(), bytes);
+            assert_memory_equal(f[0].vz.data(), f[1].vz.data(), bytes);
+        }
+    }
+    InteractionTree::set_vector_walk(true);
+    set_interaction_kernel(Kernel::automatic);
+}
+
 // A coincident clump larger than a group (a point emitter): cut into several
 // groups, still a finite zero force within it.
 static void test_tree_big_clump(void **) {
@@ -794,6 +834,7 @@ int main(void) {
         cmocka_unit_test(test_expansion_finite),
         cmocka_unit_test(test_tree_grouped),
         cmocka_unit_test(test_tree_expansions),
+        cmocka_unit_test(test_tree_walks),
         cmocka_unit_test(test_tree_big_clump),
         cmocka_unit_test(test_tree_parallel_build),
         cmocka_unit_test(test_simulation_workers),

@@ -386,7 +386,7 @@ std::atomic<bool> vector_walk{true};
 void InteractionTree::set_vector_walk(bool on) { vector_walk.store(on, std::memory_order_relaxed); }
 
 double InteractionTree::expansion_ratio(double theta) {
-    return std::min(0.5 * theta, max_expansion_ratio);
+    return std::min(theta, max_expansion_ratio);
 }
 
 // Sum the lists into the group's targets and empty them (the expansion's
@@ -414,8 +414,11 @@ void InteractionTree::flush(const Group &g, Lists &l, double *ox, double *oy, do
 
 // The start and the end of a group's walk: the expansion emptied, then
 // (after the last flush) added to the targets.
-void InteractionTree::begin_group(const float centre[3], Lists &l) const {
+void InteractionTree::begin_group(const float centre[3], float rho2, Lists &l) const {
     l.expansion = LocalExpansion{};
+    // Third order, scaled by the half diagonal (every expanded cell is at
+    // least rho / q away).
+    l.expansion.h = std::sqrt(static_cast<double>(rho2));
     l.expanded = false;
     for (int a = 0; a < 3; ++a) l.centre[a] = centre[a];
 }
@@ -484,7 +487,7 @@ void InteractionTree::force_on_group(const Group &g, double theta2, Lists &l, do
     const float th2 = static_cast<float>(theta2), eps2 = frame_.eps2;
     const bool test_apart = !(th2 <= apart_implied_theta2);
     const float q = static_cast<float>(expansion_ratio(std::sqrt(theta2))), q2 = q * q;
-    begin_group(box.c, l);
+    begin_group(box.c, box.rho2, l);
     uint32_t stack[stack_size];
     int top = 0;
     ++l.visited;
@@ -585,7 +588,7 @@ FLAME_AVX512 void InteractionTree::force_on_group_avx512(const Group &g, double 
                              l.exp_points.xl.data(), l.exp_points.yl.data(), l.exp_points.zl.data(),
                              l.exp_w.data()};
     const GroupBox box = group_box(cells_, g.cell);
-    begin_group(box.c, l);
+    begin_group(box.c, box.rho2, l);
     const float qs = static_cast<float>(expansion_ratio(std::sqrt(theta2)));
     const __m512 q2 = _mm512_set1_ps(qs * qs), rho2 = _mm512_set1_ps(box.rho2);
     __m512 glo[3], ghi[3], gc[3];

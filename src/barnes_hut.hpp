@@ -43,22 +43,25 @@ public:
     // half extent is 1) are summed from one float a coordinate: rounding
     // moves their direction by < 2^-24 sqrt(3) / d = 1.6e-6 at most.
     static constexpr float distant_distance = 0.0625f;
-    // A far cell is summed into the group's second-order local expansion
+    // A far cell is summed into the group's third-order local expansion
     // about the centre of the group's bounds, not pair by pair, when the
     // bounds' half diagonal is at most q times the distance from that centre
-    // to the cell's centroid, q = expansion_ratio(theta) = min(theta / 2,
-    // 0.25). Its term is then within 2 q^3 / (1 - q) of the count times the
-    // unit vector at each target (interaction_kernel.hpp) and at most
-    // (1 + q + q^2 / sqrt(3)) times the count long (1.29 at q = 0.25); q -> 0
-    // with theta. Measured at theta 0.5 (RMS relative force error against
-    // the exact sum; forces on two threads, the benchmark's 1e6 column),
-    // every group expanding (before expansion_min_cells):
-    //   q = 0 (none)   3,000-point flame 0.00446   1e6 0.007057   400 ms
-    //   q = 0.25                         0.00456       0.007065   333 ms
-    //   q = 0.35                         0.00500       0.007068   296 ms
-    //   q = 0.5                          0.00629       0.00707    272 ms
-    // Where groups are large against the cloud the error grows fast with q.
-    static constexpr double max_expansion_ratio = 0.25;
+    // to the cell's centroid, q = expansion_ratio(theta) = min(theta, 0.5).
+    // Its term is then within 2 q^4 / (1 - q) of the count times the unit
+    // vector at each target (interaction_kernel.hpp; 0.25 at q = 0.5, against
+    // the monopole's (sqrt(3) theta / 2)^2 = 0.19) and at most
+    // 1 + q + q^2 / sqrt(3) + q^3 / 2 times the count long (1.71 at q = 0.5);
+    // q -> 0 with theta. Measured at theta 0.5 (RMS relative force error
+    // against the exact double sum, 400 targets of the benchmark's column;
+    // its forces at 10^6 on two threads, a driver calling the tree, medians
+    // of 4 runs interleaved):
+    //                         10^4      10^5      10^6      10^6 forces
+    //   second order, q 0.25  0.003603  0.004946  0.007065  305 ms
+    //   third order,  q 0.4   0.003503  0.004905            278 ms
+    //   third order,  q 0.5   0.003544  0.004913  0.007058  262 ms
+    // The 3,000-point flame of test_accuracy: 0.00446 to 0.0045 (most of its
+    // groups have too few cells to expand).
+    static constexpr double max_expansion_ratio = 0.5;
     // A group with fewer cells for its expansion sums them pair by pair
     // (measured at 10^4 particles: 6% faster at theta 1.2, 1% at 0.5; no
     // change at 10^5 and 10^6).
@@ -178,7 +181,7 @@ private:
     void add_near(const Group &g, uint32_t b, uint32_t e, Lists &l, double *ox, double *oy,
                   double *oz) const;
     void flush(const Group &g, Lists &l, double *ox, double *oy, double *oz) const;
-    void begin_group(const float centre[3], Lists &l) const;
+    void begin_group(const float centre[3], float rho2, Lists &l) const;
     void end_group(const Group &g, Lists &l, double *ox, double *oy, double *oz) const;
 
     double eps_ = 0;

@@ -137,6 +137,61 @@ FLAME_AVX512 inline __m512d sums8(__m512 x0, __m512 x1, __m512 x2, __m512 x3, __
                  quads(pairs(fold(x4), fold(x5)), pairs(fold(x6), fold(x7))));
 }
 
+// The third order's 22 sums of a block of n sources (k = w g^3 h and
+// m' = g r0 from expansion_all's first pass), added to acc in double:
+// p = k / 8, s = k m' m' / 32, u = k m' m' m' m' / 128 (LocalExpansion's
+// order). A pass of its own: its sums and expansion_all's would not fit the
+// registers together.
+FLAME_AVX512 void third_sums(const float *k_, const float *mx_, const float *my_, const float *mz_,
+                             uint32_t n, double acc[24]) {
+    __m512 p, s00, s01, s02, s11, s12, s22, u0, u1, u2, u3, u4, u5, u6, u7, u8, u9, u10, u11, u12,
+        u13, u14;
+    p = s00 = s01 = s02 = s11 = s12 = s22 = u0 = u1 = u2 = u3 = u4 = u5 = u6 = u7 = u8 = u9 =
+        u10 = u11 = u12 = u13 = u14 = _mm512_setzero_ps();
+    for (uint32_t o = 0; o < n; o += 16) {
+        const __m512 k = _mm512_load_ps(k_ + o), mx = _mm512_load_ps(mx_ + o),
+                     my = _mm512_load_ps(my_ + o), mz = _mm512_load_ps(mz_ + o);
+        p = _mm512_add_ps(p, k);
+        const __m512 kx = _mm512_mul_ps(k, mx), ky = _mm512_mul_ps(k, my), kz = _mm512_mul_ps(k, mz);
+        // k m' m' (s's order) and m' m' (b's), then u = (k m' m') (m' m').
+        const __m512 kxx = _mm512_mul_ps(kx, mx), kxy = _mm512_mul_ps(kx, my),
+                     kxz = _mm512_mul_ps(kx, mz), kyy = _mm512_mul_ps(ky, my),
+                     kyz = _mm512_mul_ps(ky, mz), kzz = _mm512_mul_ps(kz, mz);
+        s00 = _mm512_add_ps(s00, kxx);
+        s01 = _mm512_add_ps(s01, kxy);
+        s02 = _mm512_add_ps(s02, kxz);
+        s11 = _mm512_add_ps(s11, kyy);
+        s12 = _mm512_add_ps(s12, kyz);
+        s22 = _mm512_add_ps(s22, kzz);
+        const __m512 yy = _mm512_mul_ps(my, my), yz = _mm512_mul_ps(my, mz), zz = _mm512_mul_ps(mz, mz);
+        u0 = _mm512_fmadd_ps(kxx, _mm512_mul_ps(mx, mx), u0);
+        u1 = _mm512_fmadd_ps(kxx, _mm512_mul_ps(mx, my), u1);
+        u2 = _mm512_fmadd_ps(kxx, _mm512_mul_ps(mx, mz), u2);
+        u3 = _mm512_fmadd_ps(kxx, yy, u3);
+        u4 = _mm512_fmadd_ps(kxx, yz, u4);
+        u5 = _mm512_fmadd_ps(kxx, zz, u5);
+        u6 = _mm512_fmadd_ps(kxy, yy, u6);
+        u7 = _mm512_fmadd_ps(kxy, yz, u7);
+        u8 = _mm512_fmadd_ps(kxy, zz, u8);
+        u9 = _mm512_fmadd_ps(kxz, zz, u9);
+        u10 = _mm512_fmadd_ps(kyy, yy, u10);
+        u11 = _mm512_fmadd_ps(kyy, yz, u11);
+        u12 = _mm512_fmadd_ps(kyy, zz, u12);
+        u13 = _mm512_fmadd_ps(kyz, zz, u13);
+        u14 = _mm512_fmadd_ps(kzz, zz, u14);
+    }
+    const __m512 zero = _mm512_setzero_ps();
+    const __m512d first = _mm512_setr_pd(0.125, 0.03125, 0.03125, 0.03125, 0.03125, 0.03125,
+                                         0.03125, 0.0078125),
+                  rest = _mm512_set1_pd(0.0078125);
+    _mm512_storeu_pd(acc, _mm512_fmadd_pd(sums8(p, s00, s01, s02, s11, s12, s22, u0), first,
+                                          _mm512_loadu_pd(acc)));
+    _mm512_storeu_pd(acc + 8, _mm512_fmadd_pd(sums8(u1, u2, u3, u4, u5, u6, u7, u8), rest,
+                                              _mm512_loadu_pd(acc + 8)));
+    _mm512_storeu_pd(acc + 16, _mm512_fmadd_pd(sums8(u9, u10, u11, u12, u13, u14, zero, zero), rest,
+                                               _mm512_loadu_pd(acc + 16)));
+}
+
 // expansion_add, 16 sources a vector. One source's chain (r0, R^2, rsqrt,
 // Newton, products, sums) is ~55 cycles long, and the 23 sums in registers
 // leave none for a second source in flight: so each block is two passes,
@@ -147,7 +202,8 @@ FLAME_AVX512 inline __m512d sums8(__m512 x0, __m512 x1, __m512 x2, __m512 x3, __
 // 8 and 32 times the sums, scaled back exactly in double; the fewest
 // multiplies, which bound the second pass. The sums are named vectors (an
 // array of them stayed in memory, stored every iteration). Each block's
-// lanes go into e as 23 doubles in its order.
+// lanes go into e as 23 doubles in its order; with h > 0 the first pass
+// also keeps k and m' for the third order's sums (third_sums, a third pass).
 template <bool Weighted, bool Split>
 FLAME_AVX512 void expansion_all(const FloatPoints &s, const float c[3], float eps2,
                                 LocalExpansion &e) {
@@ -161,6 +217,10 @@ FLAME_AVX512 void expansion_all(const FloatPoints &s, const float c[3], float ep
     const __m512 cx = _mm512_set1_ps(c[0]), cy = _mm512_set1_ps(c[1]), cz = _mm512_set1_ps(c[2]);
     const __m512 e2 = _mm512_set1_ps(eps2 > expansion_eps2_floor ? eps2 : expansion_eps2_floor);
     const __m512 three = _mm512_set1_ps(3.0f);
+    const bool third = e.h > 0;
+    const __m512 hv = _mm512_set1_ps(static_cast<float>(e.h));
+    double acc3[24] = {e.p, e.s[0], e.s[1], e.s[2], e.s[3], e.s[4], e.s[5]};
+    for (int k = 0; k < 15; ++k) acc3[7 + k] = e.u[k];
     for (uint32_t b0 = 0; b0 < s.n; b0 += source_block) {
         const uint32_t b1 = s.n - b0 < source_block ? s.n : b0 + source_block;
         __m512 f0, f1, f2, a, b00, b01, b02, b11, b12, b22, v0, v1, v2, t000, t001, t002, t011,
@@ -168,7 +228,8 @@ FLAME_AVX512 void expansion_all(const FloatPoints &s, const float c[3], float ep
         f0 = f1 = f2 = a = b00 = b01 = b02 = b11 = b12 = b22 = v0 = v1 = v2 = t000 = t001 =
             t002 = t011 = t012 = t022 = t111 = t112 = t122 = t222 = _mm512_setzero_ps();
         alignas(64) float rx_[source_block], ry_[source_block], rz_[source_block],
-            wg_[source_block], g2_[source_block];
+            wg_[source_block], g2_[source_block], k_[source_block], mx_[source_block],
+            my_[source_block], mz_[source_block];
         for (uint32_t j = b0; j < b1; j += 16) {
             const auto in =
                 static_cast<__mmask16>(b1 - j >= 16 ? 0xffffu : (1u << (b1 - j)) - 1);
@@ -194,6 +255,15 @@ FLAME_AVX512 void expansion_all(const FloatPoints &s, const float c[3], float ep
             _mm512_store_ps(wg_ + o,
                             Weighted ? _mm512_mul_ps(_mm512_maskz_loadu_ps(in, s.w + j), g) : g);
             _mm512_store_ps(g2_ + o, _mm512_mul_ps(g, g));
+            if (third) {
+                // k = w g^3 h = 8 w h / R^3, as (w g) (g (g h)): g h <= 2
+                // keeps it in range; m' = g r0 = 2 n.
+                const __m512 wg = _mm512_load_ps(wg_ + o);
+                _mm512_store_ps(k_ + o, _mm512_mul_ps(wg, _mm512_mul_ps(g, _mm512_mul_ps(g, hv))));
+                _mm512_store_ps(mx_ + o, _mm512_mul_ps(g, rx));
+                _mm512_store_ps(my_ + o, _mm512_mul_ps(g, ry));
+                _mm512_store_ps(mz_ + o, _mm512_mul_ps(g, rz));
+            }
         }
         for (uint32_t o = 0; o < b1 - b0; o += 16) {
             const __m512 rx = _mm512_load_ps(rx_ + o), ry = _mm512_load_ps(ry_ + o),
@@ -242,6 +312,12 @@ FLAME_AVX512 void expansion_all(const FloatPoints &s, const float c[3], float ep
         _mm512_storeu_pd(acc + 16,
                          _mm512_fmadd_pd(sums8(t011, t012, t022, t111, t112, t122, t222, zero),
                                          scale2, _mm512_loadu_pd(acc + 16)));
+        if (third) third_sums(k_, mx_, my_, mz_, b1 - b0, acc3);
+    }
+    if (third) {
+        e.p = acc3[0];
+        for (int k = 0; k < 6; ++k) e.s[k] = acc3[1 + k];
+        for (int k = 0; k < 15; ++k) e.u[k] = acc3[7 + k];
     }
     double *const to[23] = {&e.f[0], &e.f[1], &e.f[2], &e.a,    &e.b[0], &e.b[1],
                             &e.b[2], &e.b[3], &e.b[4], &e.b[5], &e.v[0], &e.v[1],

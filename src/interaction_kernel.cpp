@@ -85,6 +85,14 @@ void sum_chunk(const FloatPoints &t, uint32_t b, uint32_t nt, const FloatPoints 
     }
 }
 
+// u's components (xxxx .. zzzz) as products of two of b's (xx xy xz yy yz
+// zz), and the component for axis a times t's (xxx .. zzz).
+constexpr int quartic_pairs[15][2] = {{0, 0}, {0, 1}, {0, 2}, {0, 3}, {0, 4}, {0, 5}, {1, 3}, {1, 4},
+                                      {1, 5}, {2, 5}, {3, 3}, {3, 4}, {3, 5}, {4, 5}, {5, 5}};
+constexpr int quartic_of[3][10] = {{0, 1, 2, 3, 4, 5, 6, 7, 8, 9},
+                                   {1, 3, 4, 6, 7, 8, 10, 11, 12, 13},
+                                   {2, 4, 5, 7, 8, 9, 11, 12, 13, 14}};
+
 // The expansion's sources, 16 a lane each: r0 = c - s, and the weight; lanes
 // past the list have r0 = 0 and w = 0, so they are skipped.
 void expansion_lanes(const FloatPoints &s, const float c[3], uint32_t b, uint32_t n, float *rx,
@@ -119,11 +127,14 @@ void interaction_sum_portable(const FloatPoints &t, const FloatPoints &s, float 
 void expansion_add_portable(const FloatPoints &s, const float c[3], float eps2,
                             LocalExpansion &e) {
     const float e2 = std::max(eps2, expansion_eps2_floor);
+    const bool third = e.h > 0;
+    const auto h = static_cast<float>(e.h);
     for (uint32_t b0 = 0; b0 < s.n; b0 += source_block) {
         const uint32_t b1 = std::min(s.n, b0 + source_block);
-        // The 23 sums in LocalExpansion's order, a lane each.
+        // The 23 sums in LocalExpansion's order, a lane each, and the third
+        // order's 22.
         float f[3][lanes] = {}, a[lanes] = {}, bb[6][lanes] = {}, v[3][lanes] = {},
-              t[10][lanes] = {};
+              t[10][lanes] = {}, p[lanes] = {}, ss[6][lanes] = {}, uu[15][lanes] = {};
         for (uint32_t m = b0; m < b1; m += lanes) {
             float rx[lanes], ry[lanes], rz[lanes], w[lanes];
             expansion_lanes(s, c, m, std::min(lanes, b1 - m), rx, ry, rz, w);
@@ -152,6 +163,14 @@ void expansion_add_portable(const FloatPoints &s, const float c[3], float eps2,
                 v[0][l] += vx;
                 v[1][l] += vy;
                 v[2][l] += vz;
+                if (third) {
+                    // w h / R^3 as (w / R^2) (h / R): h / R <= 1 keeps it in range.
+                    const float pl = wr2 * (h * u);
+                    p[l] += pl;
+                    for (int k = 0; k < 6; ++k) ss[k][l] += pl * nn[k];
+                    for (int k = 0; k < 15; ++k)
+                        uu[k][l] += pl * nn[quartic_pairs[k][0]] * nn[quartic_pairs[k][1]];
+                }
             }
         }
         // Each lane into double, in lane order.
@@ -161,6 +180,11 @@ void expansion_add_portable(const FloatPoints &s, const float c[3], float eps2,
             for (int i = 0; i < 6; ++i) e.b[i] += bb[i][l];
             for (int i = 0; i < 3; ++i) e.v[i] += v[i][l];
             for (int i = 0; i < 10; ++i) e.t[i] += t[i][l];
+            if (third) {
+                e.p += p[l];
+                for (int i = 0; i < 6; ++i) e.s[i] += ss[i][l];
+                for (int i = 0; i < 15; ++i) e.u[i] += uu[i][l];
+            }
         }
     }
 }
@@ -192,6 +216,26 @@ void expansion_apply(const LocalExpansion &e, const float c[3], const FloatPoint
         oz[i] += e.f[2] + e.a * dz - (b[2] * dx + b[4] * dy + b[5] * dz) +
                  1.5 * (q[2] * xx + q[4] * xy + q[5] * xz + q[7] * yy + q[8] * yz + q[9] * zz) -
                  dz * vd - 0.5 * e.v[2] * d2;
+        if (e.h > 0) {
+            // (1.5 d (s:dd) - 0.5 d |d|^2 p + 1.5 |d|^2 (s d) - 2.5 (u ddd)) / h.
+            const double *m = e.s, *u = e.u;
+            const double sdd = m[0] * xx + m[1] * xy + m[2] * xz + m[3] * yy + m[4] * yz + m[5] * zz;
+            const double sd[3] = {m[0] * dx + m[1] * dy + m[2] * dz, m[1] * dx + m[3] * dy + m[4] * dz,
+                                  m[2] * dx + m[4] * dy + m[5] * dz};
+            // d d d in t's order, each with its count of orderings.
+            const double c3[10] = {dx * dx * dx,     3 * dx * dx * dy, 3 * dx * dx * dz,
+                                   3 * dx * dy * dy, 6 * dx * dy * dz, 3 * dx * dz * dz,
+                                   dy * dy * dy,     3 * dy * dy * dz, 3 * dy * dz * dz,
+                                   dz * dz * dz};
+            double uddd[3] = {0, 0, 0};
+            for (int a = 0; a < 3; ++a)
+                for (int k = 0; k < 10; ++k) uddd[a] += u[quartic_of[a][k]] * c3[k];
+            const double common = 1.5 * sdd - 0.5 * d2 * e.p, inv = 1.0 / e.h;
+            const double d[3] = {dx, dy, dz};
+            double *out[3] = {ox + i, oy + i, oz + i};
+            for (int a = 0; a < 3; ++a)
+                *out[a] += (d[a] * common + 1.5 * d2 * sd[a] - 2.5 * uddd[a]) * inv;
+        }
     }
 }
 

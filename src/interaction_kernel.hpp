@@ -59,21 +59,33 @@ constexpr uint32_t source_block = 128;
 void interaction_sum(const FloatPoints &targets, const FloatPoints &sources, float eps2,
                      double *ox, double *oy, double *oz);
 
-// A second-order local (Taylor) expansion, about a centre c, of the sum over
-// sources far from c: with r0 = c - s, R = |r0|, n = r0 / R and t = c + d,
+// A local (Taylor) expansion, about a centre c, of the sum over sources far
+// from c: with r0 = c - s, R = |r0|, n = r0 / R and t = c + d,
 //   (t - s) / |t - s| ~ n + (d - n (n.d)) / R
-//                       + (3 n (n.d)^2 - 2 d (n.d) - n |d|^2) / (2 R^2).
-// Summed with weights, all of it follows from 23 sums: f = w n, a = w / R,
-// b = (w / R) n n, v = (w / R^2) n, t = (w / R^2) n n n (symmetric: b and t
-// in the order xx xy xz yy yz zz and xxx xxy xxz xyy xyz xzz yyy yyz yzz zzz).
+//                       + (3 n (n.d)^2 - 2 d (n.d) - n |d|^2) / (2 R^2)
+//                       + (d (3 (n.d)^2 - |d|^2) + n (3 (n.d) |d|^2 - 5 (n.d)^3)) / (2 R^3).
+// Summed with weights, the first three terms follow from 23 sums: f = w n,
+// a = w / R, b = (w / R) n n, v = (w / R^2) n, t = (w / R^2) n n n; the
+// third-order term from 22 more, scaled by a length h: p = w h / R^3,
+// s = p n n, u = p n n n n (symmetric: b and s in the order xx xy xz yy yz
+// zz, t xxx xxy xxz xyy xyz xzz yyy yyz yzz zzz, u xxxx xxxy xxxz xxyy xxyz
+// xxzz xyyy xyyz xyzz xzzz yyyy yyyz yyzz yzzz zzzz). With h at most R for
+// every source (a group's half diagonal, its cells at least that far), the
+// scaled sums stay within the range of v and t. h = 0: second order only.
 // Accumulated once over a group's far cells and evaluated at each target, it
 // replaces one pair a target and cell. For |d| <= q R (q < 1) over all its
-// sources, a target's error is at most 2 q^3 / (1 - q) of its sum of |w|
-// (the third coefficient in |d| / R of the unit vector is
-// n P3(-cos) + e P2(-cos), Legendre polynomials, at most 2 long).
-// Zero-initialised: empty. Every expansion_add into one must use the same c.
+// sources, a target's error is at most 2 q^3 / (1 - q) of its sum of |w| to
+// second order, 2 q^4 / (1 - q) to third (the k-th coefficient in |d| / R of
+// the unit vector is n P_k(-cos) + e P_(k-1)(-cos), Legendre polynomials, at
+// most 2 long), and the expansion is at most 1 + q + q^2 / sqrt(3) (second
+// order) or 1 + q + q^2 / sqrt(3) + q^3 / 2 (third) times the sum of |w|
+// long (the largest the terms can be: q, q^2 / sqrt(3), q^3 / 2, at d
+// across n).
+// Zero-initialised: empty, second order. Set h before the first
+// expansion_add; every expansion_add into one must use the same c and h.
 struct LocalExpansion {
     double f[3], a, b[6], v[3], t[10];
+    double h, p, s[6], u[15];
 };
 
 // Below this, eps2 is taken as this (FloatFrame's never is): w / R^2 stays
@@ -86,7 +98,8 @@ constexpr float expansion_eps2_floor = 0x1p-80f;
 // block's lanes added into e in double in a fixed order. So e depends on
 // the source list alone, and a list cut at a multiple of source_block into
 // two calls gives the same bits (cut elsewhere, the same up to rounding).
-// Finite for weights up to 2^32 (a tree's counts), 2^8 inside float's range.
+// Finite for weights up to 2^32 (a tree's counts), 2^8 inside float's range
+// (with h at most |c - s|).
 void expansion_add(const FloatPoints &sources, const float c[3], float eps2, LocalExpansion &e);
 
 // out[i] += e at targets[i] (hi + lo), i in [0, targets.n): in double, from

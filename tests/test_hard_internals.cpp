@@ -324,8 +324,8 @@ static void test_integrators_split_calls(void **) {
 
 // Barnes-Hut keeps the model's bound on the interaction within a factor:
 // each far cell adds its count times a unit vector, or (in a group's local
-// expansion, q = expansion_ratio(theta)) at most 1 + q + q^2 / sqrt(3) times
-// its count (barnes_hut.hpp), so |F_r| <= |k| (N - 1) (1 + q + q^2 / sqrt(3));
+// expansion, q = expansion_ratio(theta)) at most 1 + q + q^2 / sqrt(3) + q^3 / 2
+// times its count (barnes_hut.hpp), so |F_r| is at most |k| (N - 1) times that;
 // and coincident particles (a point source) give a finite zero force in one
 // cell. (Here the groups have too few cells for an expansion;
 // test_interaction.cpp's test_tree_expansions checks the bound with them.)
@@ -346,7 +346,8 @@ static void test_barnes_hut_bounded(void **) {
         std::vector<double> vx(n), vy(n), vz(n);
         uint64_t pairs = 0;
         tree.add_forces(-3.0, theta, vx.data(), vy.data(), vz.data(), &pairs);
-        const double q = InteractionTree::expansion_ratio(theta), grow = 1 + q + q * q / std::sqrt(3.0);
+        const double q = InteractionTree::expansion_ratio(theta),
+                     grow = 1 + q + q * q / std::sqrt(3.0) + q * q * q / 2;
         for (uint32_t i = 0; i < n; ++i) {
             const double m = std::sqrt(vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
             assert_true(std::isfinite(m) && m <= 3.0 * (n - 1) * grow * (1 + 1e-6));

@@ -324,6 +324,13 @@ static void apply_at(const LocalExpansion &e, const float c[3], const double d[3
     expansion_apply(e, c, tp.view(true, false), &out[0], &out[1], &out[2]);
 }
 
+// An empty expansion of the third order scaled by h (0: second order).
+static LocalExpansion fresh(double h) {
+    LocalExpansion e{};
+    e.h = h;
+    return e;
+}
+
 // n sources uniform in a ball of radius `radius` about c + dist u, weights
 // whole numbers in [1, 1000].
 static KernelPoints ball(uint32_t n, const float c[3], const double u[3], double dist,
@@ -345,8 +352,9 @@ static const double towards[3] = {1.0 / 3, 2.0 / 3, -2.0 / 3};  // a unit vector
 
 // A cluster (200 sources within 0.05 of a point 0.5 from c) seen from
 // c + d, |d| = h, h/2, h/4, in four directions: the error against the double
-// sum falls as |d|^3 (the expansion is second order: each halving divides it
-// by ~8), and stays within the header's bound 2 q^3 / (1 - q) sum |w|.
+// sum falls as |d|^3 to second order (each halving divides it by ~8) and as
+// |d|^4 to third (by ~16), and stays within the header's bound,
+// 2 q^3 / (1 - q) or 2 q^4 / (1 - q) of sum |w|.
 static void test_expansion_converges(void **) {
     const float *c = expansion_c;
     const KernelPoints s = ball(200, c, towards, 0.5, 0.05, 31);
@@ -362,50 +370,53 @@ static void test_expansion_converges(void **) {
                                {0.6, 0.0, 0.8},
                                {0.0, 0.6, 0.8},
                                {std::sqrt(0.5), std::sqrt(0.5), 0.0}};
-    const double h = 0.04;
-    double lo_ratio = 1e300, hi_ratio = 0, worst_bound = 0, smallest = 1e300;
-    for (Kernel k : kernels()) {
-        set_interaction_kernel(k);
-        for (bool weighted : {false, true}) {
-            LocalExpansion e{};
-            expansion_add(s.view(true, weighted), c, 0x1p-80f, e);
-            for (const auto &dir : dirs) {
-                double err[3];
-                for (int j = 0; j < 3; ++j) {
-                    const double hj = std::ldexp(h, -j);
-                    const double d[3] = {hj * dir[0], hj * dir[1], hj * dir[2]};
-                    double got[3], t[3], ref[3], wsum;
-                    apply_at(e, c, d, got, t);
-                    direct_sum(s, true, weighted, t, ref, &wsum);
-                    err[j] = std::hypot(got[0] - ref[0], got[1] - ref[1], got[2] - ref[2]) / wsum;
-                    const double q = hj / rmin, bound = 2 * q * q * q / (1 - q);
-                    if (!(err[j] <= bound))
-                        fail_msg("%s, |d| %g: error %g of sum |w| > bound %g",
-                                 interaction_kernel_name(), hj, err[j], bound);
-                    worst_bound = std::max(worst_bound, err[j] / bound);
-                    smallest = std::min(smallest, err[j]);
-                }
-                // Far above float noise (~1e-7), so the ratios are the truncation's.
-                assert_true(err[2] > 1e-6);
-                for (int j = 0; j < 2; ++j) {
-                    const double ratio = err[j] / err[j + 1];
-                    if (!(ratio > 5 && ratio < 11))
-                        fail_msg("%s, weighted %d: errors %g %g %g, ratio %g not ~8",
-                                 interaction_kernel_name(), weighted, err[0], err[1], err[2], ratio);
-                    lo_ratio = std::min(lo_ratio, ratio);
-                    hi_ratio = std::max(hi_ratio, ratio);
+    for (const int order : {2, 3}) {
+        // The third order's error at 0.04 would be near float noise: from 0.16.
+        const double h = order == 2 ? 0.04 : 0.16;
+        double lo_ratio = 1e300, hi_ratio = 0, worst_bound = 0, smallest = 1e300;
+        for (Kernel k : kernels()) {
+            set_interaction_kernel(k);
+            for (bool weighted : {false, true}) {
+                LocalExpansion e = fresh(order == 3 ? 0.25 : 0.0);
+                expansion_add(s.view(true, weighted), c, 0x1p-80f, e);
+                for (const auto &dir : dirs) {
+                    double err[3];
+                    for (int j = 0; j < 3; ++j) {
+                        const double hj = std::ldexp(h, -j);
+                        const double d[3] = {hj * dir[0], hj * dir[1], hj * dir[2]};
+                        double got[3], t[3], ref[3], wsum;
+                        apply_at(e, c, d, got, t);
+                        direct_sum(s, true, weighted, t, ref, &wsum);
+                        err[j] = std::hypot(got[0] - ref[0], got[1] - ref[1], got[2] - ref[2]) / wsum;
+                        const double q = hj / rmin, bound = 2 * std::pow(q, order + 1) / (1 - q);
+                        if (!(err[j] <= bound))
+                            fail_msg("%s, order %d, |d| %g: error %g of sum |w| > bound %g",
+                                     interaction_kernel_name(), order, hj, err[j], bound);
+                        worst_bound = std::max(worst_bound, err[j] / bound);
+                        smallest = std::min(smallest, err[j]);
+                    }
+                    // Far above float noise (~1e-7), so the ratios are the truncation's.
+                    assert_true(err[2] > 1e-6);
+                    const double expect = order == 2 ? 8 : 16;
+                    for (int j = 0; j < 2; ++j) {
+                        const double ratio = err[j] / err[j + 1];
+                        if (!(ratio > 0.6 * expect && ratio < 1.4 * expect))
+                            fail_msg("%s, order %d, weighted %d: errors %g %g %g, ratio %g not ~%g",
+                                     interaction_kernel_name(), order, weighted, err[0], err[1],
+                                     err[2], ratio, expect);
+                        lo_ratio = std::min(lo_ratio, ratio);
+                        hi_ratio = std::max(hi_ratio, ratio);
+                    }
                 }
             }
         }
+        print_message("expansion, order %d: error ratios per halving of |d| %.3f .. %.3f, smallest "
+                      "error %.3g of sum |w|, at most %.3f of the bound\n",
+                      order, lo_ratio, hi_ratio, smallest, worst_bound);
     }
     set_interaction_kernel(Kernel::automatic);
-    print_message("expansion: error ratios per halving of |d| %.3f .. %.3f, smallest error %.3g "
-                  "of sum |w|, at most %.3f of the bound\n",
-                  lo_ratio, hi_ratio, smallest, worst_bound);
 }
 
-// At d = 0 (the target on c) the expansion is f = sum w n alone: the direct
-// sum to float rounding (1e-6 of sum |w|), for near and far sources alike.
 static void test_expansion_at_centre(void **) {
     const float *c = expansion_c;
     // 1000 sources (8 blocks) from 0.05 to 1.55 away: a ball of radius 0.75
@@ -415,7 +426,7 @@ static void test_expansion_at_centre(void **) {
         set_interaction_kernel(k);
         for (bool lo : {false, true}) {
             for (bool weighted : {false, true}) {
-                LocalExpansion e{};
+                LocalExpansion e = fresh(weighted ? 0.05 : 0.0);
                 expansion_add(s.view(lo, weighted), c, 0x1p-80f, e);
                 const double zero[3] = {0, 0, 0};
                 double got[3], t[3], ref[3], wsum;
@@ -432,13 +443,16 @@ static void test_expansion_at_centre(void **) {
     set_interaction_kernel(Kernel::automatic);
 }
 
-// The 23 sums of e as an array, in LocalExpansion's order.
+// The 45 sums of e as an array, in LocalExpansion's order.
 static std::vector<double> sums_of(const LocalExpansion &e) {
     std::vector<double> v(e.f, e.f + 3);
     v.push_back(e.a);
     v.insert(v.end(), e.b, e.b + 6);
     v.insert(v.end(), e.v, e.v + 3);
     v.insert(v.end(), e.t, e.t + 10);
+    v.push_back(e.p);
+    v.insert(v.end(), e.s, e.s + 6);
+    v.insert(v.end(), e.u, e.u + 15);
     return v;
 }
 
@@ -464,10 +478,12 @@ static void test_expansion_kernels_agree(void **) {
         for (bool lo : {false, true}) {
             for (bool weighted : {false, true}) {
                 const FloatPoints v = s.view(lo, weighted, 0, n);
-                LocalExpansion ep{}, ea{};
+                // The third order's sums scaled by h = 0.04 (below every R).
+                const double h = 0.04;
+                LocalExpansion ep = fresh(h), ea = fresh(h);
                 expansion_add_portable(v, c, 0x1p-80f, ep);
                 expansion_add_avx512(v, c, 0x1p-80f, ea);
-                double scale[3] = {0, 0, 0};
+                double scale[4] = {0, 0, 0, 0};
                 for (uint32_t i = 0; i < n; ++i) {
                     double p[3];
                     s.at(i, lo, p);
@@ -476,10 +492,11 @@ static void test_expansion_kernels_agree(void **) {
                     scale[0] += w;
                     scale[1] += w / r;
                     scale[2] += w / (r * r);
+                    scale[3] += w * h / (r * r * r);
                 }
                 const std::vector<double> a = sums_of(ep), b = sums_of(ea);
                 for (size_t i = 0; i < a.size(); ++i) {
-                    const double sc = scale[i < 3 ? 0 : i < 10 ? 1 : 2];
+                    const double sc = scale[i < 3 ? 0 : i < 10 ? 1 : i < 23 ? 2 : 3];
                     const double diff = std::fabs(a[i] - b[i]);
                     if (!(diff <= 1e-6 * sc))
                         fail_msg("n %u, lo %d, weighted %d, sum %zu: portable %.9g, AVX-512 %.9g",
@@ -503,7 +520,9 @@ static void test_expansion_skips_and_cuts(void **) {
         set_interaction_kernel(k);
         for (bool lo : {false, true}) {
             for (bool weighted : {false, true}) {
-                LocalExpansion whole{};
+                // Weighted, the third order too (h below every R here).
+                const double h = weighted ? 0.05 : 0.0;
+                LocalExpansion whole = fresh(h);
                 expansion_add(s.view(lo, weighted), c, eps2, whole);
                 // Heavy sources on c, at |c - s|^2 = eps2 exactly, inside it,
                 // and (with lo parts) one whose hi and lo cancel on c.
@@ -515,19 +534,19 @@ static void test_expansion_skips_and_cuts(void **) {
                     more.add(double{c[0]} + 0x1p-8, c[1], c[2], 1e6f);
                     more.xl.back() = static_cast<float>(-0x1p-8);  // hi + lo = c
                 }
-                LocalExpansion with{};
+                LocalExpansion with = fresh(h);
                 expansion_add(more.view(lo, weighted), c, eps2, with);
                 assert_memory_equal(&whole, &with, sizeof whole);
                 // Below the floor eps2 counts as the floor: a source 2^-41
                 // from c adds nothing even with eps2 = 0.
                 KernelPoints tiny = s;
                 tiny.add(c[0], c[1], double{c[2]} + 0x1p-41, 1e6f);
-                LocalExpansion a{}, b{};
+                LocalExpansion a = fresh(h), b = fresh(h);
                 expansion_add(s.view(lo, weighted), c, 0.0f, a);
                 expansion_add(tiny.view(lo, weighted), c, 0.0f, b);
                 assert_memory_equal(&a, &b, sizeof a);
                 // An empty list: e stays zero, or as it was.
-                LocalExpansion empty{}, zero{};
+                LocalExpansion empty = fresh(h), zero = fresh(h);
                 expansion_add(s.view(lo, weighted, 0, 0), c, eps2, empty);
                 assert_memory_equal(&empty, &zero, sizeof zero);
                 LocalExpansion same = whole;
@@ -535,7 +554,7 @@ static void test_expansion_skips_and_cuts(void **) {
                 assert_memory_equal(&same, &whole, sizeof whole);
                 // Cut at 128 and at 256.
                 for (uint32_t cut : {128u, 256u}) {
-                    LocalExpansion two{};
+                    LocalExpansion two = fresh(h);
                     expansion_add(s.view(lo, weighted, 0, cut), c, eps2, two);
                     expansion_add(s.view(lo, weighted, cut), c, eps2, two);
                     assert_memory_equal(&two, &whole, sizeof whole);
@@ -547,8 +566,8 @@ static void test_expansion_skips_and_cuts(void **) {
 }
 
 // Weights up to 2^32 at distances just above sqrt(eps2) = 2^-40 (the
-// smallest eps2, the floor) give 23 finite sums and a finite force: w / R^2
-// is ~2^112, and float overflows at 2^128.
+// smallest eps2, the floor) give 45 finite sums and a finite force: w / R^2
+// and w h / R^3 are ~2^112, and float overflows at 2^128.
 static void test_expansion_finite(void **) {
     const float *c = expansion_c;
     const double r = 0x1p-40 * (1 + 0x1p-20);
@@ -571,11 +590,13 @@ static void test_expansion_finite(void **) {
         set_interaction_kernel(k);
         for (bool weighted : {false, true}) {
             for (float eps2 : {0.0f, 0x1p-80f}) {
-                // Only with lo parts: their hi parts are c itself.
-                LocalExpansion e{};
+                // Only with lo parts: their hi parts are c itself. The third
+                // order with h = 2^-40 (at most every R), w h / R^3 ~ 2^112.
+                LocalExpansion e = fresh(weighted ? 0x1p-40 : 0.0);
                 expansion_add(s.view(true, weighted), c, eps2, e);
                 for (double x : sums_of(e)) assert_true(std::isfinite(x));
                 assert_true(e.a > 0);  // they were not skipped
+                if (weighted) assert_true(e.p > 0);
                 const double d[3] = {0x1p-42, 0, 0};
                 double out[3], t[3];
                 apply_at(e, c, d, out, t);
@@ -708,11 +729,11 @@ static void test_tree_expansions(void **) {
             print_message("theta %.1f, %s: %llu cells expanded, norm-relative error %.3g\n", theta,
                           k == Kernel::avx512 ? "avx512" : "portable",
                           static_cast<unsigned long long>(expanded), e);
-            // Measured: 0.0079 at theta 0.5 (72,000 cells expanded), 0.0030
-            // at 0.3 (87,000), on both kernels.
+            // Measured: 0.0079 at theta 0.5 (254,000 cells expanded), 0.0030
+            // at 0.3 (487,000), on both kernels.
             assert_true(e < (theta == 0.5 ? 0.01 : 0.004));
             const double q = InteractionTree::expansion_ratio(theta);
-            const double bound = (n - 1) * (1 + q + q * q / std::sqrt(3.0)) * (1 + 1e-6);
+            const double bound = (n - 1) * (1 + q + q * q / std::sqrt(3.0) + q * q * q / 2) * (1 + 1e-6);
             for (uint32_t i = 0; i < n; ++i)
                 assert_true(std::hypot(f.vx[i], f.vy[i], f.vz[i]) <= bound);
         }

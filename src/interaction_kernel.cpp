@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cfloat>
 #include <cmath>
+#include <utility>
 
 namespace flame3d {
 
@@ -86,12 +87,9 @@ void sum_chunk(const FloatPoints &t, uint32_t b, uint32_t nt, const FloatPoints 
 }
 
 // u's components (xxxx .. zzzz) as products of two of b's (xx xy xz yy yz
-// zz), and the component for axis a times t's (xxx .. zzz).
+// zz).
 constexpr int quartic_pairs[15][2] = {{0, 0}, {0, 1}, {0, 2}, {0, 3}, {0, 4}, {0, 5}, {1, 3}, {1, 4},
                                       {1, 5}, {2, 5}, {3, 3}, {3, 4}, {3, 5}, {4, 5}, {5, 5}};
-constexpr int quartic_of[3][10] = {{0, 1, 2, 3, 4, 5, 6, 7, 8, 9},
-                                   {1, 3, 4, 6, 7, 8, 10, 11, 12, 13},
-                                   {2, 4, 5, 7, 8, 9, 11, 12, 13, 14}};
 
 // The expansion's sources, 16 a lane each: r0 = c - s, and the weight; lanes
 // past the list have r0 = 0 and w = 0, so they are skipped.
@@ -196,45 +194,102 @@ void expansion_add(const FloatPoints &s, const float c[3], float eps2, LocalExpa
         expansion_add_portable(s, c, eps2, e);
 }
 
+namespace {
+// Where a symmetric tensor's component with indices (i, j, ..) sits in
+// LocalExpansion's order for its rank (the sorted tuples in lexicographic
+// order: xx xy xz yy yz zz; xxx xxy .. zzz; xxxx .. zzzz), and its count of
+// orderings (of the sorted tuple).
+struct SymTables {
+    int s2[3][3], s3[3][3][3], s4[3][3][3][3];
+    int n2[3][3], n3[3][3][3];
+    SymTables() {
+        int at = 0;
+        for (int i = 0; i < 3; ++i)
+            for (int j = i; j < 3; ++j) {
+                for (const auto &p : {std::pair{i, j}, {j, i}}) s2[p.first][p.second] = at;
+                n2[i][j] = n2[j][i] = i == j ? 1 : 2;
+                ++at;
+            }
+        at = 0;
+        for (int i = 0; i < 3; ++i)
+            for (int j = i; j < 3; ++j)
+                for (int k = j; k < 3; ++k) {
+                    const int t[3] = {i, j, k};
+                    const int n = i == k ? 1 : (i == j || j == k) ? 3 : 6;
+                    int p[3] = {0, 1, 2};
+                    do {
+                        s3[t[p[0]]][t[p[1]]][t[p[2]]] = at;
+                        n3[t[p[0]]][t[p[1]]][t[p[2]]] = n;
+                    } while (std::next_permutation(p, p + 3));
+                    ++at;
+                }
+        at = 0;
+        for (int i = 0; i < 3; ++i)
+            for (int j = i; j < 3; ++j)
+                for (int k = j; k < 3; ++k)
+                    for (int l = k; l < 3; ++l) {
+                        const int t[4] = {i, j, k, l};
+                        int p[4] = {0, 1, 2, 3};
+                        do {
+                            s4[t[p[0]]][t[p[1]]][t[p[2]]][t[p[3]]] = at;
+                        } while (std::next_permutation(p, p + 4));
+                        ++at;
+                    }
+    }
+};
+const SymTables &sym() {
+    static const SymTables t;
+    return t;
+}
+}  // namespace
+
+// The expansion as a cubic polynomial in d for each axis (coefficients of
+// 1, d_j, the 6 products d_j d_k and the 10 d_i d_j d_k, in b's and t's
+// orders), made once, then evaluated at each target.
 void expansion_apply(const LocalExpansion &e, const float c[3], const FloatPoints &t, double *ox,
                      double *oy, double *oz) {
+    const SymTables &y = sym();
+    double c1[3][3] = {}, c2[3][6] = {}, c3[3][10] = {};
+    const double inv = e.h > 0 ? 1.0 / e.h : 0.0;
+    for (int a = 0; a < 3; ++a) {
+        // d - n (n.d) over R, summed: a d - b d.
+        c1[a][a] += e.a;
+        for (int j = 0; j < 3; ++j) c1[a][j] -= e.b[y.s2[a][j]];
+        // 1.5 t:dd - d (v.d) - 0.5 v |d|^2.
+        for (int j = 0; j < 3; ++j)
+            for (int k = j; k < 3; ++k) c2[a][y.s2[j][k]] += 1.5 * e.t[y.s3[a][j][k]] * y.n2[j][k];
+        for (int j = 0; j < 3; ++j) {
+            c2[a][y.s2[a][j]] -= e.v[j];
+            c2[a][y.s2[j][j]] -= 0.5 * e.v[a];
+        }
+        if (e.h > 0) {
+            // (1.5 d (s:dd) - 0.5 d |d|^2 p + 1.5 |d|^2 (s d) - 2.5 u ddd) / h.
+            for (int j = 0; j < 3; ++j)
+                for (int k = j; k < 3; ++k) c3[a][y.s3[a][j][k]] += 1.5 * inv * e.s[y.s2[j][k]] * y.n2[j][k];
+            for (int j = 0; j < 3; ++j) {
+                c3[a][y.s3[a][j][j]] -= 0.5 * inv * e.p;
+                for (int k = 0; k < 3; ++k) c3[a][y.s3[j][j][k]] += 1.5 * inv * e.s[y.s2[a][k]];
+            }
+            for (int i = 0; i < 3; ++i)
+                for (int j = i; j < 3; ++j)
+                    for (int k = j; k < 3; ++k)
+                        c3[a][y.s3[i][j][k]] -= 2.5 * inv * e.u[y.s4[a][i][j][k]] * y.n3[i][j][k];
+        }
+    }
+    double *const out[3] = {ox, oy, oz};
     for (uint32_t i = 0; i < t.n; ++i) {
         const double dx = (double{t.x[i]} - c[0]) + (t.xl ? t.xl[i] : 0.0);
         const double dy = (double{t.y[i]} - c[1]) + (t.xl ? t.yl[i] : 0.0);
         const double dz = (double{t.z[i]} - c[2]) + (t.xl ? t.zl[i] : 0.0);
-        // d d in b's order, the off-diagonal ones twice (they are in t twice).
-        const double xx = dx * dx, xy = 2 * dx * dy, xz = 2 * dx * dz, yy = dy * dy,
-                     yz = 2 * dy * dz, zz = dz * dz;
-        const double vd = e.v[0] * dx + e.v[1] * dy + e.v[2] * dz, d2 = xx + yy + zz;
-        const double *b = e.b, *q = e.t;
-        ox[i] += e.f[0] + e.a * dx - (b[0] * dx + b[1] * dy + b[2] * dz) +
-                 1.5 * (q[0] * xx + q[1] * xy + q[2] * xz + q[3] * yy + q[4] * yz + q[5] * zz) -
-                 dx * vd - 0.5 * e.v[0] * d2;
-        oy[i] += e.f[1] + e.a * dy - (b[1] * dx + b[3] * dy + b[4] * dz) +
-                 1.5 * (q[1] * xx + q[3] * xy + q[4] * xz + q[6] * yy + q[7] * yz + q[8] * zz) -
-                 dy * vd - 0.5 * e.v[1] * d2;
-        oz[i] += e.f[2] + e.a * dz - (b[2] * dx + b[4] * dy + b[5] * dz) +
-                 1.5 * (q[2] * xx + q[4] * xy + q[5] * xz + q[7] * yy + q[8] * yz + q[9] * zz) -
-                 dz * vd - 0.5 * e.v[2] * d2;
-        if (e.h > 0) {
-            // (1.5 d (s:dd) - 0.5 d |d|^2 p + 1.5 |d|^2 (s d) - 2.5 (u ddd)) / h.
-            const double *m = e.s, *u = e.u;
-            const double sdd = m[0] * xx + m[1] * xy + m[2] * xz + m[3] * yy + m[4] * yz + m[5] * zz;
-            const double sd[3] = {m[0] * dx + m[1] * dy + m[2] * dz, m[1] * dx + m[3] * dy + m[4] * dz,
-                                  m[2] * dx + m[4] * dy + m[5] * dz};
-            // d d d in t's order, each with its count of orderings.
-            const double c3[10] = {dx * dx * dx,     3 * dx * dx * dy, 3 * dx * dx * dz,
-                                   3 * dx * dy * dy, 6 * dx * dy * dz, 3 * dx * dz * dz,
-                                   dy * dy * dy,     3 * dy * dy * dz, 3 * dy * dz * dz,
-                                   dz * dz * dz};
-            double uddd[3] = {0, 0, 0};
-            for (int a = 0; a < 3; ++a)
-                for (int k = 0; k < 10; ++k) uddd[a] += u[quartic_of[a][k]] * c3[k];
-            const double common = 1.5 * sdd - 0.5 * d2 * e.p, inv = 1.0 / e.h;
-            const double d[3] = {dx, dy, dz};
-            double *out[3] = {ox + i, oy + i, oz + i};
-            for (int a = 0; a < 3; ++a)
-                *out[a] += (d[a] * common + 1.5 * d2 * sd[a] - 2.5 * uddd[a]) * inv;
+        const double xx = dx * dx, xy = dx * dy, xz = dx * dz, yy = dy * dy, yz = dy * dz, zz = dz * dz;
+        const double m2[6] = {xx, xy, xz, yy, yz, zz};
+        const double m3[10] = {xx * dx, xx * dy, xx * dz, xy * dy, xy * dz,
+                               xz * dz, yy * dy, yy * dz, yz * dz, zz * dz};
+        for (int a = 0; a < 3; ++a) {
+            double v = e.f[a] + c1[a][0] * dx + c1[a][1] * dy + c1[a][2] * dz;
+            for (int k = 0; k < 6; ++k) v += c2[a][k] * m2[k];
+            for (int k = 0; k < 10; ++k) v += c3[a][k] * m3[k];
+            out[a][i] += v;
         }
     }
 }

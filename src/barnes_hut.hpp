@@ -30,9 +30,14 @@ class InteractionTree {
 public:
     // Measured at 1e6 particles, theta 0.5: groups of 256 walk a third as
     // often as groups of 64 and fill the 16-lane vectors, for ~1.5x the
-    // pairs a target sums; 0.9 s against 1.5 s on one core.
+    // pairs a target sums; 0.9 s against 1.5 s on one core. With the
+    // third-order expansions, 512 against 256 (a driver calling the tree,
+    // two threads, medians of 4-5 interleaved runs): forces at 10^6 309-314
+    // against 309-328 ms, 10^4 and 10^5 alike; RMS error at 10^4 0.00312
+    // against 0.00354, 10^5 0.00475 against 0.00491, 10^6 0.00688 against
+    // 0.00706. 1024: 380 ms.
     static constexpr uint32_t leaf_size = 16;    // most points in a leaf
-    static constexpr uint32_t group_size = 256;  // most targets sharing a walk
+    static constexpr uint32_t group_size = 512;  // most targets sharing a walk
     // Sources a list holds before it is summed and emptied: where that
     // happens depends on the walk alone, so results do not change with it.
     static constexpr uint32_t list_size = 4096;

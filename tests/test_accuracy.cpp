@@ -112,13 +112,13 @@ static double bh_error(const Cloud &c, double theta, uint64_t *visited = nullptr
 }
 
 // theta -> 0 is the exact sum to rounding; the error falls with theta. On
-// this 3,000-particle flame-like cloud the RMS relative force error is 0.0045
+// this 3,000-particle flame-like cloud the RMS relative force error is 0.0041
 // at theta = 0.5 (asserted below 0.005) and 0.0145 at 1.2, the bonfire's
 // former setting (asserted below 0.016), measured. (The acceptance test against the
-// bounds of a group of up to 256 targets, issue 7, is stricter than the
-// former per-particle one, which gave 0.0067 and 0.031. Its groups have
-// fewer than expansion_min_cells cells for a local expansion, so they sum
-// them pair by pair; expanded, the figures were 0.00456 and 0.0146.
+// bounds of a group of up to 512 targets, issue 7, is stricter than the
+// former per-particle one, which gave 0.0067 and 0.031; groups of 256 gave
+// 0.0045. Most of its groups have fewer than expansion_min_cells cells for a
+// local expansion, so they sum them pair by pair.
 // test_interaction.cpp's test_tree_expansions covers the expansions.)
 static void test_barnes_hut(void **) {
     const Cloud c = cloud(3000);

@@ -17,6 +17,37 @@ namespace {
 constexpr int max_depth = 200;
 }  // namespace
 
+namespace {
+// The passes of a cell's build over points [b, e) of tree order, on local
+// pointers (the octants' byte stores could alias anything else). The sums
+// and bounds of the points:
+void add_stats(const double *x, const double *y, const double *z, uint32_t b, uint32_t e,
+               double sum[3], double lo[3], double hi[3]) {
+    double s[3] = {sum[0], sum[1], sum[2]}, l[3] = {lo[0], lo[1], lo[2]}, h[3] = {hi[0], hi[1], hi[2]};
+    for (uint32_t j = b; j < e; ++j) {
+        const double p[3] = {x[j], y[j], z[j]};
+        for (int a = 0; a < 3; ++a) {
+            s[a] += p[a];
+            l[a] = std::min(l[a], p[a]);
+            h[a] = std::max(h[a], p[a]);
+        }
+    }
+    for (int a = 0; a < 3; ++a) { sum[a] = s[a]; lo[a] = l[a]; hi[a] = h[a]; }
+}
+// Each point's octant around mid, counted into counts (zeroed first):
+void find_octants(const double *x, const double *y, const double *z, const double mid[3],
+                  uint32_t b, uint32_t e, uint8_t *oct, uint32_t counts[8]) {
+    const double mx = mid[0], my = mid[1], mz = mid[2];
+    uint32_t cnt[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    for (uint32_t j = b; j < e; ++j) {
+        const uint8_t o = static_cast<uint8_t>((x[j] >= mx) | ((y[j] >= my) << 1) | ((z[j] >= mz) << 2));
+        oct[j] = o;
+        ++cnt[o];
+    }
+    std::copy_n(cnt, 8, counts);
+}
+}  // namespace
+
 void InteractionTree::reserve(uint32_t n) {
     const size_t cells = 2 * static_cast<size_t>(n) + 1 + vector_slack;
     for (int a = 0; a < 3; ++a)
@@ -53,35 +84,32 @@ void InteractionTree::build(const double *x, const double *y, const double *z, u
     n_ = n; eps_ = eps;
     groups_used_ = build_tasks_used_ = 0;
     if (n == 0) return;
-    // The copy and the bounds in parallel: minima and maxima are exact, so
-    // the bounds do not depend on the split.
-    struct alignas(64) Bounds {
-        double lo[3], hi[3];
-    };
-    Bounds part[TaskSystem::max_workers];
-    for (uint32_t w = 0; w < tasks.workers(); ++w)
-        part[w] = {{x[0], y[0], z[0]}, {x[0], y[0], z[0]}};
-    tasks.parallel_for(n, 4096, [&](uint32_t b, uint32_t e, uint32_t worker) {
-        Bounds &bd = part[worker];
-        for (uint32_t i = b; i < e; ++i) {
-            order_[i] = i;
-            px_[i] = x[i]; py_[i] = y[i]; pz_[i] = z[i];
-            const double p[3] = {x[i], y[i], z[i]};
-            for (int a = 0; a < 3; ++a) {
-                bd.lo[a] = std::min(bd.lo[a], p[a]);
-                bd.hi[a] = std::max(bd.hi[a], p[a]);
+    // The copy, and each chunk's sums and bounds (the root's stats when it
+    // is a top cell, as top cells' are summed: in the same chunks), in
+    // parallel; the bounds are exact, so they do not depend on the split.
+    const uint32_t nc = (n + top_chunk - 1) / top_chunk;
+    tasks.parallel_for(nc, 1, [&](uint32_t cb, uint32_t ce, uint32_t) {
+        for (uint32_t k = cb; k < ce; ++k) {
+            const uint32_t b = k * top_chunk, e = std::min(n, b + top_chunk);
+            for (uint32_t i = b; i < e; ++i) {
+                order_[i] = i;
+                px_[i] = x[i]; py_[i] = y[i]; pz_[i] = z[i];
             }
+            ChunkStats &st = chunks_[k];
+            for (int a = 0; a < 3; ++a) { st.sum[a] = 0; st.lo[a] = INFINITY; st.hi[a] = -INFINITY; }
+            add_stats(px_.data(), py_.data(), pz_.data(), b, e, st.sum, st.lo, st.hi);
         }
     });
     double lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
-        lo[a] = part[0].lo[a];
-        hi[a] = part[0].hi[a];
-        for (uint32_t w = 1; w < tasks.workers(); ++w) {
-            lo[a] = std::min(lo[a], part[w].lo[a]);
-            hi[a] = std::max(hi[a], part[w].hi[a]);
+        lo[a] = chunks_[0].lo[a];
+        hi[a] = chunks_[0].hi[a];
+        for (uint32_t k = 1; k < nc; ++k) {
+            lo[a] = std::min(lo[a], chunks_[k].lo[a]);
+            hi[a] = std::max(hi[a], chunks_[k].hi[a]);
         }
     }
+    root_chunks_ = true;
     frame_ = FloatFrame::of_bounds(lo, hi, eps);
     // The top of the tree, a cell at a time (each in chunks on the tasks:
     // stats, partition); it leaves the subtrees of task_min to
@@ -113,9 +141,7 @@ void InteractionTree::build(const double *x, const double *y, const double *z, u
         const BuildTask &bt = build_tasks_[t];
         for (uint32_t g = bt.group_begin; g < bt.at.groups; ++g) groups_[groups_used_++] = groups_[g];
     }
-    tasks.parallel_for(n, 4096, [&](uint32_t b, uint32_t e, uint32_t) {
-        for (uint32_t j = b; j < e; ++j) points_.set(j, frame_, px_[j], py_[j], pz_[j]);
-    });
+    // (Each leaf's points went into points_ as it was stored.)
 }
 
 // The walk's targets: at most group_size each, so a leaf of coincident
@@ -125,36 +151,6 @@ void InteractionTree::add_groups(uint32_t cell, uint32_t begin, uint32_t end, Bu
         groups_[at.groups++] = {cell, b, std::min(end, b + group_size)};
 }
 
-namespace {
-// The passes of a cell's build over points [b, e) of tree order, on local
-// pointers (the octants' byte stores could alias anything else). The sums
-// and bounds of the points:
-void add_stats(const double *x, const double *y, const double *z, uint32_t b, uint32_t e,
-               double sum[3], double lo[3], double hi[3]) {
-    double s[3] = {sum[0], sum[1], sum[2]}, l[3] = {lo[0], lo[1], lo[2]}, h[3] = {hi[0], hi[1], hi[2]};
-    for (uint32_t j = b; j < e; ++j) {
-        const double p[3] = {x[j], y[j], z[j]};
-        for (int a = 0; a < 3; ++a) {
-            s[a] += p[a];
-            l[a] = std::min(l[a], p[a]);
-            h[a] = std::max(h[a], p[a]);
-        }
-    }
-    for (int a = 0; a < 3; ++a) { sum[a] = s[a]; lo[a] = l[a]; hi[a] = h[a]; }
-}
-// Each point's octant around mid, counted into counts (zeroed first):
-void find_octants(const double *x, const double *y, const double *z, const double mid[3],
-                  uint32_t b, uint32_t e, uint8_t *oct, uint32_t counts[8]) {
-    const double mx = mid[0], my = mid[1], mz = mid[2];
-    uint32_t cnt[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-    for (uint32_t j = b; j < e; ++j) {
-        const uint8_t o = static_cast<uint8_t>((x[j] >= mx) | ((y[j] >= my) << 1) | ((z[j] >= mz) << 2));
-        oct[j] = o;
-        ++cnt[o];
-    }
-    std::copy_n(cnt, 8, counts);
-}
-}  // namespace
 
 // The points' indices and positions from slot j to the next of its octant's,
 // fill[octant] (advanced), in the partition scratch.
@@ -190,7 +186,9 @@ void InteractionTree::stats(Cell &cell, double sum[3], bool top) {
         return;
     }
     const uint32_t b0 = cell.begin, nc = (cell.end - b0 + top_chunk - 1) / top_chunk;
-    build_on_->parallel_for(nc, 1, [&](uint32_t cb, uint32_t ce, uint32_t) {
+    // The root's chunks were summed with the copy (build).
+    if (root_chunks_) root_chunks_ = false;
+    else build_on_->parallel_for(nc, 1, [&](uint32_t cb, uint32_t ce, uint32_t) {
         for (uint32_t k = cb; k < ce; ++k) {
             ChunkStats &st = chunks_[k];
             for (int a = 0; a < 3; ++a) { st.sum[a] = 0; st.lo[a] = INFINITY; st.hi[a] = -INFINITY; }
@@ -277,6 +275,8 @@ uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t en
     // A leaf: few points, or points that cannot be told apart.
     if (end - begin <= leaf_size || cell.size <= eps_ || depth >= max_depth) {
         store(index, cell);
+        // Its points are in their final slots: into the kernel's frame.
+        for (uint32_t j = begin; j < end; ++j) points_.set(j, frame_, px_[j], py_[j], pz_[j]);
         if (!grouped) add_groups(index, begin, end, at);
         return index;
     }

@@ -87,19 +87,26 @@ void InteractionTree::build(const double *x, const double *y, const double *z, u
     // The copy, and each chunk's sums and bounds (the root's stats when it
     // is a top cell, as top cells' are summed: in the same chunks), in
     // parallel; the bounds are exact, so they do not depend on the split.
+    // A root of more than task_points points is partitioned straight from
+    // the input (in_) into the tree's arrays: no copy.
     const uint32_t nc = (n + top_chunk - 1) / top_chunk;
+    const bool copy = n <= task_points;
     tasks.parallel_for(nc, 1, [&](uint32_t cb, uint32_t ce, uint32_t) {
         for (uint32_t k = cb; k < ce; ++k) {
             const uint32_t b = k * top_chunk, e = std::min(n, b + top_chunk);
-            for (uint32_t i = b; i < e; ++i) {
-                order_[i] = i;
-                px_[i] = x[i]; py_[i] = y[i]; pz_[i] = z[i];
-            }
+            if (copy)
+                for (uint32_t i = b; i < e; ++i) {
+                    order_[i] = i;
+                    px_[i] = x[i]; py_[i] = y[i]; pz_[i] = z[i];
+                }
             ChunkStats &st = chunks_[k];
             for (int a = 0; a < 3; ++a) { st.sum[a] = 0; st.lo[a] = INFINITY; st.hi[a] = -INFINITY; }
-            add_stats(px_.data(), py_.data(), pz_.data(), b, e, st.sum, st.lo, st.hi);
+            add_stats(x, y, z, b, e, st.sum, st.lo, st.hi);
         }
     });
+    in_[0] = copy ? nullptr : x;
+    in_[1] = copy ? nullptr : y;
+    in_[2] = copy ? nullptr : z;
     double lo[3], hi[3];
     for (int a = 0; a < 3; ++a) {
         lo[a] = chunks_[0].lo[a];
@@ -153,17 +160,21 @@ void InteractionTree::add_groups(uint32_t cell, uint32_t begin, uint32_t end, Bu
 
 
 // The points' indices and positions from slot j to the next of its octant's,
-// fill[octant] (advanced), in the partition scratch.
+// fill[octant] (advanced): into the partition scratch, or for the root
+// straight from the input (in_, the identity order) into the tree's arrays.
 void InteractionTree::scatter(uint32_t b, uint32_t e, uint32_t fill[8]) {
-    const double *x = px_.data(), *y = py_.data(), *z = pz_.data();
-    double *qx = qx_.data(), *qy = qy_.data(), *qz = qz_.data();
+    const bool root = in_[0] != nullptr;
+    const double *x = root ? in_[0] : px_.data(), *y = root ? in_[1] : py_.data(),
+                 *z = root ? in_[2] : pz_.data();
+    double *qx = root ? px_.data() : qx_.data(), *qy = root ? py_.data() : qy_.data(),
+           *qz = root ? pz_.data() : qz_.data();
     const uint8_t *oct = octant_.data();
     const uint32_t *from = order_.data();
-    uint32_t *to_order = order_tmp_.data(), f[8];
+    uint32_t *to_order = root ? order_.data() : order_tmp_.data(), f[8];
     std::copy_n(fill, 8, f);
     for (uint32_t j = b; j < e; ++j) {
         const uint32_t to = f[oct[j]]++;
-        to_order[to] = from[j];
+        to_order[to] = root ? j : from[j];
         qx[to] = x[j]; qy[to] = y[j]; qz[to] = z[j];
     }
     std::copy_n(f, 8, fill);
@@ -224,10 +235,13 @@ void InteractionTree::partition(Cell &cell, uint32_t counts[8], bool top) {
     }
     const uint32_t nc = (e0 - b0 + top_chunk - 1) / top_chunk;
     auto chunk_end = [&](uint32_t k) { return std::min(e0, b0 + (k + 1) * top_chunk); };
+    const bool root = in_[0] != nullptr;
+    const double *x = root ? in_[0] : px_.data(), *y = root ? in_[1] : py_.data(),
+                 *z = root ? in_[2] : pz_.data();
     build_on_->parallel_for(nc, 1, [&](uint32_t cb, uint32_t ce, uint32_t) {
         for (uint32_t k = cb; k < ce; ++k)
-            find_octants(px_.data(), py_.data(), pz_.data(), mid, b0 + k * top_chunk, chunk_end(k),
-                         octant_.data(), chunks_[k].counts);
+            find_octants(x, y, z, mid, b0 + k * top_chunk, chunk_end(k), octant_.data(),
+                         chunks_[k].counts);
     });
     // Each chunk's counts become the first slot of its points of each octant.
     uint32_t at = b0;
@@ -243,6 +257,11 @@ void InteractionTree::partition(Cell &cell, uint32_t counts[8], bool top) {
     build_on_->parallel_for(nc, 1, [&](uint32_t cb, uint32_t ce, uint32_t) {
         for (uint32_t k = cb; k < ce; ++k) scatter(b0 + k * top_chunk, chunk_end(k), chunks_[k].counts);
     });
+    // The root's scatter wrote the tree's arrays themselves.
+    if (root) {
+        for (auto &p : in_) p = nullptr;
+        return;
+    }
     build_on_->parallel_for(nc, 1, [&](uint32_t cb, uint32_t ce, uint32_t) {
         copy_back(b0 + cb * top_chunk, chunk_end(ce - 1));
     });
@@ -274,6 +293,13 @@ uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t en
     }
     // A leaf: few points, or points that cannot be told apart.
     if (end - begin <= leaf_size || cell.size <= eps_ || depth >= max_depth) {
+        if (in_[0]) {  // a root of coincident points: never partitioned
+            for (uint32_t j = begin; j < end; ++j) {
+                order_[j] = j;
+                px_[j] = in_[0][j]; py_[j] = in_[1][j]; pz_[j] = in_[2][j];
+            }
+            for (auto &p : in_) p = nullptr;
+        }
         store(index, cell);
         // Its points are in their final slots: into the kernel's frame.
         for (uint32_t j = begin; j < end; ++j) points_.set(j, frame_, px_[j], py_[j], pz_[j]);

@@ -177,6 +177,7 @@ private:
     std::vector<ChunkStats> chunks_;  // room for n / top_chunk + 1
     const TaskSystem *build_on_ = nullptr;  // the tasks of the build running
     bool root_chunks_ = false;  // chunks_ hold the root's stats (build)
+    const double *in_[3] = {nullptr, nullptr, nullptr};  // the root's points, until partitioned
     void store(uint32_t index, const Cell &cell);
     void force_on_group(const Group &g, double theta2, Lists &l, double *ox, double *oy,
                         double *oz) const;

@@ -797,6 +797,28 @@ static void test_tree_big_clump(void **) {
     const Cloud f = tree_forces(c, 0.5, TaskSystem::serial(), &v, &p);
     for (size_t i = 0; i < 1000; ++i) assert_true(std::isfinite(f.vx[i]) && std::isfinite(f.vy[i]));
     assert_true(norm_rel(f, ref) < 0.01);
+    // More coincident points than task_points: the root is a leaf that the
+    // build never partitions (it copies the input itself), built by a tree
+    // that held another cloud before.
+    {
+        const uint32_t n = InteractionTree::task_points + 100;
+        const Cloud other = shaped(n, uniform, 3);
+        Cloud same(n);
+        for (size_t i = 0; i < n; ++i) {
+            same.x[i] = 0.5;
+            same.y[i] = -0.25;
+            same.z[i] = 2.0;
+        }
+        InteractionTree tree;
+        tree.reserve(n);
+        tree.build(other.x.data(), other.y.data(), other.z.data(), n, 1e-9);
+        tree.build(same.x.data(), same.y.data(), same.z.data(), n, 1e-9);
+        Cloud h = same;
+        uint64_t pairs = 0;
+        tree.add_forces(1.0, 0.5, h.vx.data(), h.vy.data(), h.vz.data(), &pairs);
+        for (size_t i = 0; i < n; ++i) assert_true(h.vx[i] == 0 && h.vy[i] == 0 && h.vz[i] == 0);
+        assert_true(pairs == uint64_t{n} * n);
+    }
     // A clump of denormal extent (the tree's frame is the kernels' too).
     Cloud pt(5000);
     pt.y[4999] = 1.6676197744079595e-319;

@@ -51,16 +51,22 @@ double seconds() {
     return duration<double>(steady_clock::now().time_since_epoch()).count();
 }
 
-template <class F>
-double median_time(int reps, F &&f) {
+// The median of reps timings of f, each after an untimed prep().
+template <class P, class F>
+double median_time(int reps, P &&prep, F &&f) {
     std::vector<double> t;
     for (int r = 0; r < reps; ++r) {
+        prep();
         const double t0 = seconds();
         f();
         t.push_back(seconds() - t0);
     }
     std::sort(t.begin(), t.end());
     return t[t.size() / 2];
+}
+template <class F>
+double median_time(int reps, F &&f) {
+    return median_time(reps, [] {}, f);
 }
 
 struct Forces {
@@ -97,8 +103,7 @@ double exact_time(const Cloud &c, uint32_t threads, int reps, Forces *out) {
     ExactInteraction e;
     e.reserve(c.n());
     Forces f(c.n());
-    const double t = median_time(reps, [&] {
-        f.clear();
+    const double t = median_time(reps, [&] { f.clear(); }, [&] {
         e.add(c.x.data(), c.y.data(), c.z.data(), c.n(), 1.0, 1e-9, f.x.data(), f.y.data(),
               f.z.data(), tasks_for(threads));
     });
@@ -119,8 +124,8 @@ BhTiming bh_time(const Cloud &c, double theta, uint32_t threads, int reps, Force
     BhTiming t;
     const TaskSystem &tasks = tasks_for(threads);
     t.build = median_time(reps, [&] { tree.build(c.x.data(), c.y.data(), c.z.data(), c.n(), 1e-9, tasks); });
-    t.total = median_time(reps, [&] {
-        f.clear();
+    // The forces add to f: zeroed before each run, outside its time.
+    t.total = median_time(reps, [&] { f.clear(); }, [&] {
         tree.build(c.x.data(), c.y.data(), c.z.data(), c.n(), 1e-9, tasks);
         tree.add_forces(1.0, theta, f.x.data(), f.y.data(), f.z.data(), &pairs, tasks);
     });

@@ -15,6 +15,12 @@ namespace {
 // The depth limit only guards the recursion (the tight bounds halve each
 // level); the walks' stacks hold at most 7 pending siblings a level.
 constexpr int max_depth = 200;
+// The walk's stack (in Lists, with each cell's depth): the walk takes two
+// cells at a time only when they are as deep, so the depths never fall from
+// the stack's bottom to its top, and a depth's cells are pushed only when
+// none of that depth is left: at most 16 (two cells' children) a depth, and
+// a vector's slack for the stores.
+constexpr uint32_t stack_size = 16 * (max_depth + 1) + InteractionTree::vector_slack;
 }  // namespace
 
 namespace {
@@ -75,6 +81,8 @@ void InteractionTree::reserve_workers(uint32_t workers) {
         l.exp_points.resize(list_size + vector_slack);
         l.exp_w.resize(list_size + vector_slack);
         for (auto *v : {&l.dx, &l.dy, &l.dz, &l.dw}) v->resize(list_size + vector_slack);
+        l.stack.resize(stack_size);
+        l.stack_depth.resize(stack_size);
     }
     lists_.swap(lists);
 }
@@ -116,7 +124,7 @@ void InteractionTree::build(const double *x, const double *y, const double *z, u
             hi[a] = std::max(hi[a], chunks_[k].hi[a]);
         }
     }
-    root_chunks_ = true;
+    root_chunks_ = !copy;  // the root is a top cell: its stats are the chunks'
     frame_ = FloatFrame::of_bounds(lo, hi, eps);
     // The top of the tree, a cell at a time (each in chunks on the tasks:
     // stats, partition); it leaves the subtrees of task_min to
@@ -401,8 +409,6 @@ inline bool expand(const float cc[3], const GroupBox &g, float q2) {
     for (int a = 0; a < 3; ++a) r2 += (cc[a] - g.c[a]) * (cc[a] - g.c[a]);
     return g.rho2 <= q2 * r2;
 }
-// The walk's stack: at most 7 pending siblings a level, and a vector's slack.
-constexpr int stack_size = 8 * (max_depth + 2) + InteractionTree::vector_slack;
 constexpr float distant2 = InteractionTree::distant_distance * InteractionTree::distant_distance;
 }  // namespace
 
@@ -514,20 +520,30 @@ void InteractionTree::force_on_group(const Group &g, double theta2, Lists &l, do
     const bool test_apart = !(th2 <= apart_implied_theta2);
     const float q = static_cast<float>(expansion_ratio(std::sqrt(theta2))), q2 = q * q;
     begin_group(box.c, box.rho2, l);
-    uint32_t stack[stack_size];
+    uint32_t *const stack = l.stack.data();
+    uint8_t *const depth = l.stack_depth.data();
     int top = 0;
     ++l.visited;
-    if (c.children[0] == 0) add_leaves(g, 0, 1, l, ox, oy, oz);
-    else stack[top++] = 0;
+    if (c.children[0] == 0) {
+        add_leaves(g, 0, 1, l, ox, oy, oz);
+    } else {
+        stack[top] = 0;
+        depth[top++] = 0;
+    }
     while (top > 0) {
-        // Two cells at a time (the top of the stack, a, and the next, b),
-        // as in one vector of force_on_group_avx512: the far children of a
-        // then b, then the near leaves of a then b, then the cells to open.
+        // Two cells at a time (the top of the stack, a, and the next, b, if
+        // it is as deep), as in one vector of force_on_group_avx512: the far
+        // children of a then b, then the near leaves of a then b, then the
+        // cells to open.
         uint32_t first[2], n[2] = {0, 0};
-        for (int h = 0; h < 2 && top > 0; ++h) {
-            const uint32_t p = stack[--top];
-            first[h] = c.first_child[p];
-            n[h] = c.children[p];
+        --top;
+        const uint8_t d = depth[top];
+        first[0] = c.first_child[stack[top]];
+        n[0] = c.children[stack[top]];
+        if (top > 0 && depth[top - 1] == d) {
+            --top;
+            first[1] = c.first_child[stack[top]];
+            n[1] = c.children[stack[top]];
         }
         l.visited += n[0] + n[1];
         if (l.far > list_size - 16 || l.distant > list_size - 16 || l.exp > list_size - 16)
@@ -563,7 +579,8 @@ void InteractionTree::force_on_group(const Group &g, double theta2, Lists &l, do
                 const uint32_t i = first[h] + static_cast<uint32_t>(__builtin_ctz(m));
                 // Its children are read when it is popped: fetch them now.
                 __builtin_prefetch(&c.c[0][c.first_child[i]]);
-                stack[top++] = i;
+                stack[top] = i;
+                depth[top++] = static_cast<uint8_t>(d + 1);
             }
     }
     end_group(g, l, ox, oy, oz);
@@ -626,17 +643,25 @@ FLAME_AVX512 void InteractionTree::force_on_group_avx512(const Group &g, double 
     const bool test_apart = !(static_cast<float>(theta2) <= apart_implied_theta2);
     const __m512 th2 = _mm512_set1_ps(static_cast<float>(theta2)), eps2 = _mm512_set1_ps(frame_.eps2),
                  dist2 = _mm512_set1_ps(distant2), zero = _mm512_setzero_ps();
-    uint32_t stack[stack_size];
+    uint32_t *const stack = l.stack.data();
+    uint8_t *const depth = l.stack_depth.data();
     int top = 0;
     ++l.visited;
-    if (children[0] == 0) add_leaves(g, 0, 1, l, ox, oy, oz);
-    else stack[top++] = 0;
+    if (children[0] == 0) {
+        add_leaves(g, 0, 1, l, ox, oy, oz);
+    } else {
+        stack[top] = 0;
+        depth[top++] = 0;
+    }
     const __m512i lane8 = _mm512_set_epi32(7, 6, 5, 4, 3, 2, 1, 0, 7, 6, 5, 4, 3, 2, 1, 0);
     while (top > 0) {
-        // Two cells at a time: the children of a in lanes 0-7, of b in 8-15.
-        const uint32_t pa = stack[--top], fa = first_child[pa], na = children[pa];
+        // Two cells at a time (b only if as deep as a): the children of a in
+        // lanes 0-7, of b in 8-15.
+        --top;
+        const uint8_t d = depth[top];
+        const uint32_t pa = stack[top], fa = first_child[pa], na = children[pa];
         uint32_t fb = fa, nb = 0;
-        if (top > 0) {
+        if (top > 0 && depth[top - 1] == d) {
             const uint32_t pb = stack[--top];
             fb = first_child[pb];
             nb = children[pb];
@@ -696,6 +721,7 @@ FLAME_AVX512 void InteractionTree::force_on_group_avx512(const Group &g, double 
             const int pushed = __builtin_popcount(inner);
             // Their children are read when they are popped: fetch them now.
             for (int k = top; k < top + pushed; ++k) {
+                depth[k] = static_cast<uint8_t>(d + 1);
                 const uint32_t f = first_child[stack[k]];
                 for (int a = 0; a < 3; ++a) __builtin_prefetch(cc[a] + f);
                 __builtin_prefetch(size2 + f);

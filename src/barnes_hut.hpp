@@ -14,8 +14,8 @@
 // instead (max_expansion_ratio below).
 // The walk tests the children of two cells together (at most 8 each), in one
 // AVX-512 vector where the kernel is AVX-512's (no branch a child to
-// mispredict), and lists the same cells in the same order either way. Groups run in parallel; each group's result depends on
-// the positions alone.
+// mispredict), and lists the same cells in the same order either way. Groups
+// run in parallel; each group's result depends on the positions alone.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -80,8 +80,9 @@ public:
     // Build over positions [0, n) on `tasks`: the cells above task_points
     // points one at a time (each cell's passes over its points split into
     // fixed chunks run as tasks), the subtrees below them as tasks, each into
-    // its own range of cells and groups. The same tree for the same positions, for
-    // any number of workers. Points closer than eps are not told apart.
+    // its own range of cells and groups. The same tree for the same
+    // positions, for any number of workers. Points closer than eps are not
+    // told apart.
     // Allocates nothing.
     static constexpr uint32_t task_points = 16384;  // most points a build task takes
     static constexpr uint32_t task_min = 2048;      // fewer: built where they are found
@@ -142,6 +143,9 @@ private:
         LocalExpansion expansion{};
         float centre[3] = {0, 0, 0};
         bool expanded = false;
+        // The walk's stack: the cells to open and their depths.
+        std::vector<uint32_t> stack;
+        std::vector<uint8_t> stack_depth;
         uint32_t near = 0, far = 0, distant = 0, exp = 0;
         uint64_t visited = 0, pairs = 0, expanded_cells = 0;
     };

@@ -79,8 +79,7 @@ void interaction_sum(const FloatPoints &targets, const FloatPoints &sources, flo
 // the unit vector is n P_k(-cos) + e P_(k-1)(-cos), Legendre polynomials, at
 // most 2 long), and the expansion is at most 1 + q + q^2 / sqrt(3) (second
 // order) or 1 + q + q^2 / sqrt(3) + q^3 / 2 (third) times the sum of |w|
-// long (the largest the terms can be: q, q^2 / sqrt(3), q^3 / 2, at d
-// across n).
+// long (the largest each term can be: q, q^2 / sqrt(3), q^3 / 2).
 // Zero-initialised: empty, second order. Set h before the first
 // expansion_add; every expansion_add into one must use the same c and h.
 struct LocalExpansion {

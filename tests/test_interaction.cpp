@@ -781,6 +781,44 @@ static void test_tree_walks(void **) {
     set_interaction_kernel(Kernel::automatic);
 }
 
+// A deep tree: about 27 points at each of 30 scales 2^-k around one point
+// (the cells halve down to 2^-30; the frame resolves 2^-40), walked with every
+// cell opened (theta -> 0: the most the walk's stack holds) and at 0.5 on
+// both walks: the exact sum to float, and the same forces either way.
+static void test_tree_deep(void **) {
+    std::mt19937_64 rng(44);
+    std::uniform_real_distribution<double> u(-1, 1);
+    Cloud c(800);
+    for (uint32_t i = 0; i < 800; ++i) {
+        const double s = std::ldexp(1.0, -static_cast<int>(i / 27));
+        c.x[i] = 0.3 + s * u(rng);
+        c.y[i] = -0.1 + s * u(rng);
+        c.z[i] = 0.2 + s * u(rng);
+    }
+    Cloud ref = c;
+    ref.add(1.0, 1e-15);
+    for (Kernel k : kernels()) {
+        set_interaction_kernel(k);
+        for (int vector = 0; vector < 2; ++vector) {
+            InteractionTree::set_vector_walk(vector == 1);
+            for (double theta : {1e-6, 0.5}) {
+                InteractionTree tree;
+                tree.reserve(800);
+                tree.build(c.x.data(), c.y.data(), c.z.data(), 800, 1e-15);
+                Cloud f = c;
+                uint64_t pairs = 0;
+                tree.add_forces(1.0, theta, f.vx.data(), f.vy.data(), f.vz.data(), &pairs);
+                for (size_t i = 0; i < 800; ++i)
+                    assert_true(std::isfinite(f.vx[i]) && std::isfinite(f.vy[i]) && std::isfinite(f.vz[i]));
+                if (theta < 0.1) assert_true(norm_rel(f, ref) < 1e-6);
+                else assert_true(norm_rel(f, ref) < 0.02);
+            }
+        }
+    }
+    InteractionTree::set_vector_walk(true);
+    set_interaction_kernel(Kernel::automatic);
+}
+
 // A coincident clump larger than a group (a point emitter): cut into several
 // groups, still a finite zero force within it.
 static void test_tree_big_clump(void **) {
@@ -878,6 +916,7 @@ int main(void) {
         cmocka_unit_test(test_tree_grouped),
         cmocka_unit_test(test_tree_expansions),
         cmocka_unit_test(test_tree_walks),
+        cmocka_unit_test(test_tree_deep),
         cmocka_unit_test(test_tree_big_clump),
         cmocka_unit_test(test_tree_parallel_build),
         cmocka_unit_test(test_simulation_workers),

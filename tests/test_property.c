@@ -11,7 +11,7 @@
  *             its v(0), and |w| <= v(t) everywhere: test_hard_internals.cpp)
  *           + |buoyancy.k| * temperature.max    (e(t) <= e_max on both curves)
  *           + |interaction.k| * (N - 1)         (N - 1 unit vectors, N <= capacity;
- *             Barnes-Hut's factor of docs/hard-cases.md is 1 up to 256
+ *             Barnes-Hut's factor of docs/hard-cases.md is 1 up to 512
  *             particles, one group without a local expansion)
  *           + |wind|                            (where wind.* exist),
  *     so after t seconds a particle is within V t of where it was born, and it

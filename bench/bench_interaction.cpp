@@ -1,8 +1,9 @@
 // The interaction's kernels (issue 7): the exact float sum (AVX-512 and
 // portable, 1 and 2 threads) in G pairs/s and its error against the double
 // reference; Barnes-Hut at theta 0.5, a full evaluation (tree build and
-// forces) from 1e3 to 1e6 particles; the N where Barnes-Hut overtakes the
-// exact sum on two threads. Every time is the median of several runs.
+// forces) from 1e3 to 1e6 particles, its pairs fast (as the simulation sums
+// them) and full; the N where Barnes-Hut overtakes the exact sum on two
+// threads. Every time is the median of several runs.
 //
 // The cloud is a Gaussian column, like a flame: height y uniform squared on
 // [0, 1] (dense at the base), x and z normal with sigma 0.1 (1 - 0.5 y).
@@ -115,7 +116,9 @@ struct BhTiming {
     double total, build;
 };
 
-BhTiming bh_time(const Cloud &c, double theta, uint32_t threads, int reps, Forces *out) {
+// precision: the pairs' (fast as the simulation sums them, or full).
+BhTiming bh_time(const Cloud &c, double theta, uint32_t threads, int reps, Forces *out,
+                 Precision precision = Precision::fast) {
     InteractionTree tree;
     tree.reserve(c.n());
     tree.reserve_workers(threads);
@@ -127,7 +130,7 @@ BhTiming bh_time(const Cloud &c, double theta, uint32_t threads, int reps, Force
     // The forces add to f: zeroed before each run, outside its time.
     t.total = median_time(reps, [&] { f.clear(); }, [&] {
         tree.build(c.x.data(), c.y.data(), c.z.data(), c.n(), 1e-9, tasks);
-        tree.add_forces(1.0, theta, f.x.data(), f.y.data(), f.z.data(), &pairs, tasks);
+        tree.add_forces(1.0, theta, f.x.data(), f.y.data(), f.z.data(), &pairs, tasks, precision);
     });
     if (out) *out = f;
     return t;
@@ -198,25 +201,34 @@ void error_section() {
     set_interaction_kernel(Kernel::automatic);
 }
 
+// The pairs at the simulation's precision (fast: 1 / |d| to 2^-14 on
+// AVX-512) and at full (to ~1e-7), side by side.
 void bh_section() {
     std::printf("\nBarnes-Hut theta 0.5, one full evaluation (build + forces), %s kernel\n",
                 interaction_kernel_name());
-    std::printf("%8s %8s %10s %10s %12s\n", "N", "threads", "total ms", "build ms", "norm-rel err");
+    std::printf("%8s %8s %6s %10s %10s %12s\n", "N", "threads", "pairs", "total ms", "build ms",
+                "norm-rel err");
     for (const uint32_t n : {1000u, 10000u, 100000u, 1000000u}) {
         const Cloud c = column(n, 3);
         Forces ref(n);
         const bool check = n <= 100000;
         if (check) exact_time(c, 2, 1, &ref);
         for (const uint32_t threads : {1u, 2u}) {
-            Forces f(n);
-            const BhTiming t = bh_time(c, 0.5, threads, 5, &f);
-            double nr = 0, mr = 0;
-            if (check) errors(f, ref, &nr, &mr);
-            if (check)
-                std::printf("%8u %8u %10.2f %10.2f %12.3g\n", n, threads, t.total * 1e3, t.build * 1e3, nr);
-            else
-                std::printf("%8u %8u %10.2f %10.2f %12s\n", n, threads, t.total * 1e3, t.build * 1e3, "-");
-            std::printf("csv,bh,%u,%u,%.4g,%.4g,%.3g\n", n, threads, t.total * 1e3, t.build * 1e3, nr);
+            for (const Precision precision : {Precision::fast, Precision::full}) {
+                const char *name = precision == Precision::fast ? "fast" : "full";
+                Forces f(n);
+                const BhTiming t = bh_time(c, 0.5, threads, 5, &f, precision);
+                double nr = 0, mr = 0;
+                if (check) errors(f, ref, &nr, &mr);
+                if (check)
+                    std::printf("%8u %8u %6s %10.2f %10.2f %12.4g\n", n, threads, name, t.total * 1e3,
+                                t.build * 1e3, nr);
+                else
+                    std::printf("%8u %8u %6s %10.2f %10.2f %12s\n", n, threads, name, t.total * 1e3,
+                                t.build * 1e3, "-");
+                std::printf("csv,bh,%u,%u,%s,%.4g,%.4g,%.4g\n", n, threads, name, t.total * 1e3,
+                            t.build * 1e3, nr);
+            }
         }
     }
 }

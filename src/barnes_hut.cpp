@@ -424,16 +424,18 @@ double InteractionTree::expansion_ratio(double theta) {
 // Sum the lists into the group's targets and empty them (the expansion's
 // list into the expansion).
 void InteractionTree::flush(const Group &g, Lists &l, double *ox, double *oy, double *oz) const {
+    drain(l);
     const FloatPoints targets = points_.points(g.begin, g.end - g.begin);
     if (l.near > 0)
-        interaction_sum(targets, l.near_points.points(0, l.near), frame_.eps2, ox, oy, oz);
+        interaction_sum(targets, l.near_points.points(0, l.near), frame_.eps2, ox, oy, oz,
+                        precision_);
     if (l.far > 0)
         interaction_sum(targets, l.far_points.points(0, l.far, l.far_w.data()), frame_.eps2, ox,
-                        oy, oz);
+                        oy, oz, precision_);
     if (l.distant > 0) {
         const FloatPoints d{l.dx.data(), l.dy.data(), l.dz.data(), nullptr, nullptr, nullptr,
                             l.dw.data(), l.distant};
-        interaction_sum(targets, d, frame_.eps2, ox, oy, oz);
+        interaction_sum(targets, d, frame_.eps2, ox, oy, oz, precision_);
     }
     if (l.exp > 0) {
         expansion_add(l.exp_points.points(0, l.exp, l.exp_w.data()), l.centre, frame_.eps2,
@@ -459,7 +461,8 @@ void InteractionTree::end_group(const Group &g, Lists &l, double *ox, double *oy
     // cost less than the expansion's evaluation at every target.
     if (!l.expanded && l.exp > 0 && l.exp < expansion_min_cells) {
         interaction_sum(points_.points(g.begin, g.end - g.begin),
-                        l.exp_points.points(0, l.exp, l.exp_w.data()), frame_.eps2, ox, oy, oz);
+                        l.exp_points.points(0, l.exp, l.exp_w.data()), frame_.eps2, ox, oy, oz,
+                        precision_);
         l.exp = 0;
     }
     flush(g, l, ox, oy, oz);
@@ -467,23 +470,50 @@ void InteractionTree::end_group(const Group &g, Lists &l, double *ox, double *oy
         expansion_apply(l.expansion, l.centre, points_.points(g.begin, g.end - g.begin), ox, oy, oz);
 }
 
+// The oldest pending leaf's points onto the near list, as one block of
+// vector_slack floats an array (the arrays have the room past their ends).
+void InteractionTree::copy_pending(Lists &l) const {
+    FloatCloud &n = l.near_points;
+    const FloatCloud &p = points_;
+    const uint32_t k = l.pending_first, b = l.pending_b[k], m = l.pending_e[k] - b;
+    for (auto [to, from] : {std::pair{&n.x, &p.x}, {&n.y, &p.y}, {&n.z, &p.z},
+                            {&n.xl, &p.xl}, {&n.yl, &p.yl}, {&n.zl, &p.zl}})
+        std::memcpy(to->data() + l.near, from->data() + b, vector_slack * sizeof(float));
+    l.near += m;
+    l.pending_points -= m;
+    l.pending_first = (k + 1) % near_ahead;
+    --l.pending;
+}
+void InteractionTree::drain(Lists &l) const {
+    while (l.pending > 0) copy_pending(l);
+}
+
 // Particles [b, e) of tree order onto the near list, flushing it when full:
-// a leaf of at most leaf_size (vector_slack) points whole, as one block of
-// vector_slack floats an array (the arrays have the room past their ends);
-// a larger one (coincident points) in parts that fill the list.
+// a leaf of at most leaf_size (vector_slack) points is fetched and queued
+// (copied by copy_pending), so the list and its flushes are the same as if
+// it were copied at once; a larger one (coincident points) is copied in
+// parts that fill the list.
 void InteractionTree::add_near(const Group &g, uint32_t b, uint32_t e, Lists &l, double *ox,
                                double *oy, double *oz) const {
     FloatCloud &n = l.near_points;
     const FloatCloud &p = points_;
     static_assert(leaf_size <= vector_slack, "a leaf's points fit one block");
+    static_assert((near_ahead & (near_ahead - 1)) == 0, "a power of two");
     if (e - b <= vector_slack) {
-        if (l.near + (e - b) > list_size) flush(g, l, ox, oy, oz);
-        for (auto [to, from] : {std::pair{&n.x, &p.x}, {&n.y, &p.y}, {&n.z, &p.z},
-                                {&n.xl, &p.xl}, {&n.yl, &p.yl}, {&n.zl, &p.zl}})
-            std::memcpy(to->data() + l.near, from->data() + b, vector_slack * sizeof(float));
-        l.near += e - b;
+        if (l.near + l.pending_points + (e - b) > list_size) flush(g, l, ox, oy, oz);
+        for (const auto *a : {&p.x, &p.y, &p.z, &p.xl, &p.yl, &p.zl}) {
+            __builtin_prefetch(a->data() + b);
+            __builtin_prefetch(a->data() + e - 1);
+        }
+        if (l.pending == near_ahead) copy_pending(l);
+        const uint32_t k = (l.pending_first + l.pending) % near_ahead;
+        l.pending_b[k] = b;
+        l.pending_e[k] = e;
+        ++l.pending;
+        l.pending_points += e - b;
         return;
     }
+    drain(l);
     while (b < e) {
         if (l.near == list_size) flush(g, l, ox, oy, oz);
         const uint32_t m = std::min(e - b, list_size - l.near);
@@ -741,8 +771,10 @@ void InteractionTree::force_on_group_avx512(const Group &g, double theta2, Lists
 #endif
 
 uint64_t InteractionTree::add_forces(double k, double theta, double *vx, double *vy, double *vz,
-                                     uint64_t *pairs, const TaskSystem &tasks) {
+                                     uint64_t *pairs, const TaskSystem &tasks,
+                                     Precision precision) {
     if (n_ == 0) return 0;
+    precision_ = precision;
     const double theta2 = theta * theta;
     for (Lists &l : lists_) l.visited = l.pairs = l.expanded_cells = 0;
     // The walk in vectors where the kernel is (the same lists either way).

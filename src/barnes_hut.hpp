@@ -41,6 +41,10 @@ public:
     // Sources a list holds before it is summed and emptied: where that
     // happens depends on the walk alone, so results do not change with it.
     static constexpr uint32_t list_size = 4096;
+    // Near leaves whose points are fetched ahead of their copy onto the near
+    // list (a power of two): the points of a group's near leaves lie across
+    // a few megabytes of tree order, mostly outside the core's cache.
+    static constexpr uint32_t near_ahead = 16;
     // Room past the end of the cell arrays, the lists and the walk's stack:
     // the walk loads and stores whole vectors.
     static constexpr uint32_t vector_slack = 16;
@@ -98,9 +102,13 @@ public:
     // Add k * (the tree's sum of unit vectors) to v for every particle, on
     // `tasks` (reserve_workers(tasks.workers()) first); returns the cells the
     // walks visited and adds the particle pairs summed to *pairs. Both are
-    // the same for any number of workers.
+    // the same for any number of workers. The pairs (near particles and far
+    // cells) are summed at `precision` (interaction_kernel.hpp: fast, each
+    // pair within 2^-14 of its length, where the kernel is AVX-512's); the
+    // expansions always in full.
     uint64_t add_forces(double k, double theta, double *vx, double *vy, double *vz,
-                        uint64_t *pairs, const TaskSystem &tasks = TaskSystem::serial());
+                        uint64_t *pairs, const TaskSystem &tasks = TaskSystem::serial(),
+                        Precision precision = Precision::full);
 
 private:
     // A cell while it is built (in double); what is kept of it is in cells_.
@@ -146,6 +154,11 @@ private:
         // The walk's stack: the cells to open and their depths.
         std::vector<uint32_t> stack;
         std::vector<uint8_t> stack_depth;
+        // Near leaves found but not yet copied (a ring, oldest at
+        // pending_first): their points are fetched when they are found and
+        // copied near_ahead leaves later, in the same order.
+        uint32_t pending_b[near_ahead] = {}, pending_e[near_ahead] = {};
+        uint32_t pending = 0, pending_first = 0, pending_points = 0;
         uint32_t near = 0, far = 0, distant = 0, exp = 0;
         uint64_t visited = 0, pairs = 0, expanded_cells = 0;
     };
@@ -191,11 +204,14 @@ private:
                     double *oy, double *oz) const;
     void add_near(const Group &g, uint32_t b, uint32_t e, Lists &l, double *ox, double *oy,
                   double *oz) const;
+    void copy_pending(Lists &l) const;
+    void drain(Lists &l) const;
     void flush(const Group &g, Lists &l, double *ox, double *oy, double *oz) const;
     void begin_group(const float centre[3], float rho2, Lists &l) const;
     void end_group(const Group &g, Lists &l, double *ox, double *oy, double *oz) const;
 
     double eps_ = 0;
+    Precision precision_ = Precision::full;  // the pairs' of the add_forces running
     FloatFrame frame_{};
     uint32_t n_ = 0, groups_used_ = 0;
     Cells cells_;

@@ -15,10 +15,10 @@
 namespace flame3d {
 namespace {
 
-// Adds -0.5 a (the sums carry a factor -2, see below) to o[0 .. 16), lanes
-// of `mask` only.
-FLAME_AVX512 inline void add_to_double(__m512 a, __mmask16 mask, double *o) {
-    const __m512d half = _mm512_set1_pd(-0.5);
+// Adds scale a (the sums carry a factor -2 or -1, see below) to o[0 .. 16),
+// lanes of `mask` only.
+FLAME_AVX512 inline void add_to_double(__m512 a, __mmask16 mask, double *o, double scale) {
+    const __m512d half = _mm512_set1_pd(scale);
     // The maskz forms: the plain ones trip GCC 12's -Wmaybe-uninitialized.
     const __m512d ad = _mm512_castps_pd(a);
     const __m512d lo =
@@ -33,8 +33,9 @@ FLAME_AVX512 inline void add_to_double(__m512 a, __mmask16 mask, double *o) {
 
 // V vectors of targets from b, the last one's lanes in `last`, against every
 // source. Each lane sums w (s - t) r (3 - d2 r^2) = -2 w (t - s) / |t - s|:
-// the Newton step without its factor 0.5, which add_to_double applies.
-template <int V, bool Weighted, bool Split>
+// the Newton step without its factor 0.5, which add_to_double applies; Fast,
+// w (s - t) r with r = rsqrt14(d2) = -w (t - s) / |t - s| to 2^-14.
+template <int V, bool Weighted, bool Split, bool Fast>
 FLAME_AVX512 inline void tile(const FloatPoints &t, uint32_t b, __mmask16 last,
                               const FloatPoints &s, float eps2, double *ox, double *oy,
                               double *oz) {
@@ -75,10 +76,10 @@ FLAME_AVX512 inline void tile(const FloatPoints &t, uint32_t b, __mmask16 last,
                     _mm512_fmadd_ps(dz, dz, _mm512_fmadd_ps(dy, dy, _mm512_mul_ps(dx, dx)));
                 // Itself and coincident pairs: r = 0, so they add nothing.
                 const __mmask16 keep = _mm512_cmp_ps_mask(d2, e2, _CMP_GT_OQ);
-                __m512 r = _mm512_maskz_rsqrt14_ps(keep, d2);
-                const __m512 h = _mm512_fnmadd_ps(d2, _mm512_mul_ps(r, r), three);
-                if (Weighted) r = _mm512_mul_ps(r, w);
-                const __m512 g = _mm512_mul_ps(r, h);
+                const __m512 r = _mm512_maskz_rsqrt14_ps(keep, d2);
+                const __m512 wr = Weighted ? _mm512_mul_ps(r, w) : r;
+                const __m512 g =
+                    Fast ? wr : _mm512_mul_ps(wr, _mm512_fnmadd_ps(d2, _mm512_mul_ps(r, r), three));
                 ax[v] = _mm512_fmadd_ps(dx, g, ax[v]);
                 ay[v] = _mm512_fmadd_ps(dy, g, ay[v]);
                 az[v] = _mm512_fmadd_ps(dz, g, az[v]);
@@ -87,27 +88,40 @@ FLAME_AVX512 inline void tile(const FloatPoints &t, uint32_t b, __mmask16 last,
         for (int v = 0; v < V; ++v) {
             const __mmask16 m = v == V - 1 ? last : static_cast<__mmask16>(0xffff);
             const uint32_t o = b + 16 * static_cast<uint32_t>(v);
-            add_to_double(ax[v], m, ox + o);
-            add_to_double(ay[v], m, oy + o);
-            add_to_double(az[v], m, oz + o);
+            const double scale = Fast ? -1.0 : -0.5;
+            add_to_double(ax[v], m, ox + o, scale);
+            add_to_double(ay[v], m, oy + o, scale);
+            add_to_double(az[v], m, oz + o, scale);
         }
     }
 }
 
-template <bool Weighted, bool Split>
+template <bool Weighted, bool Split, bool Fast>
 FLAME_AVX512 void sum_all(const FloatPoints &t, const FloatPoints &s, float eps2, double *ox,
                           double *oy, double *oz) {
     uint32_t b = 0;
-    for (; t.n - b >= 64; b += 64) tile<4, Weighted, Split>(t, b, 0xffff, s, eps2, ox, oy, oz);
+    for (; t.n - b >= 64; b += 64) tile<4, Weighted, Split, Fast>(t, b, 0xffff, s, eps2, ox, oy, oz);
     const uint32_t left = t.n - b;
     if (left == 0) return;
     const auto last = static_cast<__mmask16>(left % 16 == 0 ? 0xffffu : (1u << (left % 16)) - 1);
     switch ((left + 15) / 16) {
-    case 1: tile<1, Weighted, Split>(t, b, last, s, eps2, ox, oy, oz); break;
-    case 2: tile<2, Weighted, Split>(t, b, last, s, eps2, ox, oy, oz); break;
-    case 3: tile<3, Weighted, Split>(t, b, last, s, eps2, ox, oy, oz); break;
-    default: tile<4, Weighted, Split>(t, b, last, s, eps2, ox, oy, oz); break;
+    case 1: tile<1, Weighted, Split, Fast>(t, b, last, s, eps2, ox, oy, oz); break;
+    case 2: tile<2, Weighted, Split, Fast>(t, b, last, s, eps2, ox, oy, oz); break;
+    case 3: tile<3, Weighted, Split, Fast>(t, b, last, s, eps2, ox, oy, oz); break;
+    default: tile<4, Weighted, Split, Fast>(t, b, last, s, eps2, ox, oy, oz); break;
     }
+}
+template <bool Fast>
+FLAME_AVX512 void sum_any(const FloatPoints &t, const FloatPoints &s, float eps2, double *ox,
+                          double *oy, double *oz) {
+    if (s.w && s.xl)
+        sum_all<true, true, Fast>(t, s, eps2, ox, oy, oz);
+    else if (s.w)
+        sum_all<true, false, Fast>(t, s, eps2, ox, oy, oz);
+    else if (s.xl)
+        sum_all<false, true, Fast>(t, s, eps2, ox, oy, oz);
+    else
+        sum_all<false, false, Fast>(t, s, eps2, ox, oy, oz);
 }
 
 // a's 16 lanes in double, folded to 8 (lane i + lane i + 8).
@@ -341,15 +355,11 @@ FLAME_AVX512 void expansion_add_avx512(const FloatPoints &s, const float c[3], f
 }
 
 FLAME_AVX512 void interaction_sum_avx512(const FloatPoints &t, const FloatPoints &s, float eps2,
-                                         double *ox, double *oy, double *oz) {
-    if (s.w && s.xl)
-        sum_all<true, true>(t, s, eps2, ox, oy, oz);
-    else if (s.w)
-        sum_all<true, false>(t, s, eps2, ox, oy, oz);
-    else if (s.xl)
-        sum_all<false, true>(t, s, eps2, ox, oy, oz);
+                                         double *ox, double *oy, double *oz, Precision precision) {
+    if (precision == Precision::fast)
+        sum_any<true>(t, s, eps2, ox, oy, oz);
     else
-        sum_all<false, false>(t, s, eps2, ox, oy, oz);
+        sum_any<false>(t, s, eps2, ox, oy, oz);
 }
 
 // The CPU and the OS (which must save the zmm registers): libgcc and
@@ -367,7 +377,7 @@ namespace flame3d {
 
 // Never chosen: avx512_kernel_available() is false.
 void interaction_sum_avx512(const FloatPoints &t, const FloatPoints &s, float eps2, double *ox,
-                            double *oy, double *oz) {
+                            double *oy, double *oz, Precision) {
     interaction_sum_portable(t, s, eps2, ox, oy, oz);
 }
 

@@ -295,9 +295,9 @@ void expansion_apply(const LocalExpansion &e, const float c[3], const FloatPoint
 }
 
 void interaction_sum(const FloatPoints &t, const FloatPoints &s, float eps2, double *ox,
-                     double *oy, double *oz) {
+                     double *oy, double *oz, Precision precision) {
     if (kernel_in_use().load(std::memory_order_relaxed) == Kernel::avx512)
-        interaction_sum_avx512(t, s, eps2, ox, oy, oz);
+        interaction_sum_avx512(t, s, eps2, ox, oy, oz, precision);
     else
         interaction_sum_portable(t, s, eps2, ox, oy, oz);
 }

@@ -55,9 +55,19 @@ struct FloatFrame {
 // at no measurable cost.
 constexpr uint32_t source_block = 128;
 
+// How each pair's 1 / |t - s| is computed. full: to ~1e-7 (AVX-512: rsqrt14
+// and one Newton step; portable: IEEE sqrt and divide). fast: to 2^-14 where
+// the kernel has a faster estimate (AVX-512: rsqrt14 alone, a quarter fewer
+// operations a pair); the portable kernel computes full either way. The
+// estimate scales the three components alike, so a pair's direction is
+// full's and only its length is off, by at most 2^-14 = 6.1e-5 of w: a
+// target's sum is within 2^-14 of its sum of |w| of full's. For Barnes-Hut,
+// whose approximation is 1e-3 to 1e-2 of that at theta 0.3 to 1.
+enum class Precision { full, fast };
+
 // out[t] += the sum for targets [0, targets.n) (targets.w unused).
 void interaction_sum(const FloatPoints &targets, const FloatPoints &sources, float eps2,
-                     double *ox, double *oy, double *oz);
+                     double *ox, double *oy, double *oz, Precision precision = Precision::full);
 
 // A local (Taylor) expansion, about a centre c, of the sum over sources far
 // from c: with r0 = c - s, R = |r0|, n = r0 / R and t = c + d,
@@ -119,7 +129,7 @@ const char *interaction_kernel_name();
 void interaction_sum_portable(const FloatPoints &targets, const FloatPoints &sources, float eps2,
                               double *ox, double *oy, double *oz);
 void interaction_sum_avx512(const FloatPoints &targets, const FloatPoints &sources, float eps2,
-                            double *ox, double *oy, double *oz);
+                            double *ox, double *oy, double *oz, Precision precision);
 bool avx512_kernel_available();
 // expansion_add's, chosen as interaction_sum's. They agree within 1e-6.
 void expansion_add_portable(const FloatPoints &sources, const float c[3], float eps2,

@@ -174,6 +174,85 @@ static void test_kernels_match_double(void **) {
     set_interaction_kernel(Kernel::automatic);
 }
 
+// Precision::fast: each pair's term within 2^-14 of its length and along the
+// pair (the estimate scales the three components alike), so a target's sum
+// within 2^-14 of its sum of lengths of the double one: single pairs at
+// distances over 30 octaves, every mantissa region, and clouds of every
+// shape. Where the kernel is AVX-512's the fast sums differ from the full
+// ones (the estimate was used) and stay deterministic; portable computes
+// full either way.
+static void test_kernels_fast(void **) {
+    constexpr double fast_bound = 0x1p-14 + 1e-6;  // the estimate, then float's rounding
+    std::mt19937_64 rng(61);
+    std::uniform_real_distribution<double> u(-1, 1);
+    const double lo[3] = {-1, -1, -1}, hi[3] = {1, 1, 1};
+    const FloatFrame frame = FloatFrame::of_bounds(lo, hi, 1e-12);
+    for (Kernel k : kernels()) {
+        set_interaction_kernel(k);
+        double worst_length = 0;
+        FloatCloud pair;
+        pair.resize(2 + 16);
+        for (int i = 0; i < 20000; ++i) {
+            const double d = std::ldexp(1.0 + std::fabs(u(rng)), -static_cast<int>(rng() % 30));
+            double dir[3] = {u(rng), u(rng), u(rng)};
+            const double len = std::hypot(dir[0], dir[1], dir[2]);
+            for (double &a : dir) a /= len;
+            const double t[3] = {0.5 * u(rng), 0.5 * u(rng), 0.5 * u(rng)};
+            pair.set(0, frame, t[0], t[1], t[2]);
+            pair.set(1, frame, t[0] + d * dir[0], t[1] + d * dir[1], t[2] + d * dir[2]);
+            double o[3] = {0, 0, 0};
+            interaction_sum(pair.points(0, 1), pair.points(1, 1), frame.eps2, &o[0], &o[1], &o[2],
+                            Precision::fast);
+            // The target is pushed away from the source: along -dir.
+            const double length = std::hypot(o[0], o[1], o[2]);
+            const double along = -(o[0] * dir[0] + o[1] * dir[1] + o[2] * dir[2]);
+            worst_length = std::max(worst_length, std::fabs(length - 1));
+            if (!(std::fabs(length - 1) <= fast_bound && along >= length * (1 - 1e-9)))
+                fail_msg("%s kernel: a pair at %g has length %.9g, %.9g along it",
+                         interaction_kernel_name(), d, length, along);
+        }
+        print_message("%s kernel, fast: the largest pair length error %.3g (bound 2^-14 = %.3g)\n",
+                      interaction_kernel_name(), worst_length, 0x1p-14);
+        if (k == Kernel::avx512) assert_true(worst_length > 1e-6);  // the estimate was used
+        for (Shape shape : {uniform, far_away, coincident, near_and_far}) {
+            for (uint32_t n : {1u, 17u, 64u, 65u, 1000u}) {
+                Cloud ref = shaped(n, shape, n + 7);
+                ref.add(1.0, 1e-9);
+                FloatCloud fc;
+                fc.resize(n + 16);
+                double clo[3] = {ref.x[0], ref.y[0], ref.z[0]}, chi[3] = {clo[0], clo[1], clo[2]};
+                for (uint32_t i = 0; i < n; ++i) {
+                    const double p[3] = {ref.x[i], ref.y[i], ref.z[i]};
+                    for (int a = 0; a < 3; ++a) {
+                        clo[a] = std::min(clo[a], p[a]);
+                        chi[a] = std::max(chi[a], p[a]);
+                    }
+                }
+                const FloatFrame f = FloatFrame::of_bounds(clo, chi, 1e-9);
+                for (uint32_t i = 0; i < n; ++i) fc.set(i, f, ref.x[i], ref.y[i], ref.z[i]);
+                std::vector<double> out(3 * n, 0.0), again(3 * n, 0.0), full(3 * n, 0.0);
+                interaction_sum(fc.points(0, n), fc.points(0, n), f.eps2, out.data(), out.data() + n,
+                                out.data() + 2 * n, Precision::fast);
+                interaction_sum(fc.points(0, n), fc.points(0, n), f.eps2, again.data(),
+                                again.data() + n, again.data() + 2 * n, Precision::fast);
+                interaction_sum(fc.points(0, n), fc.points(0, n), f.eps2, full.data(),
+                                full.data() + n, full.data() + 2 * n);
+                assert_memory_equal(out.data(), again.data(), 3 * n * sizeof(double));
+                if (k == Kernel::portable)
+                    assert_memory_equal(out.data(), full.data(), 3 * n * sizeof(double));
+                for (uint32_t i = 0; i < n; ++i) {
+                    const double e = std::hypot(out[i] - ref.vx[i], out[n + i] - ref.vy[i],
+                                                out[2 * n + i] - ref.vz[i]);
+                    if (!(e <= fast_bound * (n - 1) + 1e-300))
+                        fail_msg("%s kernel, shape %d, n %u, target %u: fast error %g of %u pairs",
+                                 interaction_kernel_name(), shape, n, i, e, n - 1);
+                }
+            }
+        }
+    }
+    set_interaction_kernel(Kernel::automatic);
+}
+
 // A target's sum is the same bit for bit whichever targets share its call:
 // ranges [0, n) and [0, a) + [a, n), and 1, 2 or 3 workers.
 static void test_kernels_split_identical(void **) {
@@ -611,7 +690,7 @@ static void test_expansion_finite(void **) {
 
 static Cloud tree_forces(const Cloud &c, double theta, const TaskSystem &tasks, uint64_t *visited,
                          uint64_t *pairs, const TaskSystem *build_tasks = nullptr,
-                         uint32_t *subtrees = nullptr) {
+                         uint32_t *subtrees = nullptr, Precision precision = Precision::full) {
     const auto n = static_cast<uint32_t>(c.x.size());
     InteractionTree tree;
     tree.reserve(n);
@@ -619,7 +698,8 @@ static Cloud tree_forces(const Cloud &c, double theta, const TaskSystem &tasks, 
     tree.build(c.x.data(), c.y.data(), c.z.data(), n, 1e-9, build_tasks ? *build_tasks : tasks);
     Cloud f = c;
     *pairs = 0;
-    *visited = tree.add_forces(1.0, theta, f.vx.data(), f.vy.data(), f.vz.data(), pairs, tasks);
+    *visited = tree.add_forces(1.0, theta, f.vx.data(), f.vy.data(), f.vz.data(), pairs, tasks,
+                               precision);
     if (subtrees) *subtrees = tree.build_tasks();
     return f;
 }
@@ -658,6 +738,46 @@ static void test_tree_grouped(void **) {
             assert_memory_equal(one.vx.data(), many.vx.data(), 5000 * sizeof(double));
             assert_memory_equal(one.vy.data(), many.vy.data(), 5000 * sizeof(double));
             assert_memory_equal(one.vz.data(), many.vz.data(), 5000 * sizeof(double));
+        }
+    }
+    set_interaction_kernel(Kernel::automatic);
+}
+
+// The tree's pairs at Precision::fast (as the simulation sums them): theta
+// -> 0 within 2^-14 of each target's sum of lengths of the exact sum; at 0.5
+// the error theta's, the fast pairs adding nothing measurable; the same
+// forces for 1, 2 and 3 workers.
+static void test_tree_fast(void **) {
+    for (Kernel k : kernels()) {
+        set_interaction_kernel(k);
+        for (Shape shape : {uniform, near_and_far}) {
+            const uint32_t n = 5000;
+            const Cloud c = shaped(n, shape, 13);
+            Cloud ref = c;
+            ref.add(1.0, 1e-9);
+            uint64_t v, p;
+            const Cloud all = tree_forces(c, 1e-6, TaskSystem::serial(), &v, &p, nullptr, nullptr,
+                                          Precision::fast);
+            for (uint32_t i = 0; i < n; ++i) {
+                const double e = std::hypot(all.vx[i] - ref.vx[i], all.vy[i] - ref.vy[i],
+                                            all.vz[i] - ref.vz[i]);
+                assert_true(e <= (0x1p-14 + 1e-6) * (n - 1));
+            }
+            const Cloud full = tree_forces(c, 0.5, TaskSystem::serial(), &v, &p);
+            const Cloud fast = tree_forces(c, 0.5, TaskSystem::serial(), &v, &p, nullptr, nullptr,
+                                           Precision::fast);
+            const double e_full = norm_rel(full, ref), e_fast = norm_rel(fast, ref);
+            print_message("%s, shape %d, theta 0.5: norm-relative error %.6g full, %.6g fast\n",
+                          interaction_kernel_name(), shape, e_full, e_fast);
+            assert_true(e_fast < 0.01 && std::fabs(e_fast - e_full) < 1e-4);
+            for (uint32_t workers : {2u, 3u}) {
+                TaskSystem tasks;
+                tasks.use_pool(workers);
+                const Cloud many = tree_forces(c, 0.5, tasks, &v, &p, nullptr, nullptr, Precision::fast);
+                assert_memory_equal(fast.vx.data(), many.vx.data(), n * sizeof(double));
+                assert_memory_equal(fast.vy.data(), many.vy.data(), n * sizeof(double));
+                assert_memory_equal(fast.vz.data(), many.vz.data(), n * sizeof(double));
+            }
         }
     }
     set_interaction_kernel(Kernel::automatic);
@@ -906,6 +1026,7 @@ int main(void) {
         cmocka_unit_test(test_third_law),
         cmocka_unit_test(test_point_source),
         cmocka_unit_test(test_kernels_match_double),
+        cmocka_unit_test(test_kernels_fast),
         cmocka_unit_test(test_kernels_split_identical),
         cmocka_unit_test(test_kernels_finite),
         cmocka_unit_test(test_expansion_converges),
@@ -914,6 +1035,7 @@ int main(void) {
         cmocka_unit_test(test_expansion_skips_and_cuts),
         cmocka_unit_test(test_expansion_finite),
         cmocka_unit_test(test_tree_grouped),
+        cmocka_unit_test(test_tree_fast),
         cmocka_unit_test(test_tree_expansions),
         cmocka_unit_test(test_tree_walks),
         cmocka_unit_test(test_tree_deep),

@@ -133,7 +133,7 @@ void InteractionTree::build(const double *x, const double *y, const double *z, u
     // taken already) and groups (one a point) it can need, in order.
     BuildAt at{1, 0};
     build_on_ = &tasks;
-    build_cell(0, 0, n, 0, false, at, true);
+    build_cell(0, 0, n, 0, 0, false, at, true);
     build_on_ = nullptr;
     const uint32_t top_groups = at.groups;
     for (uint32_t t = 0; t < build_tasks_used_; ++t) {
@@ -147,7 +147,7 @@ void InteractionTree::build(const double *x, const double *y, const double *z, u
     tasks.parallel_for(build_tasks_used_, 1, [&](uint32_t b, uint32_t e, uint32_t) {
         for (uint32_t t = b; t < e; ++t) {
             BuildTask &bt = build_tasks_[t];
-            build_cell(bt.index, bt.begin, bt.end, bt.depth, bt.grouped, bt.at, false);
+            build_cell(bt.index, bt.begin, bt.end, bt.depth, bt.side, bt.grouped, bt.at, false);
         }
     });
     // The tasks' groups after the top's, in task order, without the gaps.
@@ -167,41 +167,33 @@ void InteractionTree::add_groups(uint32_t cell, uint32_t begin, uint32_t end, Bu
 }
 
 
-// The points' indices and positions from slot j to the next of its octant's,
-// fill[octant] (advanced): into the partition scratch, or for the root
-// straight from the input (in_, the identity order) into the tree's arrays.
-void InteractionTree::scatter(uint32_t b, uint32_t e, uint32_t fill[8]) {
+// The points' indices and positions from slot j of `side` to the next of
+// its octant's, fill[octant] (advanced), on the other side; for the root
+// straight from the input (in_, the identity order) onto side 0.
+void InteractionTree::scatter(uint32_t b, uint32_t e, int side_of, uint32_t fill[8]) {
     const bool root = in_[0] != nullptr;
-    const double *x = root ? in_[0] : px_.data(), *y = root ? in_[1] : py_.data(),
-                 *z = root ? in_[2] : pz_.data();
-    double *qx = root ? px_.data() : qx_.data(), *qy = root ? py_.data() : qy_.data(),
-           *qz = root ? pz_.data() : qz_.data();
+    const Side from = side(side_of), to = side(root ? 0 : 1 - side_of);
+    const double *x = root ? in_[0] : from.x, *y = root ? in_[1] : from.y, *z = root ? in_[2] : from.z;
+    double *qx = to.x, *qy = to.y, *qz = to.z;
     const uint8_t *oct = octant_.data();
-    const uint32_t *from = order_.data();
-    uint32_t *to_order = root ? order_.data() : order_tmp_.data(), f[8];
+    const uint32_t *from_order = from.order;
+    uint32_t *to_order = to.order, f[8];
     std::copy_n(fill, 8, f);
     for (uint32_t j = b; j < e; ++j) {
-        const uint32_t to = f[oct[j]]++;
-        to_order[to] = root ? j : from[j];
-        qx[to] = x[j]; qy[to] = y[j]; qz[to] = z[j];
+        const uint32_t t = f[oct[j]]++;
+        to_order[t] = root ? j : from_order[j];
+        qx[t] = x[j]; qy[t] = y[j]; qz[t] = z[j];
     }
     std::copy_n(f, 8, fill);
 }
 
-// The partition scratch's slots [b, e) back.
-void InteractionTree::copy_back(uint32_t b, uint32_t e) {
-    std::copy(order_tmp_.begin() + b, order_tmp_.begin() + e, order_.begin() + b);
-    std::copy(qx_.begin() + b, qx_.begin() + e, px_.begin() + b);
-    std::copy(qy_.begin() + b, qy_.begin() + e, py_.begin() + b);
-    std::copy(qz_.begin() + b, qz_.begin() + e, pz_.begin() + b);
-}
-
 // A cell's sums and bounds; a top cell's each chunk's in parallel, then the
 // chunks' in order.
-void InteractionTree::stats(Cell &cell, double sum[3], bool top) {
+void InteractionTree::stats(Cell &cell, int side_of, double sum[3], bool top) {
     for (int a = 0; a < 3; ++a) { sum[a] = 0; cell.lo[a] = INFINITY; cell.hi[a] = -INFINITY; }
+    const Side p = side(side_of);
     if (!top) {
-        add_stats(px_.data(), py_.data(), pz_.data(), cell.begin, cell.end, sum, cell.lo, cell.hi);
+        add_stats(p.x, p.y, p.z, cell.begin, cell.end, sum, cell.lo, cell.hi);
         return;
     }
     const uint32_t b0 = cell.begin, nc = (cell.end - b0 + top_chunk - 1) / top_chunk;
@@ -211,7 +203,7 @@ void InteractionTree::stats(Cell &cell, double sum[3], bool top) {
         for (uint32_t k = cb; k < ce; ++k) {
             ChunkStats &st = chunks_[k];
             for (int a = 0; a < 3; ++a) { st.sum[a] = 0; st.lo[a] = INFINITY; st.hi[a] = -INFINITY; }
-            add_stats(px_.data(), py_.data(), pz_.data(), b0 + k * top_chunk,
+            add_stats(p.x, p.y, p.z, b0 + k * top_chunk,
                       std::min(cell.end, b0 + (k + 1) * top_chunk), st.sum, st.lo, st.hi);
         }
     });
@@ -229,23 +221,22 @@ void InteractionTree::stats(Cell &cell, double sum[3], bool top) {
 // A top cell's in chunks, each pass in parallel: each chunk's octants and
 // counts, then where each chunk's points of each octant go (octant by
 // octant, chunk by chunk: the same order as one chunk's), then the moves.
-void InteractionTree::partition(Cell &cell, uint32_t counts[8], bool top) {
+void InteractionTree::partition(Cell &cell, int side_of, uint32_t counts[8], bool top) {
     double mid[3];
     for (int a = 0; a < 3; ++a) mid[a] = 0.5 * (cell.lo[a] + cell.hi[a]);
     const uint32_t b0 = cell.begin, e0 = cell.end;
+    const Side p = side(side_of);
     if (!top) {
-        find_octants(px_.data(), py_.data(), pz_.data(), mid, b0, e0, octant_.data(), counts);
+        find_octants(p.x, p.y, p.z, mid, b0, e0, octant_.data(), counts);
         uint32_t fill[8], at = b0;
         for (int o = 0; o < 8; ++o) { fill[o] = at; at += counts[o]; }
-        scatter(b0, e0, fill);
-        copy_back(b0, e0);
+        scatter(b0, e0, side_of, fill);
         return;
     }
     const uint32_t nc = (e0 - b0 + top_chunk - 1) / top_chunk;
     auto chunk_end = [&](uint32_t k) { return std::min(e0, b0 + (k + 1) * top_chunk); };
     const bool root = in_[0] != nullptr;
-    const double *x = root ? in_[0] : px_.data(), *y = root ? in_[1] : py_.data(),
-                 *z = root ? in_[2] : pz_.data();
+    const double *x = root ? in_[0] : p.x, *y = root ? in_[1] : p.y, *z = root ? in_[2] : p.z;
     build_on_->parallel_for(nc, 1, [&](uint32_t cb, uint32_t ce, uint32_t) {
         for (uint32_t k = cb; k < ce; ++k)
             find_octants(x, y, z, mid, b0 + k * top_chunk, chunk_end(k), octant_.data(),
@@ -263,25 +254,20 @@ void InteractionTree::partition(Cell &cell, uint32_t counts[8], bool top) {
         }
     }
     build_on_->parallel_for(nc, 1, [&](uint32_t cb, uint32_t ce, uint32_t) {
-        for (uint32_t k = cb; k < ce; ++k) scatter(b0 + k * top_chunk, chunk_end(k), chunks_[k].counts);
+        for (uint32_t k = cb; k < ce; ++k)
+            scatter(b0 + k * top_chunk, chunk_end(k), side_of, chunks_[k].counts);
     });
-    // The root's scatter wrote the tree's arrays themselves.
-    if (root) {
-        for (auto &p : in_) p = nullptr;
-        return;
-    }
-    build_on_->parallel_for(nc, 1, [&](uint32_t cb, uint32_t ce, uint32_t) {
-        copy_back(b0 + cb * top_chunk, chunk_end(ce - 1));
-    });
+    if (root)
+        for (auto &q : in_) q = nullptr;
 }
 
 uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t end, int depth,
-                                     bool grouped, BuildAt &at, bool top) {
+                                     int side_of, bool grouped, BuildAt &at, bool top) {
     // The top of the build leaves a subtree of task_min to task_points points
     // to a task (build() runs them); smaller ones it builds where they are.
     if (top && end - begin <= task_points) {
         if (end - begin >= task_min) {
-            build_tasks_[build_tasks_used_++] = {index, begin, end, depth, grouped, {0, 0}, 0};
+            build_tasks_[build_tasks_used_++] = {index, begin, end, depth, side_of, grouped, {0, 0}, 0};
             return index;
         }
         top = false;
@@ -292,7 +278,7 @@ uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t en
     cell.children = 0;
     cell.first_child = 0;
     double sum[3];
-    stats(cell, sum, top);
+    stats(cell, side_of, sum, top);
     const double count = static_cast<double>(end - begin);
     cell.size = 0;
     for (int a = 0; a < 3; ++a) {
@@ -309,8 +295,11 @@ uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t en
             for (auto &p : in_) p = nullptr;
         }
         store(index, cell);
-        // Its points are in their final slots: into the kernel's frame.
-        for (uint32_t j = begin; j < end; ++j) points_.set(j, frame_, px_[j], py_[j], pz_[j]);
+        // Its points are in their final slots: into the kernel's frame, and
+        // their order onto side 0 (add_forces reads order_).
+        const Side p = side(side_of);
+        for (uint32_t j = begin; j < end; ++j) points_.set(j, frame_, p.x[j], p.y[j], p.z[j]);
+        if (side_of == 1) std::copy(p.order + begin, p.order + end, order_.begin() + begin);
         if (!grouped) add_groups(index, begin, end, at);
         return index;
     }
@@ -321,7 +310,10 @@ uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t en
     // Split at the centre of the bounds: the points at both ends of the
     // longest side fall on different sides, so there are at least two children.
     uint32_t counts[8];
-    partition(cell, counts, top);
+    // The root's partition from the input writes side 0; any other, the
+    // other side.
+    const int child_side = in_[0] != nullptr ? 0 : 1 - side_of;
+    partition(cell, side_of, counts, top);
     uint32_t children = 0;
     for (int o = 0; o < 8; ++o) children += counts[o] > 0;
     cell.first_child = at.cells;
@@ -331,7 +323,7 @@ uint32_t InteractionTree::build_cell(uint32_t index, uint32_t begin, uint32_t en
     uint32_t child = cell.first_child, from = begin;
     for (int o = 0; o < 8; ++o) {
         if (counts[o] == 0) continue;
-        build_cell(child++, from, from + counts[o], depth + 1, grouped, at, top);
+        build_cell(child++, from, from + counts[o], depth + 1, child_side, grouped, at, top);
         from += counts[o];
     }
     return index;

@@ -171,22 +171,23 @@ private:
     // group already, and the ranges of cells and groups it fills.
     struct BuildTask {
         uint32_t index, begin, end;
-        int depth;
+        int depth, side;
         bool grouped;
         BuildAt at;            // the next free cell and group while it runs
         uint32_t group_begin;  // its first group
     };
-    uint32_t build_cell(uint32_t index, uint32_t begin, uint32_t end, int depth, bool grouped,
-                        BuildAt &at, bool top);
+    // side: which of the two sets of position and order arrays holds the
+    // cell's points (a partition moves them to the other: no copy back).
+    uint32_t build_cell(uint32_t index, uint32_t begin, uint32_t end, int depth, int side,
+                        bool grouped, BuildAt &at, bool top);
     void add_groups(uint32_t cell, uint32_t begin, uint32_t end, BuildAt &at);
     // A top cell (more than task_points points) is summed and partitioned in
     // chunks of top_chunk points on the build's tasks: the same chunks, the
     // sums in the same order, for any number of workers.
     static constexpr uint32_t top_chunk = 8192;
-    void stats(Cell &cell, double sum[3], bool top);
-    void partition(Cell &cell, uint32_t counts[8], bool top);
-    void scatter(uint32_t b, uint32_t e, uint32_t fill[8]);
-    void copy_back(uint32_t b, uint32_t e);
+    void stats(Cell &cell, int side, double sum[3], bool top);
+    void partition(Cell &cell, int side, uint32_t counts[8], bool top);
+    void scatter(uint32_t b, uint32_t e, int side, uint32_t fill[8]);
     struct alignas(64) ChunkStats {
         double sum[3], lo[3], hi[3];
         uint32_t counts[8];
@@ -219,9 +220,20 @@ private:
     std::vector<BuildTask> build_tasks_;  // room for n / task_min + 8
     uint32_t build_tasks_used_ = 0;
     uint64_t expanded_cells_ = 0;
-    std::vector<uint32_t> order_, order_tmp_;  // original index of each tree slot
-    std::vector<double> px_, py_, pz_;         // positions in tree order
-    std::vector<double> qx_, qy_, qz_;         // partition scratch
+    // The original index of each tree slot (order_ after the build) and the
+    // positions in tree order, in two sets (side 0: order_, px_, ...; 1:
+    // order_tmp_, qx_, ...): a partition reads one and writes the other.
+    std::vector<uint32_t> order_, order_tmp_;
+    std::vector<double> px_, py_, pz_;
+    std::vector<double> qx_, qy_, qz_;
+    struct Side {
+        uint32_t *order;
+        double *x, *y, *z;
+    };
+    Side side(int s) {
+        return s == 0 ? Side{order_.data(), px_.data(), py_.data(), pz_.data()}
+                      : Side{order_tmp_.data(), qx_.data(), qy_.data(), qz_.data()};
+    }
     std::vector<uint8_t> octant_;
     FloatCloud points_;                        // tree order, kernel frame
     std::vector<Lists> lists_;

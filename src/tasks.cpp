@@ -149,8 +149,13 @@ void TaskSystem::run(RangeFn fn, void *context, uint32_t count, uint32_t min_ran
         if (task) finish_(task, user_);
         return;
     }
-    // A few chunks a worker evens out uneven items without much overhead.
-    const uint32_t target = workers_ * 4;
+    // Chunks enough that a worker slower than the others (uneven items, or
+    // this machine's two virtual CPUs, which differ in vector speed by up to
+    // a half for minutes) leaves little behind it: Barnes-Hut at 10^6 on two
+    // threads (build + forces, 6 runs interleaved) 260-314 ms at 4 chunks a
+    // worker, 267-282 at 16. Each chunk costs one atomic increment; min_range
+    // keeps cheap items together.
+    const uint32_t target = workers_ * 16;
     pool_->run(fn, context, count, std::max(min_range, (count + target - 1) / target));
 }
 

@@ -327,8 +327,10 @@ static void test_integrators_split_calls(void **) {
 // expansion, q = expansion_ratio(theta)) at most 1 + q + q^2 / sqrt(3) + q^3 / 2
 // times its count (barnes_hut.hpp), so |F_r| is at most |k| (N - 1) times that;
 // and coincident particles (a point source) give a finite zero force in one
-// cell. (Here the groups have too few cells for an expansion;
-// test_interaction.cpp's test_tree_expansions checks the bound with them.)
+// cell. The pairs at either precision (fast: each within 2^-13 of a unit
+// vector, below that factor). (Here the groups have too few cells for an
+// expansion; test_interaction.cpp's test_tree_expansions checks the bound
+// with them.)
 static void test_barnes_hut_bounded(void **) {
     const uint32_t n = 2000;
     std::vector<double> x(n), y(n), z(n);
@@ -339,20 +341,22 @@ static void test_barnes_hut_bounded(void **) {
         z[i] = std::cos(t * 2.3) * 0.3;
     }
     for (uint32_t i = 0; i < 200; ++i) x[i] = y[i] = z[i] = 0.25;  // a coincident clump
-    for (double theta : {0.3, 1.0, 2.0}) {
-        InteractionTree tree;
-        tree.reserve(n);
-        tree.build(x.data(), y.data(), z.data(), n, 1e-9);
-        std::vector<double> vx(n), vy(n), vz(n);
-        uint64_t pairs = 0;
-        tree.add_forces(-3.0, theta, vx.data(), vy.data(), vz.data(), &pairs);
-        const double q = InteractionTree::expansion_ratio(theta),
-                     grow = 1 + q + q * q / std::sqrt(3.0) + q * q * q / 2;
-        for (uint32_t i = 0; i < n; ++i) {
-            const double m = std::sqrt(vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
-            assert_true(std::isfinite(m) && m <= 3.0 * (n - 1) * grow * (1 + 1e-6));
+    for (double theta : {0.3, 1.0, 2.0})
+        for (Precision precision : {Precision::full, Precision::fast}) {
+            InteractionTree tree;
+            tree.reserve(n);
+            tree.build(x.data(), y.data(), z.data(), n, 1e-9);
+            std::vector<double> vx(n), vy(n), vz(n);
+            uint64_t pairs = 0;
+            tree.add_forces(-3.0, theta, vx.data(), vy.data(), vz.data(), &pairs,
+                            TaskSystem::serial(), precision);
+            const double q = InteractionTree::expansion_ratio(theta),
+                         grow = 1 + q + q * q / std::sqrt(3.0) + q * q * q / 2;
+            for (uint32_t i = 0; i < n; ++i) {
+                const double m = std::sqrt(vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
+                assert_true(std::isfinite(m) && m <= 3.0 * (n - 1) * grow * (1 + 1e-6));
+            }
         }
-    }
 }
 
 int main(void) {

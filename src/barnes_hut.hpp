@@ -104,8 +104,8 @@ public:
     // walks visited and adds the particle pairs summed to *pairs. Both are
     // the same for any number of workers. The pairs (near particles and far
     // cells) are summed at `precision` (interaction_kernel.hpp: fast, each
-    // pair within 2^-14 of its length, where the kernel is AVX-512's); the
-    // expansions always in full.
+    // pair within 2^-13 of its unit vector, where the kernel is AVX-512's);
+    // the expansions always in full.
     uint64_t add_forces(double k, double theta, double *vx, double *vy, double *vz,
                         uint64_t *pairs, const TaskSystem &tasks = TaskSystem::serial(),
                         Precision precision = Precision::full);
@@ -176,18 +176,18 @@ private:
         BuildAt at;            // the next free cell and group while it runs
         uint32_t group_begin;  // its first group
     };
-    // side: which of the two sets of position and order arrays holds the
+    // side_of: which of the two sets of position and order arrays holds the
     // cell's points (a partition moves them to the other: no copy back).
-    uint32_t build_cell(uint32_t index, uint32_t begin, uint32_t end, int depth, int side,
+    uint32_t build_cell(uint32_t index, uint32_t begin, uint32_t end, int depth, int side_of,
                         bool grouped, BuildAt &at, bool top);
     void add_groups(uint32_t cell, uint32_t begin, uint32_t end, BuildAt &at);
     // A top cell (more than task_points points) is summed and partitioned in
     // chunks of top_chunk points on the build's tasks: the same chunks, the
     // sums in the same order, for any number of workers.
     static constexpr uint32_t top_chunk = 8192;
-    void stats(Cell &cell, int side, double sum[3], bool top);
-    void partition(Cell &cell, int side, uint32_t counts[8], bool top);
-    void scatter(uint32_t b, uint32_t e, int side, uint32_t fill[8]);
+    void stats(Cell &cell, int side_of, double sum[3], bool top);
+    void partition(Cell &cell, int side_of, uint32_t counts[8], bool top);
+    void scatter(uint32_t b, uint32_t e, int side_of, uint32_t fill[8]);
     struct alignas(64) ChunkStats {
         double sum[3], lo[3], hi[3];
         uint32_t counts[8];

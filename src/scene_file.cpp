@@ -77,6 +77,21 @@ Vec3 vec3(const toml::node &n, const char *what) {
     return {number((*a)[0], what), number((*a)[1], what), number((*a)[2], what)};
 }
 
+// A point of the flame's frame: every coordinate within max_position, so
+// that particles born there (and moved at the model's bounded speeds) stay
+// far inside float's range, which flame_get_particles, the mesh and the
+// camera use. fuzz_scene found an emitter at 8.9e58 whose particles came out
+// of flame_get_particles infinite.
+constexpr double max_position = 1e9;
+Vec3 point(const toml::node &n, const char *what) {
+    const Vec3 v = vec3(n, what);
+    for (const double c : {v.x, v.y, v.z})
+        if (!(std::fabs(c) <= max_position))
+            fail(n, strf("%s: %g is out of range; expected coordinates within +-%g", what, c,
+                         max_position));
+    return v;
+}
+
 Vec3 unit(const toml::node &n, const char *what) {
     const Vec3 v = vec3(n, what);
     const double l = length(v);
@@ -211,7 +226,7 @@ void parse_into(const toml::table &root, Scene &s, const std::vector<Scene> *bas
                 only_keys(t, "[[emitters]]", {"shape", "position", "size", "rate", "grid", "jitter"});
             EmitterSpec e;
             if (const toml::node *v = t.get("shape")) e.shape = shape(*v);
-            if (const toml::node *v = t.get("position")) e.centre = vec3(*v, "position");
+            if (const toml::node *v = t.get("position")) e.centre = point(*v, "position");
             if (!first) {
                 const Params d;
                 e.size = d[FLAME_PARAM_EMIT_SIZE];
@@ -239,8 +254,8 @@ void parse_into(const toml::table &root, Scene &s, const std::vector<Scene> *bas
     if (const toml::node *n = root.get("vortex_region")) {
         const toml::table &t = table(*n, "vortex_region");
         only_keys(t, "[vortex_region]", {"min", "max", "axes"});
-        if (const toml::node *v = t.get("min")) s.vortex_region.lo = vec3(*v, "min");
-        if (const toml::node *v = t.get("max")) s.vortex_region.hi = vec3(*v, "max");
+        if (const toml::node *v = t.get("min")) s.vortex_region.lo = point(*v, "min");
+        if (const toml::node *v = t.get("max")) s.vortex_region.hi = point(*v, "max");
         const Box &b = s.vortex_region;
         if (!(b.lo.x <= b.hi.x && b.lo.y <= b.hi.y && b.lo.z <= b.hi.z))
             fail(*n, "vortex_region: expected min <= max on every axis");
@@ -259,7 +274,7 @@ void parse_into(const toml::table &root, Scene &s, const std::vector<Scene> *bas
             for (const char *key : {"centre", "axis", "radius", "core", "speed"})
                 if (!t.get(key)) fail(t, strf("[[fixed_vortices]]: missing key '%s'", key));
             FixedVortex v;
-            v.centre = vec3(*t.get("centre"), "centre");
+            v.centre = point(*t.get("centre"), "centre");
             v.axis = unit(*t.get("axis"), "axis");
             v.radius = number_in(*t.get("radius"), "radius", 1e-6, max_len);
             v.core = number_in(*t.get("core"), "core", 1e-9, max_len);
@@ -280,8 +295,8 @@ void parse_into(const toml::table &root, Scene &s, const std::vector<Scene> *bas
             const double rc = number_in(*t.get("core"), "core", 1e-9, max_len);
             if (!(rc < R)) fail(*t.get("core"), "core: expected 0 < core < vortex_radius");
             Vec3 c;
-            if (const toml::node *v = t.get("centre")) c = vec3(*v, "centre");
-            add_updraft_ring(s, c, number(*t.get("height"), "height"),
+            if (const toml::node *v = t.get("centre")) c = point(*v, "centre");
+            add_updraft_ring(s, c, number_in(*t.get("height"), "height", -max_position, max_position),
                              number_in(*t.get("radius"), "radius", 0, max_len),
                              static_cast<int>(count), R, rc, number_in(*t.get("speed"), "speed", -1e4, 1e4));
         });
@@ -310,8 +325,8 @@ void parse_into(const toml::table &root, Scene &s, const std::vector<Scene> *bas
         const toml::table &t = table(*n, "camera");
         only_keys(t, "[camera]", {"eye", "target", "up", "fov_y", "near", "far"});
         CameraSpec &c = s.camera;
-        if (const toml::node *v = t.get("eye")) c.eye = vec3(*v, "eye");
-        if (const toml::node *v = t.get("target")) c.target = vec3(*v, "target");
+        if (const toml::node *v = t.get("eye")) c.eye = point(*v, "eye");
+        if (const toml::node *v = t.get("target")) c.target = point(*v, "target");
         if (const toml::node *v = t.get("up")) c.up = vec3(*v, "up");
         if (const toml::node *v = t.get("fov_y")) c.fov_y_degrees = number_in(*v, "fov_y", 1e-3, 179.0);
         if (const toml::node *v = t.get("near")) c.z_near = number_in(*v, "near", 1e-6, 1e6);

@@ -106,6 +106,17 @@ static const bad_scene bad[] = {
     {"[[emitters]]\nshape = \"grid\"\nsize = 1\n", "line 3, column 1", "emit.*"},
     {"[[emitters]]\nshape = \"star\"\n", "line 2, column", "unknown shape"},
     {"[vortex_region]\nmin = [1,1,1]\nmax = [0,0,0]\n", "line 1, column", "min <= max"},
+    /* Points within +-1e9 (fuzz_scene: particles of an emitter at 8.9e58 came
+       out of flame_get_particles infinite). */
+    {"[[emitters]]\nshape = \"grid\"\nposition = [0, 2e9, 0]\n", "line 3, column", "position: 2e+09 is out of range"},
+    {"[[emitters]]\nshape = \"grid\"\n[[emitters]]\nshape = \"disk\"\nposition = [8.9e58, 0, 0]\n",
+     "line 5, column", "out of range"},
+    {"[[fixed_vortices]]\ncentre = [0,0,-1e10]\naxis = [0,1,0]\nradius = 1\ncore = 0.5\nspeed = 1\n",
+     "line 2, column", "centre"},
+    {"[vortex_region]\nmin = [-1e300,0,0]\n", "line 2, column", "min"},
+    {"[[updraft_rings]]\nheight = 1e12\nradius = 0.3\ncount = 6\nvortex_radius = 0.8\ncore = 0.2\nspeed = 0.8\n",
+     "line 2, column", "height"},
+    {"[camera]\neye = [0, 0, 1e20]\n", "line 2, column", "eye"},
     {"[camera]\nnear = 10\nfar = 1\n", "line 1, column", "near < far"},
     {"[camera]\nfov_y = 180\n", "line 2, column", "fov_y"},
     {"base = \"volcano\"\n", "line 1, column", "no preset named 'volcano'"},

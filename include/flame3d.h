@@ -426,7 +426,8 @@ FLAME_API flame_result flame_get_effects(const flame_t *f, uint32_t *mask);
 
 /**
  * Place the flame in the world: m is a column-major 4x4 affine matrix from the
- * flame's frame to world space (last row 0 0 0 1, invertible, finite). The
+ * flame's frame to world space (last row 0 0 0 1, invertible, every entry
+ * finite and within +-1e9, so that world positions stay floats). The
  * simulation stays in the flame's frame; the matrix applies to rendering, the
  * mesh, flame_get_particles and the default camera, and turns the world-space
  * wind into the flame's frame. NULL restores the identity.

@@ -420,6 +420,12 @@ flame_result flame_set_transform(flame_t *f, const float m[16]) {
     for (int i = 0; i < 16; ++i)
         FLAME_REQUIRE(f, std::isfinite(m[i]), "flame_set_transform: m[%d] = %g is not finite", i,
                       static_cast<double>(m[i]));
+    // Scene points are within 1e9 too (scene_file.cpp): world positions then
+    // stay far inside float's range (flame_get_particles, the mesh).
+    for (int i = 0; i < 16; ++i)
+        FLAME_REQUIRE(f, std::fabs(m[i]) <= 1e9f,
+                      "flame_set_transform: m[%d] = %g is out of range; expected |m[i]| <= 1e9 "
+                      "(world positions are floats)", i, static_cast<double>(m[i]));
     FLAME_REQUIRE(f, m[3] == 0.0f && m[7] == 0.0f && m[11] == 0.0f && m[15] == 1.0f,
                   "flame_set_transform: m must be affine: its last row (m[3], m[7], m[11], "
                   "m[15]) must be 0 0 0 1, got %g %g %g %g", static_cast<double>(m[3]),

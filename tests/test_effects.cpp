@@ -241,6 +241,14 @@ static void test_transform(void **) {
     std::memcpy(bad, m, sizeof bad);
     bad[5] = NAN;
     assert_int_equal(flame_set_transform(f, bad), FLAME_ERR_INVALID_ARGUMENT);
+    // Finite but far out: world positions (floats) could overflow.
+    std::memcpy(bad, m, sizeof bad);
+    bad[12] = 1e30f;
+    assert_int_equal(flame_set_transform(f, bad), FLAME_ERR_INVALID_ARGUMENT);
+    assert_non_null(std::strstr(flame_last_error(f), "m[12]"));
+    std::memcpy(bad, m, sizeof bad);
+    bad[5] *= 1e10f;  // the y axis scaled
+    assert_int_equal(flame_set_transform(f, bad), FLAME_ERR_INVALID_ARGUMENT);
     assert_ok(flame_state_hash(f, &h1));
     assert_true(h0 == h1);
     flame_destroy(f);

@@ -77,13 +77,16 @@ Fan make_fan(const Simulation &sim, const flame_camera &cam) {
 }
 
 // The bins: groups of gw x gh tiles (powers of two), at most max_bins of them.
+// The tiles' rows start oy above the image's (0 <= oy < th): tile row ty
+// covers image rows [ty th - oy, (ty + 1) th - oy), cut to the image.
 struct Bins {
-    int32_t tiles_x, tiles_y, gw, gh, nx, ny;
+    int32_t tiles_x, tiles_y, gw, gh, nx, ny, oy;
     int shift_x, shift_y;  // pixel -> bin: log2 of tw * gw, th * gh
 
-    Bins(int32_t width, int32_t height, int32_t tw, int32_t th) {
+    Bins(int32_t width, int32_t height, int32_t tw, int32_t th, int32_t offset_y = 0) {
+        oy = offset_y;
         tiles_x = (width + tw - 1) / tw;
-        tiles_y = (height + th - 1) / th;
+        tiles_y = (height + oy + th - 1) / th;
         gw = gh = 1;
         for (;;) {
             nx = (tiles_x + gw - 1) / gw;
@@ -106,8 +109,8 @@ struct Bins {
     void range(const Splat &s, int32_t &bx0, int32_t &bx1, int32_t &by0, int32_t &by1) const {
         bx0 = s.x0 >> shift_x;
         bx1 = s.x1 >> shift_x;
-        by0 = s.y0 >> shift_y;
-        by1 = s.y1 >> shift_y;
+        by0 = (s.y0 + oy) >> shift_y;
+        by1 = (s.y1 + oy) >> shift_y;
     }
 };
 
@@ -176,6 +179,29 @@ void bin_splats(RenderScratch &sc, uint32_t n, const Bins &bins, uint32_t &big_c
         });
 }
 
+// Where the tiles' rows start, for more than one worker: a band boundary at
+// the row that halves the splats' area (by the row of each splat's centre),
+// so that the two bands about the flame's middle hold about as much work;
+// the bands at the image's default rows put the candle's splats 58% / 42%
+// into its two dense bands. A pixel's value does not depend on its tile, so
+// the image is the same for any offset. One worker: 0.
+int32_t band_offset(const RenderScratch &sc, uint32_t workers, int32_t height, int32_t th) {
+    if (workers <= 1) return 0;
+    constexpr int32_t nbk = RenderScratch::row_buckets;
+    double area[nbk] = {}, total = 0;
+    for (uint32_t w = 0; w < workers; ++w)
+        for (int32_t k = 0; k < nbk; ++k) area[k] += sc.work[w].area[k];
+    for (int32_t k = 0; k < nbk; ++k) total += area[k];
+    if (!(total > 0)) return 0;
+    double below = 0;
+    int32_t k = 0;
+    while (k < nbk - 1 && below + area[k] < 0.5 * total) below += area[k++];
+    // The median's row: within bucket k, where half the total is reached.
+    const double frac = area[k] > 0 ? (0.5 * total - below) / area[k] : 0.5;
+    const auto row = static_cast<int64_t>((k + std::clamp(frac, 0.0, 1.0)) * height / nbk);
+    return static_cast<int32_t>(((th - row % th) % th + th) % th);
+}
+
 // Pixels [x0, x1] x [y0, y1], window coordinates.
 struct Rect {
     int32_t x0, y0, x1, y1;
@@ -201,7 +227,11 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
     Tint tint = splat_tint(sim);
     tint.one_plane = tint.one_plane && sc.one_plane;
 
-    tasks.parallel_for(n, 256, [&](uint32_t b, uint32_t e, uint32_t) {
+    const uint32_t workers = tasks.workers();
+    constexpr int32_t nbk = RenderScratch::row_buckets;
+    for (uint32_t w = 0; w < workers; ++w) std::fill_n(sc.work[w].area, nbk, 0.0);
+    tasks.parallel_for(n, 256, [&](uint32_t b, uint32_t e, uint32_t worker) {
+        double *area = sc.work[worker].area;
         for (uint32_t i = b; i < e; ++i) {
             Splat &s = sc.splats[i];
             FanSetup &f = sc.setups[i];
@@ -210,26 +240,30 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
             setup_fan(cam, fan, s, width, height, kernel_allowed, f);
             if (f.kind == FanSetup::triangles && !make_splat_bounds(cam, fan, width, height, s))
                 f.kind = FanSetup::none;
+            if (f.kind == FanSetup::none || workers == 1) continue;
+            const int64_t mid = (int64_t{s.y0} + s.y1) / 2;
+            const int64_t k = std::clamp<int64_t>(mid * nbk / height, 0, nbk - 1);
+            area[k] += static_cast<double>(s.x1 - s.x0 + 1) * static_cast<double>(s.y1 - s.y0 + 1);
         }
     });
-    const uint32_t workers = tasks.workers();
     const RenderScratch::Layout lay = RenderScratch::layout_for(workers, width, height);
     const int32_t tw = lay.width, th = lay.height;
-    const Bins bins(width, height, tw, th);
+    const Bins bins(width, height, tw, th, band_offset(sc, workers, height, th));
     uint32_t big_count = 0;
     bin_splats(sc, n, bins, big_count);
     sc.big_count = big_count;
+    sc.band_offset = bins.oy;
 
     const uint64_t serial = ++sc.renders;
     for (uint32_t w = 0; w < workers; ++w) {
         sc.work[w] = RenderScratch::Work{};
         sc.terms[w].render = serial;
     }
-    auto render_tile = [&](int32_t x0, int32_t y0, uint32_t bin, uint32_t worker) {
+    // The tile of rows [y0, y0 + h) (h <= th) from column x0.
+    auto render_tile = [&](int32_t x0, int32_t y0, int32_t h, uint32_t bin, uint32_t worker) {
         const size_t pf = lay.plane_floats;
         float *acc = sc.worker_planes(worker, lay);
-        Planes planes{acc,          acc + pf, acc + 2 * pf, x0, y0, std::min(tw, width - x0), std::min(th, height - y0),
-                      lay.row_step};
+        Planes planes{acc, acc + pf, acc + 2 * pf, x0, y0, std::min(tw, width - x0), h, lay.row_step};
         Tile t{acc, x0, y0, planes.w, planes.h, width, height};
         t.pixel_step = 1;
         t.channel_step = static_cast<int32_t>(lay.plane_floats);
@@ -334,9 +368,13 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
         for (uint32_t item = b; item < e; ++item) {
             const uint32_t bin = static_cast<uint32_t>(uint64_t{item} * stride % nb);
             const int32_t bx = static_cast<int32_t>(bin) % bins.nx, by = static_cast<int32_t>(bin) / bins.nx;
-            for (int32_t ty = by * bins.gh; ty < std::min(bins.tiles_y, (by + 1) * bins.gh); ++ty)
+            for (int32_t ty = by * bins.gh; ty < std::min(bins.tiles_y, (by + 1) * bins.gh); ++ty) {
+                const int32_t y0 = std::max(0, ty * th - bins.oy),
+                              y1 = std::min(height, (ty + 1) * th - bins.oy);
+                if (y1 <= y0) continue;
                 for (int32_t tx = bx * bins.gw; tx < std::min(bins.tiles_x, (bx + 1) * bins.gw); ++tx)
-                    render_tile(tx * tw, ty * th, bin, worker);
+                    render_tile(tx * tw, y0, y1 - y0, bin, worker);
+            }
         }
     });
     for (uint32_t w = 0; w < workers; ++w) {

@@ -77,8 +77,14 @@ struct RenderScratch {
         const size_t skew = (64 - reinterpret_cast<uintptr_t>(tiles.data()) % 64) % 64 / sizeof(float);
         return tiles.data() + skew + static_cast<size_t>(w) * planes_per_worker * l.plane_floats;
     }
+    // What a worker counts in a render: its work, and (while the splats are
+    // set up) the pixel area of its splats by the row of their centre, in
+    // row_buckets of the image's height, from which the bands' offset is
+    // chosen (render.cpp).
+    static constexpr int32_t row_buckets = 64;
     struct alignas(64) Work {
         uint64_t triangles = 0, pixels = 0;
+        double area[row_buckets];
     };
     std::vector<Work> work;  // per worker, summed after each render
     std::vector<KernelTermsCache> terms;  // per worker
@@ -90,6 +96,7 @@ struct RenderScratch {
     // counts a fan's K triangles and the pixels of its bounds, once a splat.
     uint64_t triangles = 0, pixels = 0;
     uint32_t big_count = 0;              // the last render's big list (tests)
+    int32_t band_offset = 0;             // the last render's tile rows' offset (tests)
     const TaskSystem *tasks = &TaskSystem::serial();  // the workers a render runs on
     bool kernel = true;  // false: every splat takes the triangle path (tests compare)
     bool one_plane = true;  // false: never the weight plane, always three (tests compare)

@@ -693,11 +693,13 @@ static void finish_nothing(void *, void *) {}
 
 // The same bytes and counters for any worker count and split, and either
 // tile layout: 517 x 389 has 8 bands, enough for 1 to 3 workers; the host's
-// 8 workers take the 128 x 128 squares.
+// 8 workers take the 128 x 128 squares. With more than one worker the tiles'
+// rows start at the splats' median row, not the image's: other tiles again.
 static void test_threads_bit_identical(void **) {
     const int w = 517, h = 389;  // bins of one tile, ragged edges
     assert_int_equal(RenderScratch::layout_for(3, w, h).width, RenderScratch::bands.width);
     assert_int_equal(RenderScratch::layout_for(8, w, h).width, RenderScratch::squares.width);
+    bool offsets = false;
     for (const char *preset : {"candle", "bonfire"}) {
         const auto simp = stepped(preset, 40);
         const Simulation &sim = *simp;
@@ -719,6 +721,10 @@ static void test_threads_bit_identical(void **) {
             std::vector<float> img_f(size_t(w) * h * 4, -1.0f);
             render_rgba(sim, cam, img.data(), w, h, w * 4 + 8, scratch);
             const uint64_t tri = scratch.triangles, px = scratch.pixels;
+            // One worker: the tiles' rows at the image's; more: a band
+            // boundary at the splats' median row (render.cpp's band_offset).
+            if (tasks.workers() == 1) assert_int_equal(scratch.band_offset, 0);
+            else offsets |= scratch.band_offset != 0;
             render_float(sim, cam, img_f.data(), w, h, w * 16, scratch);
             assert_int_equal(scratch.triangles, 2 * tri);
             assert_int_equal(scratch.pixels, 2 * px);
@@ -737,6 +743,7 @@ static void test_threads_bit_identical(void **) {
         print_message("%s: 1, 2, 3 pool workers (bands), hosts of 8 (squares) and 1: identical (%llu triangles, %llu pixels)\n",
                       preset, (unsigned long long)ref_tri, (unsigned long long)ref_px);
     }
+    assert_true(offsets);  // the bands did move: the comparison covers that
 }
 
 // A scratch that rendered before gives the bytes and floats of a fresh one:

@@ -45,7 +45,9 @@ constexpr TileLayout tile_layout(int32_t width, int32_t height) {
 // rows; one cut by its top or bottom only splits its rows: measured side by
 // side, the candle's 512 x 512 frame on one thread took 99 to 102 us in bands
 // of 512 x 128, 113 to 114 in tiles of 256 x 256), except where that leaves
-// fewer than two tiles a worker to share: then 128 x 128.
+// fewer than two tiles a worker to share: then 128 x 128. With more than one
+// worker the tiles' rows start at the splats' median row (render.cpp's
+// band_offset), not the image's.
 struct RenderScratch {
     static constexpr TileLayout bands = tile_layout(512, 128), squares = tile_layout(128, 128);
     static constexpr int32_t max_tile_width = bands.width;

@@ -201,6 +201,37 @@ void error_section() {
     set_interaction_kernel(Kernel::automatic);
 }
 
+// The float kernel alone at both precisions, one core: 512 targets (a
+// Barnes-Hut group) against 4,096 sources (a full near list), uniform in a
+// cube of side 0.2 in the kernel's frame, with lo parts as the tree's near
+// particles have. G pairs/s, the median of 15 runs of 20 sums.
+void pair_kernel_section() {
+    std::printf("\nPair kernel alone (%s), one core, 512 targets x 4096 sources, G pairs/s\n",
+                interaction_kernel_name());
+    const uint32_t nt = 512, ns = 4096;
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> u(-0.1, 0.1);
+    const double lo[3] = {-1, -1, -1}, hi[3] = {1, 1, 1};
+    const FloatFrame frame = FloatFrame::of_bounds(lo, hi, 1e-9);
+    FloatCloud t, s;
+    t.resize(nt + 16);
+    s.resize(ns + 16);
+    for (uint32_t i = 0; i < nt; ++i) t.set(i, frame, u(rng), u(rng), u(rng));
+    for (uint32_t i = 0; i < ns; ++i) s.set(i, frame, u(rng), u(rng), u(rng));
+    std::vector<double> o(3 * nt);
+    for (const Precision precision : {Precision::full, Precision::fast}) {
+        const double sec = median_time(15, [&] {
+            for (int r = 0; r < 20; ++r)
+                interaction_sum(t.points(0, nt), s.points(0, ns), frame.eps2, o.data(), o.data() + nt,
+                                o.data() + 2 * nt, precision);
+        });
+        const double g = 20.0 * nt * ns / sec * 1e-9;
+        const char *name = precision == Precision::fast ? "fast" : "full";
+        std::printf("%8s %10.2f\n", name, g);
+        std::printf("csv,pair_kernel,%s,%s,%.4g\n", interaction_kernel_name(), name, g);
+    }
+}
+
 // The pairs at the simulation's precision (fast: 1 / |d| to 2^-14 on
 // AVX-512) and at full (to ~1e-7), side by side.
 void bh_section() {
@@ -261,6 +292,7 @@ int main() {
     std::printf("second core probe: two threads do %.2fx the work of one\n\n", before);
     exact_section();
     error_section();
+    pair_kernel_section();
     bh_section();
     crossover_section();
     const double after = second_core_probe();

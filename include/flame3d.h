@@ -256,8 +256,8 @@ typedef enum flame_param {
     /** "interaction.theta": 0 = the exact all-pairs sum; > 0 = Barnes-Hut on an
         octree, a cell of size s seen from distance d acting as its particle
         count at its centroid when s / d < theta; where the CPU has AVX-512
-        its pairs are each within 2^-13 of a unit vector, far below theta's
-        error. Deterministic. [0, 2], default 0. */
+        its pairs' lengths are within 2^-14 (their directions exact), far
+        below theta's error. Deterministic. [0, 2], default 0. */
     FLAME_PARAM_INTERACTION_THETA = 32,
     /** "render.samples": samples per pixel on a fixed pattern, averaged:
         1 = the pixel centre (as OpenGL), 4 = a rotated grid, 16 = a 4 x 4

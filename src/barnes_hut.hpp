@@ -104,7 +104,7 @@ public:
     // walks visited and adds the particle pairs summed to *pairs. Both are
     // the same for any number of workers. The pairs (near particles and far
     // cells) are summed at `precision` (interaction_kernel.hpp: fast, each
-    // pair within 2^-13 of its unit vector, where the kernel is AVX-512's);
+    // pair's length within 2^-14, where the kernel is AVX-512's);
     // the expansions always in full.
     uint64_t add_forces(double k, double theta, double *vx, double *vy, double *vz,
                         uint64_t *pairs, const TaskSystem &tasks = TaskSystem::serial(),

@@ -34,11 +34,7 @@ FLAME_AVX512 inline void add_to_double(__m512 a, __mmask16 mask, double *o, doub
 // V vectors of targets from b, the last one's lanes in `last`, against every
 // source. Each lane sums w (s - t) r (3 - d2 r^2) = -2 w (t - s) / |t - s|:
 // the Newton step without its factor 0.5, which add_to_double applies; Fast,
-// w (s - t) r with r = rsqrt14(d2) = -w (t - s) / |t - s| to 2^-14, and with
-// Split the differences of the hi parts alone unless a lane of the vector
-// has them closer than fast_split_distance2 (then the lo parts too, for the
-// whole vector: rare, so the branch is predicted; the lo parts stay in
-// memory).
+// w (s - t) r with r = rsqrt14(d2) = -w (t - s) / |t - s| to 2^-14.
 template <int V, bool Weighted, bool Split, bool Fast>
 FLAME_AVX512 inline void tile(const FloatPoints &t, uint32_t b, __mmask16 last,
                               const FloatPoints &s, float eps2, double *ox, double *oy,
@@ -50,14 +46,13 @@ FLAME_AVX512 inline void tile(const FloatPoints &t, uint32_t b, __mmask16 last,
         x[v] = _mm512_maskz_loadu_ps(m, t.x + o);
         y[v] = _mm512_maskz_loadu_ps(m, t.y + o);
         z[v] = _mm512_maskz_loadu_ps(m, t.z + o);
-        if (Split && !Fast) {
+        if (Split) {
             xl[v] = _mm512_maskz_loadu_ps(m, t.xl + o);
             yl[v] = _mm512_maskz_loadu_ps(m, t.yl + o);
             zl[v] = _mm512_maskz_loadu_ps(m, t.zl + o);
         }
     }
     const __m512 three = _mm512_set1_ps(3.0f), e2 = _mm512_set1_ps(eps2);
-    const __m512 near2 = _mm512_set1_ps(fast_split_distance2);
     for (uint32_t b0 = 0; b0 < s.n; b0 += source_block) {
         const uint32_t b1 = s.n - b0 < source_block ? s.n : b0 + source_block;
         __m512 ax[V], ay[V], az[V];
@@ -65,30 +60,20 @@ FLAME_AVX512 inline void tile(const FloatPoints &t, uint32_t b, __mmask16 last,
         for (uint32_t m = b0; m < b1; ++m) {
             const __m512 px = _mm512_set1_ps(s.x[m]), py = _mm512_set1_ps(s.y[m]),
                          pz = _mm512_set1_ps(s.z[m]);
-            const __m512 pxl = Split && !Fast ? _mm512_set1_ps(s.xl[m]) : three,
-                         pyl = Split && !Fast ? _mm512_set1_ps(s.yl[m]) : three,
-                         pzl = Split && !Fast ? _mm512_set1_ps(s.zl[m]) : three;
+            const __m512 pxl = Split ? _mm512_set1_ps(s.xl[m]) : three,
+                         pyl = Split ? _mm512_set1_ps(s.yl[m]) : three,
+                         pzl = Split ? _mm512_set1_ps(s.zl[m]) : three;
             const __m512 w = Weighted ? _mm512_set1_ps(s.w[m]) : three;
             for (int v = 0; v < V; ++v) {
                 __m512 dx = _mm512_sub_ps(px, x[v]), dy = _mm512_sub_ps(py, y[v]),
                        dz = _mm512_sub_ps(pz, z[v]);
-                if (Split && !Fast) {
+                if (Split) {
                     dx = _mm512_add_ps(dx, _mm512_sub_ps(pxl, xl[v]));
                     dy = _mm512_add_ps(dy, _mm512_sub_ps(pyl, yl[v]));
                     dz = _mm512_add_ps(dz, _mm512_sub_ps(pzl, zl[v]));
                 }
-                __m512 d2 = _mm512_fmadd_ps(dz, dz, _mm512_fmadd_ps(dy, dy, _mm512_mul_ps(dx, dx)));
-                const __mmask16 m_v = v == V - 1 ? last : static_cast<__mmask16>(0xffff);
-                if (Split && Fast && _mm512_mask_cmp_ps_mask(m_v, d2, near2, _CMP_LT_OQ)) {
-                    const uint32_t o = b + 16 * static_cast<uint32_t>(v);
-                    dx = _mm512_add_ps(dx, _mm512_sub_ps(_mm512_set1_ps(s.xl[m]),
-                                                         _mm512_maskz_loadu_ps(m_v, t.xl + o)));
-                    dy = _mm512_add_ps(dy, _mm512_sub_ps(_mm512_set1_ps(s.yl[m]),
-                                                         _mm512_maskz_loadu_ps(m_v, t.yl + o)));
-                    dz = _mm512_add_ps(dz, _mm512_sub_ps(_mm512_set1_ps(s.zl[m]),
-                                                         _mm512_maskz_loadu_ps(m_v, t.zl + o)));
-                    d2 = _mm512_fmadd_ps(dz, dz, _mm512_fmadd_ps(dy, dy, _mm512_mul_ps(dx, dx)));
-                }
+                const __m512 d2 =
+                    _mm512_fmadd_ps(dz, dz, _mm512_fmadd_ps(dy, dy, _mm512_mul_ps(dx, dx)));
                 // Itself and coincident pairs: r = 0, so they add nothing.
                 const __mmask16 keep = _mm512_cmp_ps_mask(d2, e2, _CMP_GT_OQ);
                 const __m512 r = _mm512_maskz_rsqrt14_ps(keep, d2);

@@ -55,23 +55,15 @@ struct FloatFrame {
 // at no measurable cost.
 constexpr uint32_t source_block = 128;
 
-// How each pair is computed. full: its unit vector to ~1e-7 (AVX-512:
-// rsqrt14 and one Newton step; portable: IEEE sqrt and divide). fast: to
-// 2^-13 where the kernel has faster estimates (AVX-512); the portable kernel
-// computes full either way. AVX-512's fast takes rsqrt14 alone, which scales
-// the three components alike: the length within 2^-14 of w, the direction
-// exact; and where the hi parts' difference a is at least sqrt(3) 2^-10
-// long (|a|^2 >= fast_split_distance2, 3 2^-20 with a margin for the
-// rounding of |a|^2), a alone: off the exact difference b by at most
-// e = 2^-24 sqrt(3) (each hi within 2^-25 of the point in the frame's
-// [-1, 1]), which turns the direction by at most 2 e / (|a| + |b|) < 2^-14;
-// closer, hi + lo as full. So a pair's term is within 2^-13 = 1.2e-4 of w
-// of the exact unit vector, and a target's sum within 2^-13 of its sum of
-// |w| (and float's rounding): for Barnes-Hut, whose approximation is 1e-3
-// to 1e-2 of that at theta 0.3 to 1. Sources without lo parts are hi alone
-// at any distance, as in full.
+// How each pair's 1 / |t - s| is computed. full: to ~1e-7 (AVX-512: rsqrt14
+// and one Newton step; portable: IEEE sqrt and divide). fast: to 2^-14 where
+// the kernel has a faster estimate (AVX-512: rsqrt14 alone, a quarter fewer
+// operations a pair); the portable kernel computes full either way. The
+// estimate scales the three components alike, so a pair's direction is
+// full's and only its length is off, by at most 2^-14 = 6.1e-5 of w: a
+// target's sum is within 2^-14 of its sum of |w| of full's. For Barnes-Hut,
+// whose approximation is 1e-3 to 1e-2 of that at theta 0.3 to 1.
 enum class Precision { full, fast };
-constexpr float fast_split_distance2 = 0x1.806p-19f;  // 3 2^-20 (1 + 2^-10)
 
 // out[t] += the sum for targets [0, targets.n) (targets.w unused).
 void interaction_sum(const FloatPoints &targets, const FloatPoints &sources, float eps2,

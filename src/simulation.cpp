@@ -335,7 +335,7 @@ void Simulation::interaction_term(const Stage &g) {
     const double theta = scene_.params[FLAME_PARAM_INTERACTION_THETA];
     if (theta > 0.0) {
         tree_.build(g.x, g.y, g.z, s.count, coincidence_distance(), *tasks_);
-        // Its pairs each within 2^-13 of a unit vector: far below theta's error.
+        // Its pairs' lengths within 2^-14 (directions exact): far below theta's error.
         counters_.nodes += tree_.add_forces(k, theta, s.vx.data(), s.vy.data(), s.vz.data(),
                                             &counters_.pairs, *tasks_, Precision::fast);
         return;

@@ -327,8 +327,8 @@ static void test_integrators_split_calls(void **) {
 // expansion, q = expansion_ratio(theta)) at most 1 + q + q^2 / sqrt(3) + q^3 / 2
 // times its count (barnes_hut.hpp), so |F_r| is at most |k| (N - 1) times that;
 // and coincident particles (a point source) give a finite zero force in one
-// cell. The pairs at either precision (fast: each within 2^-13 of a unit
-// vector, below that factor). (Here the groups have too few cells for an
+// cell. The pairs at either precision (fast: each within 2^-14 of a unit
+// vector's length, below that factor). (Here the groups have too few cells for an
 // expansion; test_interaction.cpp's test_tree_expansions checks the bound
 // with them.)
 static void test_barnes_hut_bounded(void **) {

@@ -174,23 +174,22 @@ static void test_kernels_match_double(void **) {
     set_interaction_kernel(Kernel::automatic);
 }
 
-// Precision::fast: each pair's term within 2^-13 of the exact unit vector
-// (its length to 2^-14; its direction to 2^-14 where the hi parts alone are
-// used, and as full's closer than sqrt(3) 2^-10, where the lo parts count),
-// so a target's sum within 2^-13 of its sum of lengths of the double one:
-// single pairs at distances over 30 octaves, and clouds of every shape.
-// Where the kernel is AVX-512's the fast sums differ from the full ones (the
-// estimate was used) and stay deterministic; portable computes full either
-// way.
+// Precision::fast: each pair's term within 2^-14 of its length and along the
+// pair (the estimate scales the three components alike), so a target's sum
+// within 2^-14 of its sum of lengths of the double one: single pairs at
+// distances over 30 octaves, every mantissa region, and clouds of every
+// shape. Where the kernel is AVX-512's the fast sums differ from the full
+// ones (the estimate was used) and stay deterministic; portable computes
+// full either way.
 static void test_kernels_fast(void **) {
-    constexpr double fast_bound = 0x1p-13 + 1e-6;  // the estimates, then float's rounding
+    constexpr double fast_bound = 0x1p-14 + 1e-6;  // the estimate, then float's rounding
     std::mt19937_64 rng(61);
     std::uniform_real_distribution<double> u(-1, 1);
     const double lo[3] = {-1, -1, -1}, hi[3] = {1, 1, 1};
     const FloatFrame frame = FloatFrame::of_bounds(lo, hi, 1e-12);
     for (Kernel k : kernels()) {
         set_interaction_kernel(k);
-        double worst_length = 0, worst_across = 0, worst_close = 0;
+        double worst_length = 0;
         FloatCloud pair;
         pair.resize(2 + 16);
         for (int i = 0; i < 20000; ++i) {
@@ -204,23 +203,16 @@ static void test_kernels_fast(void **) {
             double o[3] = {0, 0, 0};
             interaction_sum(pair.points(0, 1), pair.points(1, 1), frame.eps2, &o[0], &o[1], &o[2],
                             Precision::fast);
-            // The target is pushed away from the source: along -dir. The
-            // part of o across the pair is its direction's error.
+            // The target is pushed away from the source: along -dir.
             const double length = std::hypot(o[0], o[1], o[2]);
             const double along = -(o[0] * dir[0] + o[1] * dir[1] + o[2] * dir[2]);
-            const double error = std::hypot(o[0] + dir[0], o[1] + dir[1], o[2] + dir[2]);
-            const double across = std::sqrt(std::max(0.0, length * length - along * along));
             worst_length = std::max(worst_length, std::fabs(length - 1));
-            if (d < 1e-3) worst_close = std::max(worst_close, across);
-            else worst_across = std::max(worst_across, across);
-            if (!(error <= fast_bound && std::fabs(length - 1) <= 0x1p-14 + 1e-6 &&
-                  across <= (d < 1e-3 ? 1e-5 : 0x1p-14 + 1e-6)))
-                fail_msg("%s kernel: a pair at %g has length %.9g, %.3g across it",
-                         interaction_kernel_name(), d, length, across);
+            if (!(std::fabs(length - 1) <= fast_bound && along >= length * (1 - 1e-9)))
+                fail_msg("%s kernel: a pair at %g has length %.9g, %.9g along it",
+                         interaction_kernel_name(), d, length, along);
         }
-        print_message("%s kernel, fast: pairs' largest length error %.3g (bound 2^-14 = %.3g), "
-                      "direction error %.3g apart, %.3g closer than 1e-3 (bound 2^-14)\n",
-                      interaction_kernel_name(), worst_length, 0x1p-14, worst_across, worst_close);
+        print_message("%s kernel, fast: the largest pair length error %.3g (bound 2^-14 = %.3g)\n",
+                      interaction_kernel_name(), worst_length, 0x1p-14);
         if (k == Kernel::avx512) assert_true(worst_length > 1e-6);  // the estimate was used
         for (Shape shape : {uniform, far_away, coincident, near_and_far}) {
             for (uint32_t n : {1u, 17u, 64u, 65u, 1000u}) {
@@ -752,7 +744,7 @@ static void test_tree_grouped(void **) {
 }
 
 // The tree's pairs at Precision::fast (as the simulation sums them): theta
-// -> 0 within 2^-13 of each target's sum of lengths of the exact sum; at 0.5
+// -> 0 within 2^-14 of each target's sum of lengths of the exact sum; at 0.5
 // the error theta's, the fast pairs adding nothing measurable; the same
 // forces for 1, 2 and 3 workers.
 static void test_tree_fast(void **) {
@@ -769,7 +761,7 @@ static void test_tree_fast(void **) {
             for (uint32_t i = 0; i < n; ++i) {
                 const double e = std::hypot(all.vx[i] - ref.vx[i], all.vy[i] - ref.vy[i],
                                             all.vz[i] - ref.vz[i]);
-                assert_true(e <= (0x1p-13 + 1e-6) * (n - 1));
+                assert_true(e <= (0x1p-14 + 1e-6) * (n - 1));
             }
             const Cloud full = tree_forces(c, 0.5, TaskSystem::serial(), &v, &p);
             const Cloud fast = tree_forces(c, 0.5, TaskSystem::serial(), &v, &p, nullptr, nullptr,

@@ -60,10 +60,12 @@ test: deps
 # a false "index out of bounds" on every call through an array of pointers to
 # member functions (the simulation's term pipeline). -shared-libasan: one
 # runtime for the shared library and the executables (it links with
-# --no-undefined).
+# --no-undefined). FLAME_POISON_SCRATCH: the arrays that creation reserves
+# without writing start as all-ones bytes (NaN) there, so that a read before a
+# write shows in the tests (src/buffer.hpp).
 ASANBUILD ?= build-asan
 SAN_FLAGS = -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined,float-cast-overflow \
-            -fno-sanitize-recover=all
+            -fno-sanitize-recover=all -DFLAME_POISON_SCRATCH
 SAN_LINK  = -fsanitize=address,undefined -shared-libasan -Wl,-rpath,$(shell clang-14 -print-runtime-dir)
 SAN_ENV   = ASAN_OPTIONS=detect_leaks=1:detect_stack_use_after_return=1:strict_string_checks=1 \
             LSAN_OPTIONS=suppressions=$(CURDIR)/tests/asan.supp:print_suppressions=0 \

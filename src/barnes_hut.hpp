@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "buffer.hpp"
 #include "interaction.hpp"
 #include "interaction_kernel.hpp"
 #include "tasks.hpp"
@@ -128,8 +129,8 @@ private:
     // within rounding of theta d. Every array has vector_slack entries more
     // than there are cells, for whole-vector loads.
     struct Cells {
-        std::vector<float> c[3], cl[3], lo[3], hi[3], size2, count;
-        std::vector<uint32_t> first_child, children, begin, end;
+        Buffer<float> c[3], cl[3], lo[3], hi[3], size2, count;
+        Buffer<uint32_t> first_child, children, begin, end;
     };
     // Targets [begin, end) of tree order sharing the walk of `cell`.
     struct Group {
@@ -141,19 +142,19 @@ private:
     struct alignas(64) Lists {
         FloatCloud near_points;  // particles of near leaves, weight 1
         FloatCloud far_points;   // centroids of far cells
-        std::vector<float> far_w;  // their particle counts
+        Buffer<float> far_w;  // their particle counts
         // Far cells beyond distant_distance: hi parts alone.
-        std::vector<float> dx, dy, dz, dw;
+        Buffer<float> dx, dy, dz, dw;
         // Far cells far from the whole group too: summed into the group's
         // local expansion about `centre` (added to its targets at the end).
         FloatCloud exp_points;
-        std::vector<float> exp_w;
+        Buffer<float> exp_w;
         LocalExpansion expansion{};
         float centre[3] = {0, 0, 0};
         bool expanded = false;
         // The walk's stack: the cells to open and their depths.
-        std::vector<uint32_t> stack;
-        std::vector<uint8_t> stack_depth;
+        Buffer<uint32_t> stack;
+        Buffer<uint8_t> stack_depth;
         // Near leaves found but not yet copied (a ring, oldest at
         // pending_first): their points are fetched when they are found and
         // copied near_ahead leaves later, in the same order.
@@ -216,16 +217,16 @@ private:
     FloatFrame frame_{};
     uint32_t n_ = 0, groups_used_ = 0;
     Cells cells_;
-    std::vector<Group> groups_;
+    Buffer<Group> groups_;
     std::vector<BuildTask> build_tasks_;  // room for n / task_min + 8
     uint32_t build_tasks_used_ = 0;
     uint64_t expanded_cells_ = 0;
     // The original index of each tree slot (order_ after the build) and the
     // positions in tree order, in two sets (side 0: order_, px_, ...; 1:
     // order_tmp_, qx_, ...): a partition reads one and writes the other.
-    std::vector<uint32_t> order_, order_tmp_;
-    std::vector<double> px_, py_, pz_;
-    std::vector<double> qx_, qy_, qz_;
+    Buffer<uint32_t> order_, order_tmp_;
+    Buffer<double> px_, py_, pz_;
+    Buffer<double> qx_, qy_, qz_;
     struct Side {
         uint32_t *order;
         double *x, *y, *z;
@@ -234,7 +235,7 @@ private:
         return s == 0 ? Side{order_.data(), px_.data(), py_.data(), pz_.data()}
                       : Side{order_tmp_.data(), qx_.data(), qy_.data(), qz_.data()};
     }
-    std::vector<uint8_t> octant_;
+    Buffer<uint8_t> octant_;
     FloatCloud points_;                        // tree order, kernel frame
     std::vector<Lists> lists_;
 };

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "buffer.hpp"
 #include "interaction_kernel.hpp"
 #include "tasks.hpp"
 
@@ -21,7 +22,7 @@ void add_interaction_exact(const double *x, const double *y, const double *z, ui
 // than in interaction_kernel.hpp, which the AVX-512 unit includes: that one
 // must instantiate nothing (see interaction_avx512.cpp).
 struct FloatCloud {
-    std::vector<float> x, y, z, xl, yl, zl;
+    Buffer<float> x, y, z, xl, yl, zl;  // written before read: reserved only
 
     void resize(uint32_t n) {
         for (auto *v : {&x, &y, &z, &xl, &yl, &zl}) v->resize(n);

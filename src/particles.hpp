@@ -5,24 +5,27 @@
 #include <cstdint>
 #include <vector>
 
+#include "buffer.hpp"
+
 namespace flame3d {
 
 struct ParticleStore {
     // Per particle.
-    std::vector<double> x, y, z;    // position in the flame's frame
-    std::vector<double> birth;      // time of birth, seconds
-    std::vector<double> lifetime;   // T_p at birth
-    std::vector<uint64_t> id;       // k: the draws of particle k are keyed by k
+    // (Buffers: reserved, not written, beyond the live particles.)
+    Buffer<double> x, y, z;    // position in the flame's frame
+    Buffer<double> birth;      // time of birth, seconds
+    Buffer<double> lifetime;   // T_p at birth
+    Buffer<uint64_t> id;       // k: the draws of particle k are keyed by k
     // Scratch of a substep, per particle.
-    std::vector<double> vx, vy, vz; // dP/dt at the current stage
-    std::vector<double> sx, sy, sz; // positions at a Runge-Kutta stage
-    std::vector<double> ax, ay, az; // RK4's weighted sum of stage velocities
+    Buffer<double> vx, vy, vz; // dP/dt at the current stage
+    Buffer<double> sx, sy, sz; // positions at a Runge-Kutta stage
+    Buffer<double> ax, ay, az; // RK4's weighted sum of stage velocities
     uint32_t count = 0;
     uint32_t capacity = 0;
 
     void reserve(uint32_t cap) {
-        for (auto *v : {&x, &y, &z, &birth, &lifetime, &vx, &vy, &vz, &sx, &sy, &sz, &ax, &ay, &az}) v->assign(cap, 0.0);
-        id.assign(cap, 0);
+        for (auto *v : {&x, &y, &z, &birth, &lifetime, &vx, &vy, &vz, &sx, &sy, &sz, &ax, &ay, &az}) v->resize(cap);
+        id.resize(cap);
         capacity = cap;
         count = 0;
     }

@@ -30,12 +30,13 @@ void RenderScratch::reserve_workers(uint32_t workers) {
     const size_t floats = static_cast<size_t>(workers) * planes_per_worker * bands.plane_floats + 16;
     if (tiles.size() >= floats && work.size() >= workers && terms.size() >= workers) return;
     // All or none: the new ones are built first, then swapped in.
-    std::vector<float> t(std::max(floats, tiles.size()));
+    Buffer<float> t(std::max(floats, tiles.size()));  // zeroed by the renders, as they need it
     std::vector<Work> w(std::max<size_t>(workers, work.size()));
     std::vector<KernelTermsCache> c(std::max<size_t>(workers, terms.size()));
     tiles.swap(t);
     work.swap(w);
     terms.swap(c);
+    zeroed = 0;
 }
 
 Tint splat_tint(const Simulation &sim) {
@@ -229,7 +230,10 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
 
     const uint32_t workers = tasks.workers();
     constexpr int32_t nbk = RenderScratch::row_buckets;
-    for (uint32_t w = 0; w < workers; ++w) std::fill_n(sc.work[w].area, nbk, 0.0);
+    for (uint32_t w = 0; w < workers; ++w) {
+        std::fill_n(sc.work[w].area, nbk, 0.0);
+        sc.work[w].triangle_splats = false;
+    }
     tasks.parallel_for(n, 256, [&](uint32_t b, uint32_t e, uint32_t worker) {
         double *area = sc.work[worker].area;
         for (uint32_t i = b; i < e; ++i) {
@@ -240,6 +244,7 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
             setup_fan(cam, fan, s, width, height, kernel_allowed, f);
             if (f.kind == FanSetup::triangles && !make_splat_bounds(cam, fan, width, height, s))
                 f.kind = FanSetup::none;
+            if (f.kind == FanSetup::triangles) sc.work[worker].triangle_splats = true;
             if (f.kind == FanSetup::none || workers == 1) continue;
             const int64_t mid = (int64_t{s.y0} + s.y1) / 2;
             const int64_t k = std::clamp<int64_t>(mid * nbk / height, 0, nbk - 1);
@@ -248,6 +253,17 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
     });
     const RenderScratch::Layout lay = RenderScratch::layout_for(workers, width, height);
     const int32_t tw = lay.width, th = lay.height;
+    // The planes this render may use zeroed: every worker's weight plane, and
+    // its red, green and blue unless the kernel draws every splat in one tint.
+    bool triangle_splats = false;
+    for (uint32_t w = 0; w < workers; ++w) triangle_splats = triangle_splats || sc.work[w].triangle_splats;
+    const size_t planes_used = tint.one_plane && !triangle_splats ? 1 : RenderScratch::planes_per_worker;
+    const auto needed = static_cast<size_t>(sc.worker_planes(workers - 1, lay) - sc.tiles.data()) +
+                        planes_used * lay.plane_floats;
+    if (needed > sc.zeroed) {
+        std::fill(sc.tiles.begin() + static_cast<ptrdiff_t>(sc.zeroed), sc.tiles.begin() + static_cast<ptrdiff_t>(needed), 0.0f);
+        sc.zeroed = needed;
+    }
     const Bins bins(width, height, tw, th, band_offset(sc, workers, height, th));
     uint32_t big_count = 0;
     bin_splats(sc, n, bins, big_count);
@@ -263,8 +279,8 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
     auto render_tile = [&](int32_t x0, int32_t y0, int32_t h, uint32_t bin, uint32_t worker) {
         const size_t pf = lay.plane_floats;
         float *acc = sc.worker_planes(worker, lay);
-        Planes planes{acc, acc + pf, acc + 2 * pf, x0, y0, std::min(tw, width - x0), h, lay.row_step};
-        Tile t{acc, x0, y0, planes.w, planes.h, width, height};
+        Planes planes{acc + pf, acc + 2 * pf, acc + 3 * pf, x0, y0, std::min(tw, width - x0), h, lay.row_step};
+        Tile t{acc + pf, x0, y0, planes.w, planes.h, width, height};
         t.pixel_step = 1;
         t.channel_step = static_cast<int32_t>(lay.plane_floats);
         t.row_step = lay.row_step;
@@ -303,7 +319,7 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
         // The planes the tile's splats add into: the weight plane for the
         // kernel's where there is one, red, green and blue for the others.
         if (tint.one_plane && kernels) {
-            planes.weight = acc + 3 * pf;
+            planes.weight = acc;
             planes.weight_channel = tint.weight_channel;
         }
         auto row_at = [&](float *plane, int32_t y) {

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "buffer.hpp"
 #include "flame3d.h"
 #include "splat.hpp"
 #include "splat_raster.hpp"
@@ -64,15 +65,22 @@ struct RenderScratch {
                       squares.plane_floats % 16 == 0 && bands.plane_floats >= squares.plane_floats,
                   "rows of whole 64-byte lines; the bands' planes the larger");
 
-    std::vector<Splat> splats;        // one per particle of capacity
-    std::vector<FanSetup> setups;     // one per splat
+    // (Buffers: written by each render before it reads them.)
+    Buffer<Splat> splats;             // one per particle of capacity
+    Buffer<FanSetup> setups;          // one per splat
     std::vector<uint32_t> bin_start;  // max_bins + 1: each bin's first entry
     std::vector<uint32_t> bin_fill;   // max_bins: a bin's next entry while binning
-    std::vector<uint32_t> entries;    // splat indices, bin by bin
-    std::vector<uint32_t> big;        // splats in no bin, in splat order
+    Buffer<uint32_t> entries;         // splat indices, bin by bin
+    Buffer<uint32_t> big;             // splats in no bin, in splat order
     // The workers' planes, each worker's sized for the bands (the larger
-    // layout), and 64 bytes; all zero between renders.
-    std::vector<float> tiles;
+    // layout), and 64 bytes: the weight plane first, then red, green and
+    // blue. Reserved, not written: a render zeroes what it will use that
+    // tiles[0, zeroed) does not cover yet (the weight planes alone where
+    // every splat takes the kernel and the colours are one tint), so a flame
+    // never drawn on the CPU writes none of its 1.08 MB a worker, and a
+    // candle 0.27 MB. Zero between renders.
+    Buffer<float> tiles;
+    size_t zeroed = 0;
     // Worker w's planes in layout l: 64-byte aligned, as are their rows (the
     // splat kernel's vectors then split no cache line).
     float *worker_planes(uint32_t w, const Layout &l) {
@@ -87,6 +95,7 @@ struct RenderScratch {
     struct alignas(64) Work {
         uint64_t triangles = 0, pixels = 0;
         double area[row_buckets];
+        bool triangle_splats;  // some splat takes the triangle path (set up with the area)
     };
     std::vector<Work> work;  // per worker, summed after each render
     std::vector<KernelTermsCache> terms;  // per worker

@@ -6,10 +6,10 @@
 namespace flame3d {
 
 void VortexGrid::reserve(uint32_t max_vortices) {
-    start_.assign(max_cells + 1, 0);
+    start_.resize(max_cells + 1);
     // Room for 8 cells a vortex and a few cells' worth of the large ones.
-    entries_.assign(static_cast<size_t>(max_vortices) * 8 + 4 * size_t{max_cells}, 0);
-    scratch_.assign(max_vortices, 0.0);
+    entries_.resize(static_cast<size_t>(max_vortices) * 8 + 4 * size_t{max_cells});
+    scratch_.resize(max_vortices);
 }
 
 namespace {

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "buffer.hpp"
 #include "scene.hpp"
 #include "vec3.hpp"
 
@@ -42,9 +43,10 @@ public:
 private:
     double lo_[3] = {0, 0, 0}, inv_h_ = 1.0;
     int64_t dims_[3] = {0, 0, 0};
-    std::vector<uint32_t> start_;    // cell c lists entries_[start_[c] .. start_[c + 1])
-    std::vector<uint32_t> entries_;
-    std::vector<double> scratch_;    // diameters, for the median
+    // Reserved, written by each build before it reads them.
+    Buffer<uint32_t> start_;    // cell c lists entries_[start_[c] .. start_[c + 1])
+    Buffer<uint32_t> entries_;
+    Buffer<double> scratch_;    // diameters, for the median
 };
 
 }  // namespace flame3d

@@ -32,7 +32,7 @@
 namespace flame3d {
 
 void VortexArrays::reserve(uint32_t capacity) {
-    data_.assign(static_cast<size_t>(arrays) * capacity, 0.0);
+    data_.resize(static_cast<size_t>(arrays) * capacity);
     capacity_ = capacity;
 }
 

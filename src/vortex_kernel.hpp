@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "buffer.hpp"
 #include "vec3.hpp"
 #include "vortex_field.hpp"
 
@@ -58,7 +59,7 @@ public:
     VortexLanes lanes(uint32_t n);
 
 private:
-    std::vector<double> data_;
+    Buffer<double> data_;  // entries [0, n) written before a view of n is read
     uint32_t capacity_ = 0;
 };
 

@@ -6,8 +6,11 @@
 // 3,000 particles with the exact interaction, each on 1 and 2 pool threads
 // and on a host task system; with 4 and 16 samples a pixel and without
 // accumulation; and through flame_render_float and flame_build_mesh.
+// And what creation reserves is not written until it is used (src/buffer.hpp):
+// the resident memory of a flame of 2^22 particles of capacity.
 // Not in the sanitizer build, whose runtime owns the allocation functions.
 #include <atomic>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <new>
@@ -94,7 +97,8 @@ void host_finish(void *, void *user) {
 enum class Threads { one, two, host };
 
 // Step and render a flame for a while, counting allocations after a warm-up
-// (the first frames of every kind are counted too: nothing is lazy).
+// (the first frames of every kind are counted too: nothing is allocated
+// lazily).
 long allocations_of(const char *preset, const char *text, Threads threads, int samples,
                     bool accumulate) {
     flame_config cfg;
@@ -164,6 +168,68 @@ void test_render_modes_allocate_nothing(void **) {
     expect_none("candle", nullptr, Threads::one, 1, false);
 }
 
+// Resident memory of this process in KB (Linux's /proc), -1 where unknown.
+long rss_kb() {
+    FILE *f = std::fopen("/proc/self/status", "r");
+    if (!f) return -1;
+    char line[256];
+    long v = -1;
+    while (std::fgets(line, sizeof line, f))
+        if (!std::strncmp(line, "VmRSS:", 6)) std::sscanf(line + 6, "%ld", &v);
+    std::fclose(f);
+    return v;
+}
+
+// flame_create reserves for the capacity (about 550 bytes a particle) but
+// writes only what the flame uses: a candle with room for 2^22 particles
+// (2.3 GB reserved) stays within a few MB resident through its steps and
+// renders, and gives the same state and the same image bytes as a candle of
+// the default capacity, on one thread and after flame_set_threads has
+// replaced the planes (the render zeroes what it uses of them).
+void test_reserved_memory_untouched(void **) {
+#ifdef FLAME_POISON_SCRATCH
+    skip();  // poisoning writes every element
+#endif
+    if (rss_kb() < 0) skip();
+    const int32_t w = 256, h = 256;
+    std::vector<uint8_t> a(static_cast<size_t>(w) * h * 4), b(a.size());
+    flame_config cfg;
+    flame_config_init(&cfg);
+    cfg.preset = "candle";
+    flame_t *small = nullptr, *big = nullptr;
+    assert_ok(flame_create(&cfg, &small));
+    const long before = rss_kb();
+    cfg.max_particles = 1u << 22;
+    assert_ok(flame_create(&cfg, &big));
+    const long created = rss_kb();
+    flame_camera cam;
+    assert_ok(flame_default_camera(small, 1.0f, &cam));
+    for (int threads : {1, 3}) {
+        assert_ok(flame_set_threads(small, static_cast<uint32_t>(threads)));
+        assert_ok(flame_set_threads(big, static_cast<uint32_t>(threads)));
+        for (int s = 0; s < 24; ++s) {
+            assert_ok(flame_step(small, 1.0 / 24.0));
+            assert_ok(flame_step(big, 1.0 / 24.0));
+            assert_ok(flame_render_rgba(small, &cam, a.data(), w, h, w * 4));
+            assert_ok(flame_render_rgba(big, &cam, b.data(), w, h, w * 4));
+            assert_memory_equal(a.data(), b.data(), a.size());
+        }
+    }
+    uint64_t hs = 0, hb = 0;
+    assert_ok(flame_state_hash(small, &hs));
+    assert_ok(flame_state_hash(big, &hb));
+    assert_true(hs == hb);
+    assert_true(flame_particle_count(big) > 0);
+    const long used = rss_kb();
+    print_message("capacity 2^22: %ld KB resident after flame_create, %ld KB after 48 steps and renders\n",
+                  created - before, used - before);
+    // Zero-filled, the arrays took 2.3 GB; the planes of three workers are 3.3 MB.
+    assert_true(created - before < 16 * 1024);
+    assert_true(used - before < 32 * 1024);
+    flame_destroy(big);
+    flame_destroy(small);
+}
+
 // The counter itself works: creation allocates, and is counted.
 void test_the_counter_counts(void **) {
     allocations = 0;
@@ -184,6 +250,7 @@ int main() {
         cmocka_unit_test(test_presets_allocate_nothing),
         cmocka_unit_test(test_exact_interaction_allocates_nothing),
         cmocka_unit_test(test_render_modes_allocate_nothing),
+        cmocka_unit_test(test_reserved_memory_untouched),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

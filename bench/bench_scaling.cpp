@@ -86,37 +86,83 @@ flame_t *full_flame(uint64_t n, int integrator, double theta, uint32_t threads) 
     return f;
 }
 
-// Resident memory of this process in KB (Linux), 0 where unknown.
-long rss_kb() {
+// This process's memory in KB (Linux): the resident part ("VmRSS") or all
+// it has mapped ("VmSize"); 0 where unknown.
+long status_kb(const char *key) {
     FILE *f = std::fopen("/proc/self/status", "r");
     if (!f) return 0;
     char line[256];
     long v = 0;
+    const size_t n = std::strlen(key);
     while (std::fgets(line, sizeof line, f))
-        if (!std::strncmp(line, "VmRSS:", 6)) std::sscanf(line + 6, "%ld", &v);
+        if (!std::strncmp(line, key, n) && line[n] == ':') std::sscanf(line + n + 1, "%ld", &v);
     std::fclose(f);
     return v;
 }
+long rss_kb() { return status_kb("VmRSS"); }
+long mapped_kb() { return status_kb("VmSize"); }
 
-// What a flame reserves: the resident memory flame_create adds at 2^20
-// particles of capacity, and what a second worker adds.
+// What a flame reserves and what it writes: the memory flame_create maps at
+// 2^20 particles of capacity, and what a second worker adds (its scratch, and
+// the pool thread's stack; the render writes the worker's planes when it
+// first uses them); then a candle at the
+// default capacity: flame_create's time (median of 21), and the resident
+// memory it adds when created, after 100 steps and after a 512 x 512 render.
 void memory_section(FILE *csv) {
-    const long before = rss_kb();
+    long before = mapped_kb();
+    const long rss_before = rss_kb();
     flame_config cfg;
     flame_config_init(&cfg);
     cfg.max_particles = 1u << 20;
     flame_t *f = nullptr;
     require(flame_create(&cfg, &f), nullptr, "flame_create");
-    const long created = rss_kb();
+    const long created = mapped_kb(), rss_created = rss_kb();
     require(flame_set_threads(f, 2), f, "flame_set_threads");
-    const long two = rss_kb();
+    const long two = mapped_kb();
     flame_destroy(f);
     const double per = static_cast<double>(created - before) * 1024.0 / static_cast<double>(1u << 20);
-    std::printf("memory: %.0f bytes a particle of capacity (flame_create at 2^20), %ld KB more for "
-                "a second worker\n\n", per, two - created);
+    std::printf("memory: %.0f bytes a particle of capacity reserved (flame_create at 2^20; %ld KB of it "
+                "resident), %ld KB more mapped for a second worker (its thread's stack included)\n", per, rss_created - rss_before,
+                two - created);
+    std::vector<double> ms;
+    std::vector<flame_t *> candles(21, nullptr);
+    flame_config_init(&cfg);
+    cfg.preset = "candle";
+    before = rss_kb();
+    for (flame_t *&c : candles) {
+        const double t0 = now_ms();
+        require(flame_create(&cfg, &c), nullptr, "flame_create");
+        ms.push_back(now_ms() - t0);
+    }
+    const long made = rss_kb();
+    for (flame_t *c : candles)
+        for (int s = 0; s < 100; ++s) require(flame_step(c, dt), c, "flame_step");
+    const long stepped = rss_kb();
+    std::vector<uint8_t> image(512 * 512 * 4);
+    flame_camera cam;
+    require(flame_default_camera(candles[0], 1.0f, &cam), candles[0], "camera");
+    // The image once first, so that its own pages are not counted.
+    require(flame_render_rgba(candles[0], &cam, image.data(), 512, 512, 512 * 4), candles[0], "render");
+    const long image_in = rss_kb();
+    for (size_t i = 1; i < candles.size(); ++i)
+        require(flame_render_rgba(candles[i], &cam, image.data(), 512, 512, 512 * 4), candles[i], "render");
+    const long rendered = rss_kb();
+    for (flame_t *c : candles) flame_destroy(c);
+    const double n = static_cast<double>(candles.size());
+    const double create_ms = median(ms), kb_made = static_cast<double>(made - before) / n,
+                 kb_stepped = static_cast<double>(stepped - before) / n,
+                 kb_rendered = kb_stepped + static_cast<double>(rendered - image_in) / (n - 1);
+    std::printf("candle at the default capacity (16,384): flame_create %.2f ms (median of %zu); resident "
+                "%.0f KB a flame when created, %.0f KB after 100 steps, %.0f KB after a 512 x 512 render\n\n",
+                create_ms, candles.size(), kb_made, kb_stepped, kb_rendered);
     if (csv) {
         std::fprintf(csv, "memory_bytes_per_particle,1,%u,%.1f\n", 1u << 20, per);
+        std::fprintf(csv, "memory_kb_resident_created,1,%u,%ld\n", 1u << 20, rss_created - rss_before);
         std::fprintf(csv, "memory_kb_second_worker,2,%u,%ld\n", 1u << 20, two - created);
+        std::fprintf(csv, "candle_create_ms,1,16384,%.3f\n", create_ms);
+        std::fprintf(csv, "candle_kb_created,1,16384,%.0f\n", kb_made);
+        std::fprintf(csv, "candle_kb_stepped,1,16384,%.0f\n", kb_stepped);
+        std::fprintf(csv, "candle_kb_rendered,1,16384,%.0f\n", kb_rendered);
     }
 }
 

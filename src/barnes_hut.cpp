@@ -62,6 +62,7 @@ void InteractionTree::reserve(uint32_t n) {
     for (auto *v : {&cells_.first_child, &cells_.children, &cells_.begin, &cells_.end}) v->resize(cells);
     groups_.resize(n);
     build_tasks_.resize(n / task_min + 8);
+    task_order_.resize(n / task_min + 8);
     for (auto *v : {&order_, &order_tmp_}) v->resize(n);
     for (auto *v : {&px_, &py_, &pz_, &qx_, &qy_, &qz_}) v->resize(n);
     points_.resize(n + vector_slack);  // whole blocks of a leaf's points are copied
@@ -144,9 +145,18 @@ void InteractionTree::build(const double *x, const double *y, const double *z, u
         at.cells += 2 * m - 2;
         at.groups += m;
     }
+    // The largest subtrees first, so that the workers finish together (each
+    // task fills its own cells and groups: the order changes no bit). At 10^5
+    // particles the top leaves a few dozen subtrees of 2,048 to 16,384 points.
+    uint32_t *order = task_order_.data();
+    for (uint32_t t = 0; t < build_tasks_used_; ++t) order[t] = t;
+    std::sort(order, order + build_tasks_used_, [&](uint32_t a, uint32_t b) {
+        const uint32_t ma = build_tasks_[a].end - build_tasks_[a].begin, mb = build_tasks_[b].end - build_tasks_[b].begin;
+        return ma != mb ? ma > mb : a < b;
+    });
     tasks.parallel_for(build_tasks_used_, 1, [&](uint32_t b, uint32_t e, uint32_t) {
         for (uint32_t t = b; t < e; ++t) {
-            BuildTask &bt = build_tasks_[t];
+            BuildTask &bt = build_tasks_[order[t]];
             build_cell(bt.index, bt.begin, bt.end, bt.depth, bt.side, bt.grouped, bt.at, false);
         }
     });

@@ -219,6 +219,7 @@ private:
     Cells cells_;
     Buffer<Group> groups_;
     std::vector<BuildTask> build_tasks_;  // room for n / task_min + 8
+    std::vector<uint32_t> task_order_;    // the tasks, largest first (as many)
     uint32_t build_tasks_used_ = 0;
     uint64_t expanded_cells_ = 0;
     // The original index of each tree slot (order_ after the build) and the

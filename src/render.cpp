@@ -21,6 +21,7 @@ RenderScratch::RenderScratch(uint32_t capacity)
       setups(capacity),
       bin_start(max_bins + 1),
       bin_fill(max_bins),
+      bin_order(max_bins),
       entries(static_cast<size_t>(capacity) * entries_per_splat),
       big(capacity) {
     reserve_workers(1);
@@ -378,11 +379,25 @@ void render_tiles(const Simulation &sim, const flame_camera &cam, int32_t width,
     };
     // Items visit the bins in a scattered order, so that a range of items
     // (the task system's chunk) is not one dense row of the flame and the
-    // next an empty one. Which worker draws a bin changes no pixel.
+    // next an empty one; with more than one worker, the bins with the most
+    // splats first, so that the last bins taken are small ones and the
+    // workers finish together. Which worker draws a bin changes no pixel.
     const uint32_t nb = bins.count(), stride = scatter_stride(nb);
+    // (Ties in the scattered order: bin_fill, done with, holds each bin's
+    // place in it; std::sort, unlike stable_sort, allocates nothing.)
+    uint32_t *order = sc.bin_order.data(), *place = sc.bin_fill.data();
+    for (uint32_t item = 0; item < nb; ++item) {
+        order[item] = static_cast<uint32_t>(uint64_t{item} * stride % nb);
+        place[order[item]] = item;
+    }
+    if (workers > 1)
+        std::sort(order, order + nb, [&](uint32_t a, uint32_t b) {
+            const uint32_t na = sc.bin_start[a + 1] - sc.bin_start[a], nb_ = sc.bin_start[b + 1] - sc.bin_start[b];
+            return na != nb_ ? na > nb_ : place[a] < place[b];
+        });
     tasks.parallel_for(nb, 1, [&](uint32_t b, uint32_t e, uint32_t worker) {
         for (uint32_t item = b; item < e; ++item) {
-            const uint32_t bin = static_cast<uint32_t>(uint64_t{item} * stride % nb);
+            const uint32_t bin = order[item];
             const int32_t bx = static_cast<int32_t>(bin) % bins.nx, by = static_cast<int32_t>(bin) / bins.nx;
             for (int32_t ty = by * bins.gh; ty < std::min(bins.tiles_y, (by + 1) * bins.gh); ++ty) {
                 const int32_t y0 = std::max(0, ty * th - bins.oy),

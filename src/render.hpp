@@ -70,6 +70,7 @@ struct RenderScratch {
     Buffer<FanSetup> setups;          // one per splat
     std::vector<uint32_t> bin_start;  // max_bins + 1: each bin's first entry
     std::vector<uint32_t> bin_fill;   // max_bins: a bin's next entry while binning
+    std::vector<uint32_t> bin_order;  // max_bins: the order the workers take the bins in
     Buffer<uint32_t> entries;         // splat indices, bin by bin
     Buffer<uint32_t> big;             // splats in no bin, in splat order
     // The workers' planes, each worker's sized for the bands (the larger

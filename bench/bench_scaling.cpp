@@ -173,9 +173,14 @@ int reps_for(uint64_t n, double quick) {
 
 // One thread against two, side by side: a flame of each, their timed
 // operations alternating (which one goes first alternating too), so that both
-// meet the same spells of a noisy host; the median of each.
+// meet the same spells of a noisy host; the median of each. One operation of
+// each first, untimed: the first use of a part writes its scratch for the
+// first time (src/buffer.hpp: reserved, not yet written), and this machine's
+// page faults cost about 10 us a page.
 template <class Op>
 void time_side_by_side(flame_t *const f[3], int reps, Op op, double ms[3]) {
+    op(f[1]);
+    op(f[2]);
     std::vector<double> t[3];
     for (int r = 0; r < reps; ++r)
         for (int j = 0; j < 2; ++j) {

@@ -17,7 +17,7 @@ namespace flame3d {
 // condition variable: a step is a dozen jobs in a row, and a futex wake-up
 // costs tens of microseconds each time (the spin is what OpenMP runtimes do).
 struct TaskSystem::Pool {
-    static constexpr int spins = 20000;  // about 20-50 us of pause instructions
+    static constexpr int spins = 20000;  // pause instructions: about 360 us on this project's machine
 
     std::vector<std::thread> threads;
     std::mutex mutex;

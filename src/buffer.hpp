@@ -3,9 +3,10 @@
 // so that the memory is reserved but not written. A large block then comes
 // from pages the system has not handed over yet, and a flame resides in only
 // what it uses: a candle of 80 particles at the default capacity of 16,384
-// took 11.9 MB of resident memory and 30 to 46 ms in flame_create when every
-// array was zero-filled (the page faults of a virtual machine cost about
-// 10 us a page; docs/performance.md, "Creation").
+// took 11.7 MB of resident memory and 28 to 46 ms in flame_create when every
+// array was zero-filled, 0.7 MB and 2 ms now (the page faults of this
+// project's virtual machine cost about 10 us a page; docs/performance.md,
+// "Allocation and memory").
 //
 // Every such array is written before it is read: the particle store up to
 // its count, the renderer's splats and bins per render, the tree's cells per

@@ -10,8 +10,14 @@
 namespace flame3d {
 
 // The built-in pool: workers 1 .. n-1 are threads that wait between jobs;
-// the caller is worker 0. A job is a range count cut into chunks that every
-// worker takes from one atomic counter. The caller returns only when every
+// the caller is worker 0. A job is a range count cut into chunks; worker w
+// owns the w-th of n contiguous blocks of them and takes its own from the
+// front, then, when it has none left, takes the others' from their back. So
+// on CPUs of one speed each worker meets the same particles in every pass of
+// a step (the update reads the velocities where the same worker wrote them,
+// in its own cache: from one shared counter half of them came from the other
+// core's), and a slower or a late worker is still relieved of its last
+// chunks. The caller returns only when every
 // thread has left the job, so the next job never meets a thread still
 // reading the last one. Waiting spins a little before it sleeps on a
 // condition variable: a step is a dozen jobs in a row, and a futex wake-up
@@ -22,16 +28,34 @@ struct TaskSystem::Pool {
     std::vector<std::thread> threads;
     std::mutex mutex;
     std::condition_variable wake, done;
-    std::atomic<uint64_t> generation{0};
-    std::atomic<uint32_t> left{0};  // threads still in the current job
-    uint32_t sleepers = 0;          // threads asleep on wake (under mutex)
-    bool caller_asleep = false;     // the caller asleep on done (under mutex)
+    // The current job, written before generation moves, the count of
+    // threads still in it and the first two workers' chunks (below): one
+    // cache line, which a job of two workers moves between the cores fewest
+    // times (an empty job took 0.65 us, 1.0 us with these on three lines).
+    struct alignas(64) Job {
+        std::atomic<uint64_t> generation{0};
+        RangeFn fn = nullptr;
+        void *context = nullptr;
+        uint32_t count = 0, chunk = 1;
+        std::atomic<uint32_t> left{0};  // threads still in the current job
+        std::atomic<uint64_t> range[2] = {};
+    } job;
+    // Threads asleep on wake, and whether the caller is asleep on done: set
+    // under the mutex before the sleeper's last look at its condition, read
+    // without it after the change that ends the wait (both sequentially
+    // consistent, so that a wake-up is never lost and the mutex is taken only
+    // when someone sleeps: it was taken twice a job, each time a cache line
+    // from the other core).
+    std::atomic<uint32_t> sleepers{0};
+    std::atomic<bool> caller_asleep{false};
     std::atomic<bool> stop{false};
-    // The current job, written before generation moves (release).
-    RangeFn fn = nullptr;
-    void *context = nullptr;
-    uint32_t count = 0, chunk = 1, chunks = 0;
-    std::atomic<uint32_t> next{0};
+    // Worker w's chunks not yet taken: [low, high) as low | high << 32; a
+    // cache line each from the third worker on.
+    struct alignas(64) Owned {
+        std::atomic<uint64_t> range{0};
+    };
+    Owned more[max_workers - 2];
+    std::atomic<uint64_t> &owned(uint32_t w) { return w < 2 ? job.range[w] : more[w - 2].range; }
 
     static void pause() {
 #if defined(__x86_64__) || defined(__i386__)
@@ -39,65 +63,89 @@ struct TaskSystem::Pool {
 #endif
     }
 
+    static uint64_t pack(uint32_t low, uint32_t high) { return low | uint64_t{high} << 32; }
+    // A chunk of worker w's, from the front (its own) or the back (a thief);
+    // false when it has none left.
+    bool take(uint32_t w, bool front, uint32_t &c) {
+        std::atomic<uint64_t> &r = owned(w);
+        uint64_t v = r.load(std::memory_order_relaxed);
+        for (;;) {
+            const auto low = static_cast<uint32_t>(v), high = static_cast<uint32_t>(v >> 32);
+            if (low >= high) return false;
+            const uint64_t next = front ? pack(low + 1, high) : pack(low, high - 1);
+            if (r.compare_exchange_weak(v, next, std::memory_order_relaxed)) {
+                c = front ? low : high - 1;
+                return true;
+            }
+        }
+    }
+    void run_chunk(uint32_t c, uint32_t worker) {
+        const uint32_t b = c * job.chunk;
+        job.fn(b, std::min(job.count, b + job.chunk), worker, job.context);
+    }
     void work(uint32_t worker) {
-        for (uint32_t c; (c = next.fetch_add(1, std::memory_order_relaxed)) < chunks;) {
-            const uint32_t b = c * chunk;
-            fn(b, std::min(count, b + chunk), worker, context);
+        const auto n = static_cast<uint32_t>(threads.size() + 1);
+        uint32_t c;
+        while (take(worker, true, c)) run_chunk(c, worker);
+        for (uint32_t k = 1; k < n; ++k) {
+            const uint32_t victim = (worker + k) % n;
+            while (take(victim, false, c)) run_chunk(c, worker);
         }
     }
 
     void loop(uint32_t worker) {
         uint64_t seen = 0;
         for (;;) {
-            auto moved = [&] {
-                return stop.load(std::memory_order_acquire) ||
-                       generation.load(std::memory_order_acquire) != seen;
-            };
+            auto moved = [&] { return stop.load() || job.generation.load() != seen; };
             for (int i = 0; i < spins && !moved(); ++i) pause();
             if (!moved()) {
                 std::unique_lock<std::mutex> lock(mutex);
-                ++sleepers;
+                sleepers.fetch_add(1);
                 wake.wait(lock, moved);
-                --sleepers;
+                sleepers.fetch_sub(1);
             }
-            if (stop.load(std::memory_order_acquire)) return;
-            seen = generation.load(std::memory_order_acquire);
+            if (stop.load()) return;
+            seen = job.generation.load(std::memory_order_acquire);
             work(worker);
-            if (left.fetch_sub(1, std::memory_order_acq_rel) == 1) {
+            if (job.left.fetch_sub(1) == 1 && caller_asleep.load()) {
                 std::lock_guard<std::mutex> lock(mutex);
-                if (caller_asleep) done.notify_one();
+                done.notify_one();
             }
         }
     }
 
     void run(RangeFn f, void *ctx, uint32_t n, uint32_t size) {
-        fn = f;
-        context = ctx;
-        count = n;
-        chunk = size;
-        chunks = (n + size - 1) / size;
-        next.store(0, std::memory_order_relaxed);
-        left.store(static_cast<uint32_t>(threads.size()), std::memory_order_relaxed);
-        {
+        job.fn = f;
+        job.context = ctx;
+        job.count = n;
+        job.chunk = size;
+        const uint64_t chunks = (n + size - 1) / size;
+        const auto workers = static_cast<uint32_t>(threads.size() + 1);
+        for (uint32_t w = 0; w < workers; ++w)
+            owned(w).store(pack(static_cast<uint32_t>(chunks * w / workers),
+                                static_cast<uint32_t>(chunks * (w + 1) / workers)),
+                           std::memory_order_relaxed);
+        job.left.store(static_cast<uint32_t>(threads.size()), std::memory_order_relaxed);
+        job.generation.fetch_add(1);
+        if (sleepers.load() > 0) {
             std::lock_guard<std::mutex> lock(mutex);
-            generation.fetch_add(1, std::memory_order_release);
-            if (sleepers > 0) wake.notify_all();
+            wake.notify_all();
         }
         work(0);
-        auto finished = [&] { return left.load(std::memory_order_acquire) == 0; };
+        auto finished = [&] { return job.left.load() == 0; };
         for (int i = 0; i < spins && !finished(); ++i) pause();
         if (!finished()) {
             std::unique_lock<std::mutex> lock(mutex);
-            caller_asleep = true;
+            caller_asleep.store(true);
             done.wait(lock, finished);
-            caller_asleep = false;
+            caller_asleep.store(false);
         }
     }
 
     ~Pool() {
         {
             std::lock_guard<std::mutex> lock(mutex);
-            stop.store(true, std::memory_order_release);
+            stop.store(true);
             wake.notify_all();
         }
         for (std::thread &t : threads) t.join();
@@ -153,10 +201,20 @@ void TaskSystem::run(RangeFn fn, void *context, uint32_t count, uint32_t min_ran
     // this machine's two virtual CPUs, which differ in vector speed by up to
     // a half for minutes) leaves little behind it: Barnes-Hut at 10^6 on two
     // threads (build + forces, 6 runs interleaved) 260-314 ms at 4 chunks a
-    // worker, 267-282 at 16. Each chunk costs one atomic increment; min_range
-    // keeps cheap items together.
+    // worker, 267-282 at 16. Each chunk costs one compare-and-swap; min_range
+    // keeps cheap items together. The chunks are of about equal size, and
+    // when there are few, a multiple of the workers in number: 10,000 light
+    // items at 8,192 a chunk ran as 8,192 + 1,808, so that a second worker
+    // saved a fifth of the time instead of a half.
     const uint32_t target = workers_ * 16;
-    pool_->run(fn, context, count, std::max(min_range, (count + target - 1) / target));
+    const uint32_t size = std::max(min_range, (count + target - 1) / target);
+    uint32_t chunks = std::max<uint32_t>(1, count / size);
+    if (chunks < target && chunks >= workers_) chunks -= chunks % workers_;
+    if (chunks == 1) {
+        fn(0, count, 0, context);
+        return;
+    }
+    pool_->run(fn, context, count, (count + chunks - 1) / chunks);
 }
 
 }  // namespace flame3d

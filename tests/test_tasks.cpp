@@ -5,7 +5,10 @@
 // everything on the caller would pass too. Inside a task nothing asserts
 // (cmocka's failure would jump on another thread): what a task finds wrong
 // is counted and asserted after.
+#include <algorithm>
 #include <atomic>
+#include <mutex>
+#include <utility>
 #include <chrono>
 #include <thread>
 #include <vector>
@@ -94,6 +97,44 @@ void test_one_worker_inline(void **) {
     tasks.parallel_for(0, 1, [&](uint32_t b, uint32_t e, uint32_t w) { small(b, e, w, 0); });
     assert_int_equal(small.calls.load(), 1);
     assert_int_equal(small.off.load(), 0);
+    // Room for one range of min_range only: inline as well.
+    Inline under_two;
+    tasks.parallel_for(199, 100, [&](uint32_t b, uint32_t e, uint32_t w) { under_two(b, e, w, 199); });
+    assert_int_equal(under_two.calls.load(), 1);
+    assert_int_equal(under_two.off.load(), 0);
+}
+
+// Ranges are of one size but the last (a few items shorter), at least
+// min_range, and when few, a multiple of the workers in number: 10,000 items
+// at 2,048 run as 4 x 2,500 on two workers, 3 x 3,334 on three (the pool cut
+// 8,192 + 1,808 for 10,000 at 8,192 before: a second worker saved a fifth).
+void test_even_ranges(void **) {
+    for (uint32_t threads : {2u, 3u}) {
+        TaskSystem tasks;
+        tasks.use_pool(threads);
+        for (uint32_t count : {5000u, 7000u, 10000u, 100000u, 1000000u}) {
+            const uint32_t min_range = 2048;
+            std::mutex m;
+            std::vector<std::pair<uint32_t, uint32_t>> ranges;
+            tasks.parallel_for(count, min_range, [&](uint32_t b, uint32_t e, uint32_t) {
+                std::lock_guard<std::mutex> lock(m);
+                ranges.push_back({b, e});
+            });
+            std::sort(ranges.begin(), ranges.end());
+            const auto k = static_cast<uint32_t>(ranges.size());
+            const uint32_t size = ranges[0].second - ranges[0].first;
+            for (uint32_t r = 0; r < k; ++r) {
+                assert_int_equal(ranges[r].first, r * size);
+                if (r + 1 < k) assert_int_equal(ranges[r].second - ranges[r].first, size);
+            }
+            assert_int_equal(ranges[k - 1].second, count);
+            assert_true(size >= min_range);
+            assert_true(ranges[k - 1].second - ranges[k - 1].first + k > size);
+            // As many as there is room for, down to a multiple of the workers.
+            if (count / min_range < threads) assert_int_equal(k, count / min_range);
+            else assert_true(k % threads == 0 || k == 16 * threads);
+        }
+    }
 }
 
 }  // namespace
@@ -103,6 +144,7 @@ int main() {
         cmocka_unit_test(test_pool_runs_workers_at_once),
         cmocka_unit_test(test_every_item_once),
         cmocka_unit_test(test_one_worker_inline),
+        cmocka_unit_test(test_even_ranges),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

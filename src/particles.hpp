@@ -1,22 +1,60 @@
 // The particle store: structure of arrays with a fixed capacity, reserved at
-// creation. Particles are kept oldest first (births append, deaths compact in
-// place), so the order is the order of identity.
+// creation. Particles are kept oldest first (births append, deaths remove
+// keeping order), so the order is the order of identity.
+//
+// The live particles are a window [base, base + count) of each array's
+// storage, seen from its start through a Column: x[0] is the oldest. Deaths
+// are mostly the oldest, at the front, so removing them moves the window's
+// start instead of the survivors (the survivors on the cheaper side of the
+// dead move, a few or none); once the window has moved past its own length it
+// is copied back to the storage's start, in parallel (the two do not
+// overlap). The storage holds twice the capacity for that; only what the
+// window has passed over is ever written (src/buffer.hpp). Before, every
+// death shifted every younger particle: most of a light step's time, and
+// serial.
 #pragma once
+#include <algorithm>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include "buffer.hpp"
 
 namespace flame3d {
 
+// One per-particle array, from the oldest live particle on.
+template <class T>
+class Column {
+public:
+    T &operator[](size_t i) const { return p_[i]; }
+    T *data() const { return p_; }
+    T *begin() const { return p_; }
+
+private:
+    friend struct ParticleStore;
+    T *p_ = nullptr;
+};
+
+// The dead among the live particles at one time, found by any pass that reads
+// them (the substep's last update), per worker, then merged: which and how
+// many, so the removal visits only the span [first, last].
+struct Deaths {
+    uint32_t first = UINT32_MAX, last = 0, count = 0;
+    void merge(const Deaths &o) {
+        first = std::min(first, o.first);
+        last = std::max(last, o.last);
+        count += o.count;
+    }
+};
+
 struct ParticleStore {
-    // Per particle.
-    // (Buffers: reserved, not written, beyond the live particles.)
-    Buffer<double> x, y, z;    // position in the flame's frame
-    Buffer<double> birth;      // time of birth, seconds
-    Buffer<double> lifetime;   // T_p at birth
-    Buffer<uint64_t> id;       // k: the draws of particle k are keyed by k
+    // Per particle, live ones at [0, count).
+    Column<double> x, y, z;    // position in the flame's frame
+    Column<double> birth;      // time of birth, seconds
+    Column<double> lifetime;   // T_p at birth
+    Column<uint64_t> id;       // k: the draws of particle k are keyed by k
     // Scratch of a substep, per particle.
+    // (Buffers: reserved, not written, beyond the live particles.)
     Buffer<double> vx, vy, vz; // dP/dt at the current stage
     Buffer<double> sx, sy, sz; // positions at a Runge-Kutta stage
     Buffer<double> ax, ay, az; // RK4's weighted sum of stage velocities
@@ -24,24 +62,133 @@ struct ParticleStore {
     uint32_t capacity = 0;
 
     void reserve(uint32_t cap) {
-        for (auto *v : {&x, &y, &z, &birth, &lifetime, &vx, &vy, &vz, &sx, &sy, &sz, &ax, &ay, &az}) v->resize(cap);
-        id.resize(cap);
+        for (auto *v : {&vx, &vy, &vz, &sx, &sy, &sz, &ax, &ay, &az}) v->resize(cap);
+        for (auto &v : store_) v.resize(size_t{2} * cap);
+        store_id_.resize(size_t{2} * cap);
+        alive_.resize(cap);
         capacity = cap;
+        clear();
+    }
+    void clear() {
         count = 0;
+        set_base(0);
     }
 
-    // Remove the particles dead at time t (age >= lifetime), keeping order.
-    void remove_dead(double t) {
-        uint32_t w = 0;
-        for (uint32_t i = 0; i < count; ++i) {
-            if (t - birth[i] >= lifetime[i]) continue;
-            if (w != i) {
-                x[w] = x[i]; y[w] = y[i]; z[w] = z[i];
-                birth[w] = birth[i]; lifetime[w] = lifetime[i]; id[w] = id[i];
-            }
-            ++w;
+    bool dead(uint32_t i, double t) const { return t - birth[i] >= lifetime[i]; }
+    // The dead at time t among [b, e), and each particle there marked alive
+    // or not for a removal: counted without a branch (a loop the compiler
+    // vectorises), then, if any, the first and the last found by scans that
+    // stop at them and only [first, last] marked one by one.
+    Deaths census(double t, uint32_t b, uint32_t e) {
+        const double *__restrict bi = birth.data(), *__restrict li = lifetime.data();
+        double n = 0.0;  // (an integer count in a double: GCC vectorises this one)
+        for (uint32_t i = b; i < e; ++i) n += t - bi[i] >= li[i] ? 1.0 : 0.0;
+        uint8_t *a = alive_.data();
+        Deaths d;
+        if (n == 0.0) {
+            std::memset(a + b, 1, e - b);
+            return d;
         }
-        count = w;
+        d.count = static_cast<uint32_t>(n);
+        d.first = b;
+        while (!dead(d.first, t)) ++d.first;
+        d.last = e - 1;
+        while (!dead(d.last, t)) --d.last;
+        std::memset(a + b, 1, d.first - b);
+        for (uint32_t i = d.first; i <= d.last; ++i) a[i] = t - bi[i] >= li[i] ? 0 : 1;
+        std::memset(a + d.last + 1, 1, e - d.last - 1);
+        return d;
+    }
+
+    // Removing the dead at time t that census() found and marked over [0,
+    // count) (`d` merges its results), keeping order: the survivors before
+    // the last dead move up to it and the window then starts after them, or
+    // those after the first dead move down to it, whichever moves fewer.
+    // compact() each of the columns (6; in parallel if wanted), then
+    // removed().
+    static constexpr uint32_t columns = 6;
+    struct Removal {
+        Deaths d;
+        bool up = true;
+        uint32_t moves = 0;  // survivors to move: none when the dead are a block at the front (or the end)
+    };
+    Removal plan(const Deaths &d) const {
+        Removal r;
+        r.d = d;
+        if (d.count == 0) return r;
+        const uint32_t up = d.last + 1 - d.count, down = count - d.first - d.count;
+        r.up = up <= down;
+        r.moves = r.up ? up : down;
+        return r;
+    }
+    void compact(uint32_t column, const Removal &r) {
+        if (column < 5) compact_column(data_of(column), r);
+        else compact_column(id.p_, r);
+    }
+    void removed(const Removal &r) {
+        if (r.d.count == 0) return;
+        if (r.up) set_base(base_ + r.d.count);
+        count -= r.d.count;
+    }
+    // All on the calling thread.
+    void remove_dead(double t) {
+        const Removal r = plan(census(t, 0, count));
+        for (uint32_t c = 0; c < columns; ++c) compact(c, r);
+        removed(r);
+    }
+
+    // Whether the window has moved past its own length (then it does not
+    // overlap the storage's start): copy [0, count) with move_to_front, in
+    // pieces and in parallel if wanted, then call moved_to_front().
+    bool wants_front() const { return base_ > 0 && base_ >= count; }
+    void move_to_front(uint32_t b, uint32_t e) {
+        for (auto &v : store_) std::memcpy(v.data() + b, v.data() + base_ + b, (e - b) * sizeof(double));
+        std::memcpy(store_id_.data() + b, store_id_.data() + base_ + b, (e - b) * sizeof(uint64_t));
+    }
+    void moved_to_front() { set_base(0); }
+    uint32_t base() const { return base_; }
+
+private:
+    Buffer<double> store_[5];  // x, y, z, birth, lifetime
+    Buffer<uint64_t> store_id_;
+    Buffer<uint8_t> alive_;  // census()'s marks, in the window's places
+    uint32_t base_ = 0;
+
+    void set_base(uint32_t b) {
+        base_ = b;
+        Column<double> *c[5] = {&x, &y, &z, &birth, &lifetime};
+        for (int k = 0; k < 5; ++k) c[k]->p_ = store_[k].data() + b;
+        id.p_ = store_id_.data() + b;
+    }
+    double *data_of(uint32_t column) {
+        Column<double> *c[5] = {&x, &y, &z, &birth, &lifetime};
+        return c[column]->p_;
+    }
+    // One column of a removal. Every particle of the span is copied to the
+    // next place, which moves on past a survivor only: no branch (a death
+    // among the oldest is random when lifetimes are, and a branch on it
+    // missed half the time). A dead one's copy is overwritten by the next
+    // survivor or by the block that follows, or lies outside the window.
+    template <class T>
+    void compact_column(T *p, const Removal &r) {
+        if (r.moves == 0) return;
+        const uint8_t *a = alive_.data();
+        const uint32_t first = r.d.first, last = r.d.last, dead = r.d.count;
+        if (r.up) {
+            uint32_t w = last;  // the next place, from the top down
+            for (uint32_t i = last + 1; i-- > first;) {
+                p[w] = p[i];
+                w -= a[i];
+            }
+            std::memmove(p + dead, p, first * sizeof(T));  // [0, first): all alive
+        } else {
+            uint32_t w = first;
+            for (uint32_t i = first + 1; i <= last; ++i) {
+                p[w] = p[i];
+                w += a[i];
+            }
+            std::memmove(p + last + 1 - dead, p + last + 1, (count - last - 1) * sizeof(T));
+        }
     }
 };
 

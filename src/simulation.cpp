@@ -12,6 +12,19 @@ namespace flame3d {
 namespace {
 // Below this many vortices, visiting all is as cheap as the grid.
 constexpr uint32_t grid_threshold = 32;
+
+// The update of [b, e): P += h_i dP/dt, h_i = t1 - max(t0, birth_i). Unaliased
+// arrays, so that it is vectorised (the same operations on each particle).
+void advance(double *__restrict x, double *__restrict y, double *__restrict z,
+             const double *__restrict vx, const double *__restrict vy, const double *__restrict vz,
+             const double *__restrict birth, double t0, double t1, uint32_t b, uint32_t e) {
+    for (uint32_t i = b; i < e; ++i) {
+        const double h = t1 - std::max(t0, birth[i]);
+        x[i] += vx[i] * h;
+        y[i] += vy[i] * h;
+        z[i] += vz[i] * h;
+    }
+}
 }  // namespace
 
 Simulation::Simulation(const Scene &scene, uint64_t seed, uint32_t capacity)
@@ -37,7 +50,7 @@ void Simulation::reset() {
     time_ = 0.0;
     substeps_ = emitted_ = dropped_ = 0;
     counters_ = Counters();
-    particles_.count = 0;
+    particles_.clear();
     field_.reset(scene_, seed_, 0.0);
     states_.resize(field_.size());
     for (uint32_t e = 0; e < emitters_.size(); ++e)
@@ -226,7 +239,10 @@ void Simulation::vortex_term(const Stage &g) {
     VortexState *st = states_.data();
     const uint32_t nv = field_.states_at(g.common_time(), sel, st);
     const uint64_t drifted = sel.drift ? field_.random_count() : 0;
-    if (nv == 0) return;
+    if (nv == 0) {
+        if (g.clear) zero_velocities(g);
+        return;
+    }
     counters_.drift += drifted;
     const VortexLanes lanes = lanes_.lanes(nv);
     for (uint32_t j = 0; j < nv; ++j) lanes.set(j, st[j]);
@@ -234,6 +250,7 @@ void Simulation::vortex_term(const Stage &g) {
     const bool use_grid = grid_mode_ == 1 || (grid_mode_ == -1 && nv > grid_threshold);
     if (!use_grid) {
         tasks_->parallel_for(g.first_newborn, min_range_heavy, [&](uint32_t b, uint32_t e, uint32_t) {
+            clear_velocities(g, b, e);
             vortex_sum(lanes, g.x + b, g.y + b, g.z + b, e - b, s.vx.data() + b, s.vy.data() + b,
                        s.vz.data() + b);
         });
@@ -243,6 +260,7 @@ void Simulation::vortex_term(const Stage &g) {
         const uint32_t first = g.first_newborn, born = s.count - first;
         tasks_->parallel_for(born, min_range_heavy, [&](uint32_t b, uint32_t e, uint32_t) {
             constexpr uint32_t L = own_lanes, block = OwnStates::block;
+            clear_velocities(g, first + b, first + e);
             OwnStates own;
             for (uint32_t c = b; c < e; c += L) {
                 const uint32_t k = std::min(L, e - c);
@@ -284,6 +302,7 @@ void Simulation::vortex_term(const Stage &g) {
     for (uint32_t w = 0; w < tasks_->workers(); ++w) wc[w] = WorkerCounts();
     tasks_->parallel_for(s.count, min_range_heavy, [&](uint32_t b, uint32_t e, uint32_t worker) {
         WorkerCounts &c = wc[worker];
+        clear_velocities(g, b, e);
         VortexBlock own;
         for (uint32_t i = b; i < e; ++i) {
             const Vec3 x{g.x[i], g.y[i], g.z[i]};
@@ -320,6 +339,7 @@ void Simulation::buoyancy_term(const Stage &g) {
     const double e_max = p[FLAME_PARAM_TEMPERATURE_MAX], k_a = p[FLAME_PARAM_BUOYANCY_K];
     const double tc = g.common_time();
     tasks_->parallel_for(s.count, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) {
+        clear_velocities(g, b, e);
         for (uint32_t i = b; i < e; ++i) {
             const double t = i < g.first_newborn ? tc : g.newborn_time(s.birth[i]);
             s.vy[i] += buoyancy_velocity(k_a, temperature(curve, e_max, t - s.birth[i], s.lifetime[i]));
@@ -346,7 +366,7 @@ void Simulation::interaction_term(const Stage &g) {
 }
 
 // A constant wind, given in world space, in the flame's frame.
-void Simulation::wind_term(const Stage &) {
+void Simulation::wind_term(const Stage &g) {
     ParticleStore &s = particles_;
     const Params &p = scene_.params;
     const double wx = p[FLAME_PARAM_WIND_X], wy = p[FLAME_PARAM_WIND_Y], wz = p[FLAME_PARAM_WIND_Z];
@@ -355,6 +375,7 @@ void Simulation::wind_term(const Stage &) {
     const double fy = m[3] * wx + m[4] * wy + m[5] * wz;
     const double fz = m[6] * wx + m[7] * wy + m[8] * wz;
     tasks_->parallel_for(s.count, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) {
+        clear_velocities(g, b, e);
         for (uint32_t i = b; i < e; ++i) {
             s.vx[i] += fx; s.vy[i] += fy; s.vz[i] += fz;
         }
@@ -362,14 +383,37 @@ void Simulation::wind_term(const Stage &) {
     counters_.wind += s.count;
 }
 
+void Simulation::clear_velocities(const Stage &g, uint32_t b, uint32_t e) {
+    if (!g.clear) return;
+    ParticleStore &s = particles_;
+    std::fill(s.vx.data() + b, s.vx.data() + e, 0.0);
+    std::fill(s.vy.data() + b, s.vy.data() + e, 0.0);
+    std::fill(s.vz.data() + b, s.vz.data() + e, 0.0);
+}
+
+void Simulation::zero_velocities(const Stage &g) {
+    tasks_->parallel_for(particles_.count, min_range_light,
+                         [&](uint32_t b, uint32_t e, uint32_t) { clear_velocities(g, b, e); });
+}
+
+// F = 0, then each term added. The first term zeroes each range of the
+// velocities before it adds to it, in its own pass over the particles (one
+// pass over the memory fewer; the same sums, 0 + w first), but for the
+// interaction, whose forces are scattered (a tree's leaf, a block of pairs):
+// then a pass of its own does it.
 void Simulation::evaluate(const Stage &g) {
     ParticleStore &s = particles_;
-    tasks_->parallel_for(s.count, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) {
-        std::fill(s.vx.data() + b, s.vx.data() + e, 0.0);
-        std::fill(s.vy.data() + b, s.vy.data() + e, 0.0);
-        std::fill(s.vz.data() + b, s.vz.data() + e, 0.0);
-    });
-    for (int k = 0; k < term_count_; ++k) (this->*terms_[k])(g);
+    const bool in_term = term_count_ > 0 && terms_[0] != &Simulation::interaction_term;
+    if (!in_term) {
+        Stage zero = g;
+        zero.clear = true;
+        zero_velocities(zero);
+    }
+    for (int k = 0; k < term_count_; ++k) {
+        Stage gk = g;
+        gk.clear = k == 0 && in_term;
+        (this->*terms_[k])(gk);
+    }
     counters_.force += s.count;
 }
 
@@ -428,13 +472,29 @@ void Simulation::substep(double t0, double t1) {
         break;
     }
     }
-    for_each_particle(n, [&](uint32_t i) {
-        const double hi = h(i);
-        s.x[i] += s.vx[i] * hi;
-        s.y[i] += s.vy[i] * hi;
-        s.z[i] += s.vz[i] * hi;
+    // The update, and which particles are dead at t1 (found per worker).
+    WorkerDeaths *deaths = deaths_;
+    for (uint32_t w = 0; w < tasks_->workers(); ++w) deaths[w] = WorkerDeaths();
+    tasks_->parallel_for(n, min_range_light, [&](uint32_t b, uint32_t e, uint32_t worker) {
+        advance(s.x.data(), s.y.data(), s.z.data(), s.vx.data(), s.vy.data(), s.vz.data(),
+                s.birth.data(), t0, t1, b, e);
+        deaths[worker].merge(s.census(t1, b, e));
     });
-    s.remove_dead(t1);
+    for (uint32_t w = 1; w < tasks_->workers(); ++w) deaths[0].merge(deaths[w]);
+    // The dead removed: nothing moves when they are the oldest; otherwise
+    // the columns are compacted side by side.
+    const ParticleStore::Removal removal = s.plan(deaths[0]);
+    if (removal.moves > 0) {
+        tasks_->parallel_for(ParticleStore::columns, 1, [&](uint32_t b, uint32_t e, uint32_t) {
+            for (uint32_t c = b; c < e; ++c) s.compact(c, removal);
+        });
+    }
+    s.removed(removal);
+    if (s.wants_front()) {
+        tasks_->parallel_for(s.count, min_range_light,
+                             [&s](uint32_t b, uint32_t e, uint32_t) { s.move_to_front(b, e); });
+        s.moved_to_front();
+    }
     ++substeps_;
 }
 

@@ -31,6 +31,9 @@ struct Stage {
     const double *x, *y, *z;
     double c, t0, t1;
     uint32_t first_newborn;
+    // The term given this stage is the first: it zeroes (vx, vy, vz) over
+    // each range before it adds to it, in the same pass (evaluate()).
+    bool clear = false;
     double common_time() const { return t0 + c * (t1 - t0); }
     double newborn_time(double birth) const { return birth + c * (t1 - birth); }
 };
@@ -98,7 +101,11 @@ private:
     VortexField::Selection vortex_selection() const;
     // F at a stage into (vx, vy, vz): the sum of the enabled terms.
     void evaluate(const Stage &st);
-    // The terms of F; each adds its velocity to (vx, vy, vz).
+    // (vx, vy, vz) = 0 over [b, e), or over all particles, if g.clear.
+    void clear_velocities(const Stage &g, uint32_t b, uint32_t e);
+    void zero_velocities(const Stage &g);
+    // The terms of F; each adds its velocity to (vx, vy, vz), the first
+    // clearing them first (Stage::clear).
     void vortex_term(const Stage &st);
     void buoyancy_term(const Stage &st);
     void interaction_term(const Stage &st);
@@ -112,13 +119,15 @@ private:
     }
     // The least particles a task gets: below this the pool's wake-up costs
     // more than the work (light: a few flops a particle; heavy: a vortex sum).
-    static constexpr uint32_t min_range_light = 8192, min_range_heavy = 256, min_range_births = 1024;
+    static constexpr uint32_t min_range_light = 2048, min_range_heavy = 256, min_range_births = 128;
     // What a worker counted, summed after the parallel part: integers, so the
     // totals are the same for any split.
     struct alignas(64) WorkerCounts {  // a cache line each: updated a particle at a time
         uint64_t vortex = 0, drift = 0;
     };
     WorkerCounts worker_counts_[TaskSystem::max_workers];
+    struct alignas(64) WorkerDeaths : Deaths {};
+    WorkerDeaths deaths_[TaskSystem::max_workers];
 
     Scene scene_;
     uint64_t seed_;

@@ -1,6 +1,7 @@
 // Particles (MODEL.md sections 1 and 3): emission at exact times on the grid,
 // buoyancy's closed form, deaths at exact age, steady counts, capacity,
 // identity-keyed draws.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -234,6 +235,90 @@ static void test_reset(void **) {
     assert_true(same_particles(a, b));
 }
 
+// The store's removal of the dead against a plain filter: the survivors in
+// order, whatever the pattern of deaths (a block at the front, scattered at
+// the front as with random lifetimes, at the end, everywhere), whichever
+// side moves, however the census is split, and after the window has moved
+// back to the storage's start. Births append at the end as in a flame.
+static void test_store_removal(void **) {
+    constexpr uint32_t cap = 3000;
+    ParticleStore s;
+    s.reserve(cap);
+    std::vector<uint64_t> ids;  // the reference: the live ids in order
+    uint64_t next_id = 0, lcg = 12345;
+    auto rnd = [&] {
+        lcg = lcg * 6364136223846793005ull + 1442695040888963407ull;
+        return static_cast<double>(lcg >> 11) * 0x1p-53;
+    };
+    uint32_t fronts = 0, ups = 0, downs = 0;
+    for (int round = 0; round < 400; ++round) {
+        // Births: birth = their id, so a particle's data says who it is.
+        const auto born = static_cast<uint32_t>(std::min<double>(cap - s.count, 200 * rnd()));
+        for (uint32_t j = 0; j < born; ++j) {
+            const uint32_t i = s.count + j;
+            const double id = static_cast<double>(next_id);
+            s.x[i] = id + 0.25; s.y[i] = id + 0.5; s.z[i] = id + 0.75;
+            s.birth[i] = id;
+            s.lifetime[i] = 1e13;
+            s.id[i] = next_id;
+            ids.push_back(next_id++);
+        }
+        s.count += born;
+        // Deaths: chosen by setting lifetimes to 0 (dead at any t >= birth).
+        const int pattern = round % 4;
+        for (uint32_t i = 0; i < s.count; ++i) {
+            const double f = static_cast<double>(i) / s.count;
+            bool die = false;
+            if (pattern == 0) die = f < 0.1;                           // the oldest, a block
+            else if (pattern == 1) die = f < 0.4 && rnd() < 0.3;       // scattered among the oldest
+            else if (pattern == 2) die = f > 0.7 && rnd() < 0.5;       // among the youngest
+            else die = rnd() < 0.2;                                    // anywhere
+            if (die) s.lifetime[i] = 0.0;
+        }
+        const double t = 1e12;
+        std::vector<uint64_t> want;
+        for (uint32_t i = 0; i < s.count; ++i)
+            if (!s.dead(i, t)) want.push_back(s.id[i]);
+        // The census in uneven pieces, merged in another order.
+        std::vector<Deaths> parts;
+        for (uint32_t b = 0; b < s.count;) {
+            const uint32_t e = std::min<uint32_t>(s.count, b + 1 + static_cast<uint32_t>(700 * rnd()));
+            parts.push_back(s.census(t, b, e));
+            b = e;
+        }
+        Deaths d;
+        for (size_t k = parts.size(); k-- > 0;) d.merge(parts[k]);
+        const ParticleStore::Removal r = s.plan(d);
+        ups += r.moves > 0 && r.up;
+        downs += r.moves > 0 && !r.up;
+        for (uint32_t c = ParticleStore::columns; c-- > 0;) s.compact(c, r);
+        s.removed(r);
+        if (s.wants_front()) {
+            for (uint32_t b = 0; b < s.count; b += 100) s.move_to_front(b, std::min(s.count, b + 100));
+            s.moved_to_front();
+            ++fronts;
+        }
+        assert_true(s.base() + s.count + (cap - s.count) <= 2 * cap);
+        assert_int_equal(s.count, want.size());
+        for (uint32_t i = 0; i < s.count; ++i) {
+            assert_int_equal(s.id[i], want[i]);
+            const double id = static_cast<double>(want[i]);
+            assert_true(s.birth[i] == id && s.x[i] == id + 0.25 && s.y[i] == id + 0.5 && s.z[i] == id + 0.75);
+        }
+        // Survivors live on.
+        for (uint32_t i = 0; i < s.count; ++i) s.lifetime[i] = 1e13;
+    }
+    // Every way through was taken.
+    assert_true(fronts > 0 && ups > 0 && downs > 0);
+    // The serial whole.
+    s.lifetime[0] = 0.0;
+    const uint64_t second = s.id[1];
+    const uint32_t n = s.count;
+    s.remove_dead(1e12);
+    assert_int_equal(s.count, n - 1);
+    assert_int_equal(s.id[0], second);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_emission_count),
@@ -245,6 +330,7 @@ int main(void) {
         cmocka_unit_test(test_capacity),
         cmocka_unit_test(test_determinism),
         cmocka_unit_test(test_reset),
+        cmocka_unit_test(test_store_removal),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -104,9 +104,10 @@ struct ParticleStore {
     // count) (`d` merges its results), keeping order: the survivors before
     // the last dead move up to it and the window then starts after them, or
     // those after the first dead move down to it, whichever moves fewer.
-    // compact() each of the columns (6; in parallel if wanted), then
-    // removed().
-    static constexpr uint32_t columns = 6;
+    // Then compact(), then removed(). One thread: the span is the oldest
+    // particles, in one worker's cache (a pass gives each worker the same
+    // block every time, src/tasks.cpp), and the columns compacted side by
+    // side on two (each worker three) took as long as all on one.
     struct Removal {
         Deaths d;
         bool up = true;
@@ -121,9 +122,31 @@ struct ParticleStore {
         r.moves = r.up ? up : down;
         return r;
     }
-    void compact(uint32_t column, const Removal &r) {
-        if (column < 5) compact_column(data_of(column), r);
-        else compact_column(id.p_, r);
+    // Every particle of the span is copied to the next place, which moves on
+    // past a survivor only: no branch (a death among the oldest is random
+    // when lifetimes are, and a branch on it missed half the time), and the
+    // columns in one loop, so that the chain of places is walked once. A dead
+    // one's copy is overwritten by the next survivor or by the block that
+    // follows, or lies outside the window.
+    void compact(const Removal &r) {
+        if (r.moves == 0) return;
+        const uint8_t *a = alive_.data();
+        const uint32_t first = r.d.first, last = r.d.last, dead = r.d.count;
+        if (r.up) {
+            uint32_t w = last;  // the next place, from the top down
+            for (uint32_t i = last + 1; i-- > first;) {
+                move(i, w);
+                w -= a[i];
+            }
+            shift(0, first, dead);  // [0, first): all alive
+        } else {
+            uint32_t w = first;
+            for (uint32_t i = first + 1; i <= last; ++i) {
+                move(i, w);
+                w += a[i];
+            }
+            shift(last + 1, count - last - 1, -static_cast<int64_t>(dead));
+        }
     }
     void removed(const Removal &r) {
         if (r.d.count == 0) return;
@@ -133,7 +156,7 @@ struct ParticleStore {
     // All on the calling thread.
     void remove_dead(double t) {
         const Removal r = plan(census(t, 0, count));
-        for (uint32_t c = 0; c < columns; ++c) compact(c, r);
+        compact(r);
         removed(r);
     }
 
@@ -160,35 +183,16 @@ private:
         for (int k = 0; k < 5; ++k) c[k]->p_ = store_[k].data() + b;
         id.p_ = store_id_.data() + b;
     }
-    double *data_of(uint32_t column) {
-        Column<double> *c[5] = {&x, &y, &z, &birth, &lifetime};
-        return c[column]->p_;
+    void move(uint32_t from, uint32_t to) {
+        x[to] = x[from]; y[to] = y[from]; z[to] = z[from];
+        birth[to] = birth[from]; lifetime[to] = lifetime[from]; id[to] = id[from];
     }
-    // One column of a removal. Every particle of the span is copied to the
-    // next place, which moves on past a survivor only: no branch (a death
-    // among the oldest is random when lifetimes are, and a branch on it
-    // missed half the time). A dead one's copy is overwritten by the next
-    // survivor or by the block that follows, or lies outside the window.
-    template <class T>
-    void compact_column(T *p, const Removal &r) {
-        if (r.moves == 0) return;
-        const uint8_t *a = alive_.data();
-        const uint32_t first = r.d.first, last = r.d.last, dead = r.d.count;
-        if (r.up) {
-            uint32_t w = last;  // the next place, from the top down
-            for (uint32_t i = last + 1; i-- > first;) {
-                p[w] = p[i];
-                w -= a[i];
-            }
-            std::memmove(p + dead, p, first * sizeof(T));  // [0, first): all alive
-        } else {
-            uint32_t w = first;
-            for (uint32_t i = first + 1; i <= last; ++i) {
-                p[w] = p[i];
-                w += a[i];
-            }
-            std::memmove(p + last + 1 - dead, p + last + 1, (count - last - 1) * sizeof(T));
-        }
+    // Live [b, b + n) moved by `by` places (the ranges may overlap).
+    void shift(uint32_t b, uint32_t n, int64_t by) {
+        if (n == 0) return;
+        for (Column<double> *c : {&x, &y, &z, &birth, &lifetime})
+            std::memmove(c->p_ + b + by, c->p_ + b, n * sizeof(double));
+        std::memmove(id.p_ + b + by, id.p_ + b, n * sizeof(uint64_t));
     }
 };
 

@@ -481,14 +481,9 @@ void Simulation::substep(double t0, double t1) {
         deaths[worker].merge(s.census(t1, b, e));
     });
     for (uint32_t w = 1; w < tasks_->workers(); ++w) deaths[0].merge(deaths[w]);
-    // The dead removed: nothing moves when they are the oldest; otherwise
-    // the columns are compacted side by side.
+    // The dead removed: nothing moves when they are the oldest.
     const ParticleStore::Removal removal = s.plan(deaths[0]);
-    if (removal.moves > 0) {
-        tasks_->parallel_for(ParticleStore::columns, 1, [&](uint32_t b, uint32_t e, uint32_t) {
-            for (uint32_t c = b; c < e; ++c) s.compact(c, removal);
-        });
-    }
+    s.compact(removal);
     s.removed(removal);
     if (s.wants_front()) {
         tasks_->parallel_for(s.count, min_range_light,

@@ -291,7 +291,7 @@ static void test_store_removal(void **) {
         const ParticleStore::Removal r = s.plan(d);
         ups += r.moves > 0 && r.up;
         downs += r.moves > 0 && !r.up;
-        for (uint32_t c = ParticleStore::columns; c-- > 0;) s.compact(c, r);
+        s.compact(r);
         s.removed(r);
         if (s.wants_front()) {
             for (uint32_t b = 0; b < s.count; b += 100) s.move_to_front(b, std::min(s.count, b + 100));

@@ -9,7 +9,9 @@
 // that both meet the same spells of a noisy host). Then the whole candle
 // pipeline (RK2, every effect,
 // exact interaction up to 10^4 and Barnes-Hut above) on 1 and 2 threads:
-// the speed-up, and the state hashes, which must be equal.
+// the speed-up, and the state hashes, which must be equal; and the same for
+// the step alone of scenes of light terms only (births, buoyancy, wind, the
+// vortices).
 //
 //   bench_scaling [--csv FILE] [--exact-max N] [--quick]
 //
@@ -49,8 +51,8 @@ constexpr double lifetime = 10.0 / 24.0;  // the candle's
 constexpr double dt = 1.0 / 24.0;
 
 // The candle, N particles alive: emission N / lifetime on a wider grid, no
-// lifetime jitter (N stays put), Euler.
-std::string scene_for(uint64_t n, int integrator, double theta) {
+// lifetime jitter unless asked (N stays put), Euler.
+std::string scene_for(uint64_t n, int integrator, double theta, double jitter = 0.0) {
     char text[1024];
     std::snprintf(text, sizeof text,
                   "base = \"candle\"\n"
@@ -58,18 +60,18 @@ std::string scene_for(uint64_t n, int integrator, double theta) {
                   "emit.rate = %.17g\n"
                   "emit.grid = 200\n"
                   "emit.size = 0.6\n"
-                  "particle.lifetime_jitter = 0.0\n"
+                  "particle.lifetime_jitter = %.17g\n"
                   "sim.integrator = %d\n"
                   "interaction.theta = %.17g\n"
                   "interaction.k = %.17g\n",
-                  static_cast<double>(n) / lifetime, integrator, theta,
+                  static_cast<double>(n) / lifetime, jitter, integrator, theta,
                   // The spreading of the flame is the candle's at any N.
                   1.5e-3 * 80.0 / static_cast<double>(n));
     return text;
 }
 
-flame_t *full_flame(uint64_t n, int integrator, double theta, uint32_t threads) {
-    const std::string text = scene_for(n, integrator, theta);
+flame_t *full_flame(uint64_t n, int integrator, double theta, uint32_t threads, double jitter = 0.0) {
+    const std::string text = scene_for(n, integrator, theta, jitter);
     flame_config cfg;
     flame_config_init(&cfg);
     cfg.scene_text = text.c_str();
@@ -77,11 +79,15 @@ flame_t *full_flame(uint64_t n, int integrator, double theta, uint32_t threads) 
     flame_t *f = nullptr;
     require(flame_create(&cfg, &f), nullptr, "flame_create");
     require(flame_set_threads(f, threads), f, "flame_set_threads");
-    // Fill with the cheap effects only, then the flame is at its steady N.
+    // Fill with the cheap effects only, then the flame is at its steady N;
+    // as long again, so that the store's window of live particles has moved
+    // through its storage once (src/particles.hpp) and met every page of it
+    // (this machine's page faults cost about 10 us a page: the first lifetime
+    // of a flame of 10^6 took 25 ms a step of births and buoyancy, 14 after).
     uint32_t all;
     require(flame_get_effects(f, &all), f, "get_effects");
     require(flame_set_effects(f, FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE), f, "effects");
-    for (double t = 0; t < lifetime * 1.05; t += dt) require(flame_step(f, dt), f, "fill");
+    for (double t = 0; t < 2 * lifetime * (1.05 + jitter / 2); t += dt) require(flame_step(f, dt), f, "fill");
     require(flame_set_effects(f, all), f, "effects");
     return f;
 }
@@ -326,6 +332,47 @@ int main(int argc, char **argv) {
                 std::fprintf(csv, "pipeline,%d,%llu,%.6f\n", k, static_cast<unsigned long long>(n), ms[k]);
         if (hash[1] != hash[2]) return 1;
     }
+
+    // Scenes of light terms only, the step alone (what a host that draws
+    // through flame_build_mesh, or not at all, pays): Euler, lifetimes
+    // jittered by half (deaths scattered among the oldest, the store's
+    // harder case) and not.
+    struct Light {
+        const char *name;
+        uint32_t effects;
+    };
+    const Light lights[] = {
+        {"births, update, deaths", 0},
+        {"+ buoyancy", FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE},
+        {"+ buoyancy + wind", FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE | FLAME_EFFECT_WIND},
+        {"+ vortices", FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES},
+    };
+    std::printf("\nscenes of light terms, one step (Euler), ms\n");
+    std::printf("%-24s %6s %8s %12s %12s %8s %s\n", "effects", "jitter", "N", "1 thread", "2 threads",
+                "speed-up", "hashes");
+    for (const Light &l : lights)
+        for (double jitter : {0.5, 0.0})
+            for (uint64_t n : {uint64_t{10000}, uint64_t{100000}, uint64_t{1000000}}) {
+                double ms[3] = {0, 0, 0};
+                uint64_t hash[3] = {0, 0, 0};
+                flame_t *f[3] = {nullptr, full_flame(n, 0, 0.0, 1, jitter), full_flame(n, 0, 0.0, 2, jitter)};
+                for (int k = 1; k <= 2; ++k) require(flame_set_effects(f[k], l.effects), f[k], "effects");
+                const int reps = std::max(1, static_cast<int>((n <= 10000 ? 301 : n <= 100000 ? 101 : 21) * quick));
+                time_side_by_side(f, reps, [&](flame_t *g) { require(flame_step(g, dt), g, "step"); }, ms);
+                for (int k = 1; k <= 2; ++k) {
+                    require(flame_state_hash(f[k], &hash[k]), f[k], "hash");
+                    flame_destroy(f[k]);
+                }
+                std::printf("%-24s %6.1f %8llu %12.4f %12.4f %8.2f %s\n", l.name, jitter,
+                            static_cast<unsigned long long>(n), ms[1], ms[2], ms[1] / ms[2],
+                            hash[1] == hash[2] ? "equal" : "DIFFER");
+                std::fflush(stdout);
+                if (csv)
+                    for (int k = 1; k <= 2; ++k)
+                        std::fprintf(csv, "light_%u_j%.0f,%d,%llu,%.6f\n", l.effects, jitter * 10, k,
+                                     static_cast<unsigned long long>(n), ms[k]);
+                if (hash[1] != hash[2]) return 1;
+            }
     if (csv) std::fclose(csv);
     return 0;
 }

@@ -203,13 +203,17 @@ void TaskSystem::run(RangeFn fn, void *context, uint32_t count, uint32_t min_ran
     // threads (build + forces, 6 runs interleaved) 260-314 ms at 4 chunks a
     // worker, 267-282 at 16. Each chunk costs one compare-and-swap; min_range
     // keeps cheap items together. The chunks are of about equal size, and
-    // when there are few, a multiple of the workers in number: 10,000 light
-    // items at 8,192 a chunk ran as 8,192 + 1,808, so that a second worker
-    // saved a fifth of the time instead of a half.
+    // when there are few of cheap items (min_range > 1), a multiple of the
+    // workers in number: 10,000 light items at 8,192 a chunk ran as 8,192 +
+    // 1,808, so that a second worker saved a fifth of the time instead of a
+    // half. Items of min_range 1 may each be large (the render's bins, the
+    // largest first): a chunk each, however few (5 bins in chunks of 2 left
+    // the largest two to one worker, and a render on two threads took as
+    // long as on one).
     const uint32_t target = workers_ * 16;
     const uint32_t size = std::max(min_range, (count + target - 1) / target);
     uint32_t chunks = std::max<uint32_t>(1, count / size);
-    if (chunks < target && chunks >= workers_) chunks -= chunks % workers_;
+    if (min_range > 1 && chunks < target && chunks >= workers_) chunks -= chunks % workers_;
     if (chunks == 1) {
         fn(0, count, 0, context);
         return;

@@ -36,9 +36,9 @@ public:
 
     // fn(begin, end, worker, context) over ranges covering [0, count) once,
     // each of at least min_range items (but the last), of about equal size
-    // and, when few, a multiple of the workers in number; returns when all
-    // ran. One range on the calling thread when that is all there is room
-    // for (count < 2 min_range) or there is one worker.
+    // and, when few and min_range > 1, a multiple of the workers in number;
+    // returns when all ran. One range on the calling thread when that is all
+    // there is room for (count < 2 min_range) or there is one worker.
     // Allocates nothing. Not reentrant: fn must not call run() (no part of
     // the library nests them), and fn must not throw.
     void run(RangeFn fn, void *context, uint32_t count, uint32_t min_range) const;

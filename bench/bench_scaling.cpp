@@ -13,7 +13,7 @@
 // the step alone of scenes of light terms only (births, buoyancy, wind, the
 // vortices).
 //
-//   bench_scaling [--csv FILE] [--exact-max N] [--quick]
+//   bench_scaling [--csv FILE] [--exact-max N] [--quick] [--light]
 //
 // The CSV has one line a measurement: part,threads,n,ms.
 #include <algorithm>
@@ -210,12 +210,14 @@ int main(int argc, char **argv) {
     const char *csv_path = nullptr;
     uint64_t exact_max = 100000;
     double quick = 1.0;
+    bool light_only = false;  // only the scenes of light terms
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv_path = argv[++i];
         else if (!std::strcmp(argv[i], "--exact-max") && i + 1 < argc) exact_max = std::strtoull(argv[++i], nullptr, 10);
         else if (!std::strcmp(argv[i], "--quick")) quick = 0.2;
+        else if (!std::strcmp(argv[i], "--light")) light_only = true;
         else {
-            std::fprintf(stderr, "usage: bench_scaling [--csv FILE] [--exact-max N] [--quick]\n");
+            std::fprintf(stderr, "usage: bench_scaling [--csv FILE] [--exact-max N] [--quick] [--light]\n");
             return 2;
         }
     }
@@ -225,114 +227,116 @@ int main(int argc, char **argv) {
         return 1;
     }
     if (csv) std::fprintf(csv, "part,threads,n,ms\n");
-    memory_section(csv);
-
-    const Part parts[] = {
-        {"update", 0, 0.0},
-        {"vortices", FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES, 0.0},
-        {"buoyancy", FLAME_EFFECT_BUOYANCY, 0.0},
-        {"interaction_exact", FLAME_EFFECT_INTERACTION, 0.0},
-        {"interaction_bh", FLAME_EFFECT_INTERACTION, 0.5},
-        {"render_512", 0xffffffffu, 0.0},
-    };
-    const uint64_t sizes[] = {100, 1000, 10000, 100000, 1000000};
-    std::printf("time per step of 1/24 s (ms, median), Euler, by part; a part is its step less "
-                "'update'\n");
-    std::printf("%-18s %8s %12s %12s %8s\n", "part", "N", "1 thread", "2 threads", "ratio");
     std::vector<uint8_t> image(512 * 512 * 4);
-    // (log N, log ms) of each part on one thread, N >= 10^3 (below, fixed
-    // costs hide the growth): the slope of a least-squares line.
-    std::vector<std::vector<std::pair<double, double>>> points(sizeof parts / sizeof parts[0]);
-    for (uint64_t n : sizes) {
-        double update_ms[3] = {0, 0, 0};
-        for (const Part &p : parts) {
-            if (!std::strcmp(p.name, "interaction_exact") && n > exact_max) continue;
+    if (!light_only) {
+        memory_section(csv);
+
+        const Part parts[] = {
+            {"update", 0, 0.0},
+            {"vortices", FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES, 0.0},
+            {"buoyancy", FLAME_EFFECT_BUOYANCY, 0.0},
+            {"interaction_exact", FLAME_EFFECT_INTERACTION, 0.0},
+            {"interaction_bh", FLAME_EFFECT_INTERACTION, 0.5},
+            {"render_512", 0xffffffffu, 0.0},
+        };
+        const uint64_t sizes[] = {100, 1000, 10000, 100000, 1000000};
+        std::printf("time per step of 1/24 s (ms, median), Euler, by part; a part is its step less "
+                    "'update'\n");
+        std::printf("%-18s %8s %12s %12s %8s\n", "part", "N", "1 thread", "2 threads", "ratio");
+        // (log N, log ms) of each part on one thread, N >= 10^3 (below, fixed
+        // costs hide the growth): the slope of a least-squares line.
+        std::vector<std::vector<std::pair<double, double>>> points(sizeof parts / sizeof parts[0]);
+        for (uint64_t n : sizes) {
+            double update_ms[3] = {0, 0, 0};
+            for (const Part &p : parts) {
+                if (!std::strcmp(p.name, "interaction_exact") && n > exact_max) continue;
+                double ms[3] = {0, 0, 0};
+                flame_t *f[3] = {nullptr, full_flame(n, 0, p.theta, 1), full_flame(n, 0, p.theta, 2)};
+                flame_camera cam;
+                require(flame_default_camera(f[1], 1.0f, &cam), f[1], "camera");
+                for (int k = 1; k <= 2; ++k)
+                    if (p.effects != 0xffffffffu) require(flame_set_effects(f[k], p.effects), f[k], "effects");
+                time_side_by_side(f, reps_for(n, quick), [&](flame_t *g) {
+                    if (p.effects == 0xffffffffu)
+                        require(flame_render_rgba(g, &cam, image.data(), 512, 512, 512 * 4), g, "render");
+                    else
+                        require(flame_step(g, dt), g, "step");
+                }, ms);
+                for (int k = 1; k <= 2; ++k) flame_destroy(f[k]);
+                if (p.effects == 0) {
+                    update_ms[1] = ms[1];
+                    update_ms[2] = ms[2];
+                }
+                // A part's step can time below 'update''s when the part is far
+                // smaller than the noise: that difference is said to be noise,
+                // not printed as 0, and left out of the CSV (and so the plot).
+                double part[3] = {0, ms[1], ms[2]};
+                if (p.effects != 0 && p.effects != 0xffffffffu)
+                    for (int k = 1; k <= 2; ++k) part[k] = ms[k] - update_ms[k];
+                char col[3][32];
+                for (int k = 1; k <= 2; ++k) {
+                    if (part[k] > 0) std::snprintf(col[k], sizeof col[k], "%12.4f", part[k]);
+                    else std::snprintf(col[k], sizeof col[k], "%12s", "noise");
+                }
+                if (part[1] > 0 && part[2] > 0) std::snprintf(col[0], sizeof col[0], "%8.2f", part[1] / part[2]);
+                else std::snprintf(col[0], sizeof col[0], "%8s", "-");
+                std::printf("%-18s %8llu %s %s %s\n", p.name, static_cast<unsigned long long>(n), col[1],
+                            col[2], col[0]);
+                std::fflush(stdout);
+                for (int k = 1; k <= 2; ++k)
+                    if (csv && part[k] > 0)
+                        std::fprintf(csv, "%s,%d,%llu,%.6f\n", p.name, k, static_cast<unsigned long long>(n), part[k]);
+                if (n >= 1000 && part[1] > 0)
+                    points[&p - parts].push_back({std::log(static_cast<double>(n)), std::log(part[1])});
+            }
+        }
+        std::printf("\nslope of log(time) against log(N), N >= 10^3, one thread "
+                    "(1: O(N), 2: O(N^2); O(N log N) fits a little above 1)\n");
+        for (size_t i = 0; i < points.size(); ++i) {
+            const auto &pt = points[i];
+            if (pt.size() < 2) continue;
+            double mx = 0, my = 0;
+            for (const auto &q : pt) { mx += q.first; my += q.second; }
+            mx /= static_cast<double>(pt.size());
+            my /= static_cast<double>(pt.size());
+            double sxy = 0, sxx = 0;
+            for (const auto &q : pt) {
+                sxy += (q.first - mx) * (q.second - my);
+                sxx += (q.first - mx) * (q.first - mx);
+            }
+            std::printf("%-18s %6.2f  (%zu sizes)\n", parts[i].name, sxy / sxx, pt.size());
+            if (csv) std::fprintf(csv, "slope_%s,1,0,%.4f\n", parts[i].name, sxy / sxx);
+        }
+
+        // The whole pipeline of the candle at N, step + 512 x 512 render.
+        std::printf("\nthe candle's pipeline at N (RK2, every effect; exact interaction to 10^4, "
+                    "Barnes-Hut theta 0.5 above), step + 512x512 render, ms\n");
+        std::printf("%8s %12s %12s %8s %s\n", "N", "1 thread", "2 threads", "speed-up", "hashes");
+        for (uint64_t n : {uint64_t{10000}, uint64_t{100000}, uint64_t{1000000}}) {
             double ms[3] = {0, 0, 0};
-            flame_t *f[3] = {nullptr, full_flame(n, 0, p.theta, 1), full_flame(n, 0, p.theta, 2)};
+            uint64_t hash[3] = {0, 0, 0};
+            const double theta = n <= 10000 ? 0.0 : 0.5;
+            flame_t *f[3] = {nullptr, full_flame(n, 1, theta, 1), full_flame(n, 1, theta, 2)};
             flame_camera cam;
             require(flame_default_camera(f[1], 1.0f, &cam), f[1], "camera");
-            for (int k = 1; k <= 2; ++k)
-                if (p.effects != 0xffffffffu) require(flame_set_effects(f[k], p.effects), f[k], "effects");
-            time_side_by_side(f, reps_for(n, quick), [&](flame_t *g) {
-                if (p.effects == 0xffffffffu)
-                    require(flame_render_rgba(g, &cam, image.data(), 512, 512, 512 * 4), g, "render");
-                else
-                    require(flame_step(g, dt), g, "step");
+            // Both flames take the same steps, so their states must hash alike.
+            time_side_by_side(f, std::max(7, reps_for(n, quick) / 2), [&](flame_t *g) {
+                require(flame_step(g, dt), g, "step");
+                require(flame_render_rgba(g, &cam, image.data(), 512, 512, 512 * 4), g, "render");
             }, ms);
-            for (int k = 1; k <= 2; ++k) flame_destroy(f[k]);
-            if (p.effects == 0) {
-                update_ms[1] = ms[1];
-                update_ms[2] = ms[2];
-            }
-            // A part's step can time below 'update''s when the part is far
-            // smaller than the noise: that difference is said to be noise,
-            // not printed as 0, and left out of the CSV (and so the plot).
-            double part[3] = {0, ms[1], ms[2]};
-            if (p.effects != 0 && p.effects != 0xffffffffu)
-                for (int k = 1; k <= 2; ++k) part[k] = ms[k] - update_ms[k];
-            char col[3][32];
             for (int k = 1; k <= 2; ++k) {
-                if (part[k] > 0) std::snprintf(col[k], sizeof col[k], "%12.4f", part[k]);
-                else std::snprintf(col[k], sizeof col[k], "%12s", "noise");
+                require(flame_state_hash(f[k], &hash[k]), f[k], "hash");
+                flame_destroy(f[k]);
             }
-            if (part[1] > 0 && part[2] > 0) std::snprintf(col[0], sizeof col[0], "%8.2f", part[1] / part[2]);
-            else std::snprintf(col[0], sizeof col[0], "%8s", "-");
-            std::printf("%-18s %8llu %s %s %s\n", p.name, static_cast<unsigned long long>(n), col[1],
-                        col[2], col[0]);
-            std::fflush(stdout);
-            for (int k = 1; k <= 2; ++k)
-                if (csv && part[k] > 0)
-                    std::fprintf(csv, "%s,%d,%llu,%.6f\n", p.name, k, static_cast<unsigned long long>(n), part[k]);
-            if (n >= 1000 && part[1] > 0)
-                points[&p - parts].push_back({std::log(static_cast<double>(n)), std::log(part[1])});
+            std::printf("%8llu %12.3f %12.3f %8.2f %s\n", static_cast<unsigned long long>(n), ms[1], ms[2],
+                        ms[1] / ms[2], hash[1] == hash[2] ? "equal" : "DIFFER");
+            if (csv)
+                for (int k = 1; k <= 2; ++k)
+                    std::fprintf(csv, "pipeline,%d,%llu,%.6f\n", k, static_cast<unsigned long long>(n), ms[k]);
+            if (hash[1] != hash[2]) return 1;
         }
-    }
-    std::printf("\nslope of log(time) against log(N), N >= 10^3, one thread "
-                "(1: O(N), 2: O(N^2); O(N log N) fits a little above 1)\n");
-    for (size_t i = 0; i < points.size(); ++i) {
-        const auto &pt = points[i];
-        if (pt.size() < 2) continue;
-        double mx = 0, my = 0;
-        for (const auto &q : pt) { mx += q.first; my += q.second; }
-        mx /= static_cast<double>(pt.size());
-        my /= static_cast<double>(pt.size());
-        double sxy = 0, sxx = 0;
-        for (const auto &q : pt) {
-            sxy += (q.first - mx) * (q.second - my);
-            sxx += (q.first - mx) * (q.first - mx);
-        }
-        std::printf("%-18s %6.2f  (%zu sizes)\n", parts[i].name, sxy / sxx, pt.size());
-        if (csv) std::fprintf(csv, "slope_%s,1,0,%.4f\n", parts[i].name, sxy / sxx);
-    }
 
-    // The whole pipeline of the candle at N, step + 512 x 512 render.
-    std::printf("\nthe candle's pipeline at N (RK2, every effect; exact interaction to 10^4, "
-                "Barnes-Hut theta 0.5 above), step + 512x512 render, ms\n");
-    std::printf("%8s %12s %12s %8s %s\n", "N", "1 thread", "2 threads", "speed-up", "hashes");
-    for (uint64_t n : {uint64_t{10000}, uint64_t{100000}, uint64_t{1000000}}) {
-        double ms[3] = {0, 0, 0};
-        uint64_t hash[3] = {0, 0, 0};
-        const double theta = n <= 10000 ? 0.0 : 0.5;
-        flame_t *f[3] = {nullptr, full_flame(n, 1, theta, 1), full_flame(n, 1, theta, 2)};
-        flame_camera cam;
-        require(flame_default_camera(f[1], 1.0f, &cam), f[1], "camera");
-        // Both flames take the same steps, so their states must hash alike.
-        time_side_by_side(f, std::max(7, reps_for(n, quick) / 2), [&](flame_t *g) {
-            require(flame_step(g, dt), g, "step");
-            require(flame_render_rgba(g, &cam, image.data(), 512, 512, 512 * 4), g, "render");
-        }, ms);
-        for (int k = 1; k <= 2; ++k) {
-            require(flame_state_hash(f[k], &hash[k]), f[k], "hash");
-            flame_destroy(f[k]);
-        }
-        std::printf("%8llu %12.3f %12.3f %8.2f %s\n", static_cast<unsigned long long>(n), ms[1], ms[2],
-                    ms[1] / ms[2], hash[1] == hash[2] ? "equal" : "DIFFER");
-        if (csv)
-            for (int k = 1; k <= 2; ++k)
-                std::fprintf(csv, "pipeline,%d,%llu,%.6f\n", k, static_cast<unsigned long long>(n), ms[k]);
-        if (hash[1] != hash[2]) return 1;
     }
-
     // Scenes of light terms only, the step alone (what a host that draws
     // through flame_build_mesh, or not at all, pays): Euler, lifetimes
     // jittered by half (deaths scattered among the oldest, the store's

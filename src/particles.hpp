@@ -6,12 +6,14 @@
 // storage, seen from its start through a Column: x[0] is the oldest. Deaths
 // are mostly the oldest, at the front, so removing them moves the window's
 // start instead of the survivors (the survivors on the cheaper side of the
-// dead move, a few or none); once the window has moved past its own length it
-// is copied back to the storage's start, in parallel (the two do not
-// overlap). The storage holds twice the capacity for that; only what the
-// window has passed over is ever written (src/buffer.hpp). Before, every
-// death shifted every younger particle: most of a light step's time, and
-// serial.
+// dead move: none when the dead are the oldest, about a quarter of the
+// particles when lifetimes are jittered by half); once the window has moved
+// past its own length it is copied back to the storage's start, in parallel
+// (the two do not overlap). The storage of the particles' own columns holds
+// twice the capacity for that; only what the window has passed over is ever
+// written (src/buffer.hpp). Before, every substep's deaths shifted every
+// younger particle, on one thread: a fifth of a light step at 10^5 particles
+// (docs/performance.md, "Scenes of light terms").
 #pragma once
 #include <algorithm>
 #include <cstdint>

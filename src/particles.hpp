@@ -63,6 +63,18 @@ struct ParticleStore {
     uint32_t count = 0;
     uint32_t capacity = 0;
 
+    // The columns point into the store's own storage: a move keeps them
+    // right (a vector's buffer moves with it); a copy (bench/accuracy.cpp
+    // copies simulations) points them into its own.
+    ParticleStore() = default;
+    ParticleStore(const ParticleStore &o) { copy_from(o); }
+    ParticleStore &operator=(const ParticleStore &o) {
+        if (this != &o) copy_from(o);
+        return *this;
+    }
+    ParticleStore(ParticleStore &&) = default;
+    ParticleStore &operator=(ParticleStore &&) = default;
+
     void reserve(uint32_t cap) {
         for (auto *v : {&vx, &vy, &vz, &sx, &sy, &sz, &ax, &ay, &az}) v->resize(cap);
         for (auto &v : store_) v.resize(size_t{2} * cap);
@@ -179,6 +191,17 @@ private:
     Buffer<uint8_t> alive_;  // census()'s marks, in the window's places
     uint32_t base_ = 0;
 
+    void copy_from(const ParticleStore &o) {
+        vx = o.vx; vy = o.vy; vz = o.vz;
+        sx = o.sx; sy = o.sy; sz = o.sz;
+        ax = o.ax; ay = o.ay; az = o.az;
+        count = o.count;
+        capacity = o.capacity;
+        for (int k = 0; k < 5; ++k) store_[k] = o.store_[k];
+        store_id_ = o.store_id_;
+        alive_ = o.alive_;
+        set_base(o.base_);
+    }
     void set_base(uint32_t b) {
         base_ = b;
         Column<double> *c[5] = {&x, &y, &z, &birth, &lifetime};

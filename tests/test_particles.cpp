@@ -319,6 +319,30 @@ static void test_store_removal(void **) {
     assert_int_equal(s.id[0], second);
 }
 
+// A copied simulation is its own: stepping the copy leaves the original as
+// it was, and the copy goes on as the original would (the store's columns
+// point into its own storage, not the original's).
+static void test_copy_is_independent(void **) {
+    Scene s = test::quiet_scene();
+    s.params[FLAME_PARAM_EMIT_RATE] = 200;
+    s.params[FLAME_PARAM_PARTICLE_LIFETIME] = 0.3;
+    s.params[FLAME_PARAM_PARTICLE_LIFETIME_JITTER] = 0.5;
+    s.params[FLAME_PARAM_BUOYANCY_K] = 1;
+    Simulation a(s, 4, 500);
+    for (int i = 0; i < 30; ++i) a.step(1.0 / 24);  // the window has moved and come back
+    const uint64_t before = a.state_hash();
+    Simulation b = a;
+    Simulation c(s, 4, 500);
+    c = a;
+    for (int i = 0; i < 30; ++i) b.step(1.0 / 24);
+    assert_true(a.state_hash() == before);
+    for (int i = 0; i < 30; ++i) a.step(1.0 / 24);
+    assert_true(a.state_hash() == b.state_hash());
+    assert_true(same_particles(a, b));
+    for (int i = 0; i < 30; ++i) c.step(1.0 / 24);
+    assert_true(same_particles(a, c));
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_emission_count),
@@ -331,6 +355,7 @@ int main(void) {
         cmocka_unit_test(test_determinism),
         cmocka_unit_test(test_reset),
         cmocka_unit_test(test_store_removal),
+        cmocka_unit_test(test_copy_is_independent),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

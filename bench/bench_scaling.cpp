@@ -82,8 +82,9 @@ flame_t *full_flame(uint64_t n, int integrator, double theta, uint32_t threads, 
     // Fill with the cheap effects only, then the flame is at its steady N;
     // as long again, so that the store's window of live particles has moved
     // through its storage once (src/particles.hpp) and met every page of it
-    // (this machine's page faults cost about 10 us a page: the first lifetime
-    // of a flame of 10^6 took 25 ms a step of births and buoyancy, 14 after).
+    // (this machine's page faults cost about 10 us a page: timed after a
+    // fill of one lifetime, a flame of 10^6 with buoyancy took 25 ms a step,
+    // 14 after two).
     uint32_t all;
     require(flame_get_effects(f, &all), f, "get_effects");
     require(flame_set_effects(f, FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE), f, "effects");

@@ -118,10 +118,12 @@ struct ParticleStore {
     // count) (`d` merges its results), keeping order: the survivors before
     // the last dead move up to it and the window then starts after them, or
     // those after the first dead move down to it, whichever moves fewer.
-    // Then compact(), then removed(). One thread: the span is the oldest
-    // particles, in one worker's cache (a pass gives each worker the same
-    // block every time, src/tasks.cpp), and the columns compacted side by
-    // side on two (each worker three) took as long as all on one.
+    // Then compact(), then removed(), on one thread: the columns compacted
+    // side by side on two workers (three each) took as long. The marks could
+    // be read from birth and lifetime in compact() itself, as the places it
+    // writes are never ones it has yet to read; census() writes them in the
+    // parallel pass instead, which took the serial compaction of 10^5
+    // particles (jitter 0.5) from 71 to 61 us on one thread, 117 to 97 on two.
     struct Removal {
         Deaths d;
         bool up = true;

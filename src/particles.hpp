@@ -91,15 +91,17 @@ struct ParticleStore {
     bool dead(uint32_t i, double t) const { return t - birth[i] >= lifetime[i]; }
     // The dead at time t among [b, e), and each particle there marked alive
     // or not for a removal: counted without a branch (a loop the compiler
-    // vectorises), then, if any, the first and the last found by scans that
-    // stop at them and only [first, last] marked one by one.
+    // vectorises: an integer count, summed in any order; a count in a double
+    // was summed one after another, a quarter of the update's pass at 10^4),
+    // then, if any, the first and the last found by scans that stop at them
+    // and only [first, last] marked one by one.
     Deaths census(double t, uint32_t b, uint32_t e) {
         const double *__restrict bi = birth.data(), *__restrict li = lifetime.data();
-        double n = 0.0;  // (an integer count in a double: GCC vectorises this one)
-        for (uint32_t i = b; i < e; ++i) n += t - bi[i] >= li[i] ? 1.0 : 0.0;
+        uint64_t n = 0;
+        for (uint32_t i = b; i < e; ++i) n += t - bi[i] >= li[i];
         uint8_t *a = alive_.data();
         Deaths d;
-        if (n == 0.0) {
+        if (n == 0) {
             std::memset(a + b, 1, e - b);
             return d;
         }
@@ -118,16 +120,21 @@ struct ParticleStore {
     // count) (`d` merges its results), keeping order: the survivors before
     // the last dead move up to it and the window then starts after them, or
     // those after the first dead move down to it, whichever moves fewer.
-    // Then compact(), then removed(), on one thread: the columns compacted
-    // side by side on two workers (three each) took as long. The marks could
-    // be read from birth and lifetime in compact() itself, as the places it
-    // writes are never ones it has yet to read; census() writes them in the
-    // parallel pass instead, which took the serial compaction of 10^5
-    // particles (jitter 0.5) from 71 to 61 us on one thread, 117 to 97 on two.
+    // Then compact(), then removed(). The compaction is one thread's: the
+    // columns compacted side by side on two workers (three each) took as
+    // long; the simulation runs it beside the update of the particles it
+    // does not touch instead. The marks could be read from birth and
+    // lifetime in compact() itself, as the places it writes are never ones
+    // it has yet to read; census() writes them in a parallel pass instead,
+    // which took the serial compaction of 10^5 particles (jitter 0.5) from 71
+    // to 61 us on one thread, 117 to 97 on two.
     struct Removal {
         Deaths d;
         bool up = true;
         uint32_t moves = 0;  // survivors to move: none when the dead are a block at the front (or the end)
+        // The places compact() reads and writes, [lo, hi): empty when
+        // nothing moves.
+        uint32_t lo = 0, hi = 0;
     };
     Removal plan(const Deaths &d) const {
         Removal r;
@@ -136,6 +143,10 @@ struct ParticleStore {
         const uint32_t up = d.last + 1 - d.count, down = count - d.first - d.count;
         r.up = up <= down;
         r.moves = r.up ? up : down;
+        if (r.moves > 0) {
+            r.lo = r.up ? 0 : d.first;
+            r.hi = r.up ? d.last + 1 : count;
+        }
         return r;
     }
     // Every particle of the span is copied to the next place, which moves on
@@ -144,25 +155,45 @@ struct ParticleStore {
     // columns in one loop, so that the chain of places is walked once. A dead
     // one's copy is overwritten by the next survivor or by the block that
     // follows, or lies outside the window.
-    void compact(const Removal &r) {
+    //
+    // before(b, e) runs on each piece of [lo, hi) just before the compaction
+    // first reads it, the pieces covering it once: a pass over the particles
+    // (the update) done there finds them in cache when they move.
+    template <class Before>
+    void compact(const Removal &r, Before &&before, uint32_t piece = 2048) {
         if (r.moves == 0) return;
         const uint8_t *a = alive_.data();
         const uint32_t first = r.d.first, last = r.d.last, dead = r.d.count;
         if (r.up) {
             uint32_t w = last;  // the next place, from the top down
-            for (uint32_t i = last + 1; i-- > first;) {
-                move(i, w);
-                w -= a[i];
+            for (uint32_t hi = last + 1; hi > first;) {
+                const uint32_t lo = hi - first > piece ? hi - piece : first;
+                before(lo, hi);
+                for (uint32_t i = hi; i-- > lo;) {
+                    move(i, w);
+                    w -= a[i];
+                }
+                hi = lo;
             }
+            if (first > 0) before(0, first);
             shift(0, first, dead);  // [0, first): all alive
         } else {
             uint32_t w = first;
-            for (uint32_t i = first + 1; i <= last; ++i) {
-                move(i, w);
-                w += a[i];
+            for (uint32_t lo = first; lo <= last;) {
+                const uint32_t hi = last + 1 - lo > piece ? lo + piece : last + 1;
+                before(lo, hi);
+                for (uint32_t i = std::max(lo, first + 1); i < hi; ++i) {
+                    move(i, w);
+                    w += a[i];
+                }
+                lo = hi;
             }
+            if (last + 1 < count) before(last + 1, count);
             shift(last + 1, count - last - 1, -static_cast<int64_t>(dead));
         }
+    }
+    void compact(const Removal &r) {
+        compact(r, [](uint32_t, uint32_t) {});
     }
     void removed(const Removal &r) {
         if (r.d.count == 0) return;

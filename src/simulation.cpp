@@ -17,8 +17,17 @@ constexpr uint32_t grid_threshold = 32;
 // arrays, so that it is vectorised (the same operations on each particle).
 void advance(double *__restrict x, double *__restrict y, double *__restrict z,
              const double *__restrict vx, const double *__restrict vy, const double *__restrict vz,
-             const double *__restrict birth, double t0, double t1, uint32_t b, uint32_t e) {
-    for (uint32_t i = b; i < e; ++i) {
+             const double *__restrict birth, double t0, double t1, uint32_t first_newborn,
+             uint32_t b, uint32_t e) {
+    // Those born before t0 all over [t0, t1]: birth not read.
+    const double h0 = t1 - t0;
+    const uint32_t m = std::min(std::max(b, first_newborn), e);
+    for (uint32_t i = b; i < m; ++i) {
+        x[i] += vx[i] * h0;
+        y[i] += vy[i] * h0;
+        z[i] += vz[i] * h0;
+    }
+    for (uint32_t i = m; i < e; ++i) {
         const double h = t1 - std::max(t0, birth[i]);
         x[i] += vx[i] * h;
         y[i] += vy[i] * h;
@@ -249,8 +258,8 @@ void Simulation::vortex_term(const Stage &g) {
     auto add = [&s](uint32_t i, Vec3 w) { s.vx[i] += w.x; s.vy[i] += w.y; s.vz[i] += w.z; };
     const bool use_grid = grid_mode_ == 1 || (grid_mode_ == -1 && nv > grid_threshold);
     if (!use_grid) {
-        tasks_->parallel_for(g.first_newborn, min_range_heavy, [&](uint32_t b, uint32_t e, uint32_t) {
-            clear_velocities(g, b, e);
+        tasks_->parallel_for(g.first_newborn, min_range_heavy, [&](uint32_t b, uint32_t e, uint32_t worker) {
+            clear_velocities(g, b, e, worker);
             vortex_sum(lanes, g.x + b, g.y + b, g.z + b, e - b, s.vx.data() + b, s.vy.data() + b,
                        s.vz.data() + b);
         });
@@ -258,9 +267,9 @@ void Simulation::vortex_term(const Stage &g) {
         // vortex states at their times computed a block of vortices at a time
         // on the worker's stack (state_at writes no scratch).
         const uint32_t first = g.first_newborn, born = s.count - first;
-        tasks_->parallel_for(born, min_range_heavy, [&](uint32_t b, uint32_t e, uint32_t) {
+        tasks_->parallel_for(born, min_range_heavy, [&](uint32_t b, uint32_t e, uint32_t worker) {
             constexpr uint32_t L = own_lanes, block = OwnStates::block;
-            clear_velocities(g, first + b, first + e);
+            clear_velocities(g, first + b, first + e, worker);
             OwnStates own;
             for (uint32_t c = b; c < e; c += L) {
                 const uint32_t k = std::min(L, e - c);
@@ -302,7 +311,7 @@ void Simulation::vortex_term(const Stage &g) {
     for (uint32_t w = 0; w < tasks_->workers(); ++w) wc[w] = WorkerCounts();
     tasks_->parallel_for(s.count, min_range_heavy, [&](uint32_t b, uint32_t e, uint32_t worker) {
         WorkerCounts &c = wc[worker];
-        clear_velocities(g, b, e);
+        clear_velocities(g, b, e, worker);
         VortexBlock own;
         for (uint32_t i = b; i < e; ++i) {
             const Vec3 x{g.x[i], g.y[i], g.z[i]};
@@ -338,8 +347,8 @@ void Simulation::buoyancy_term(const Stage &g) {
     const int curve = static_cast<int>(p[FLAME_PARAM_TEMPERATURE_CURVE]);
     const double e_max = p[FLAME_PARAM_TEMPERATURE_MAX], k_a = p[FLAME_PARAM_BUOYANCY_K];
     const double tc = g.common_time();
-    tasks_->parallel_for(s.count, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) {
-        clear_velocities(g, b, e);
+    tasks_->parallel_for(s.count, min_range_light, [&](uint32_t b, uint32_t e, uint32_t worker) {
+        clear_velocities(g, b, e, worker);
         for (uint32_t i = b; i < e; ++i) {
             const double t = i < g.first_newborn ? tc : g.newborn_time(s.birth[i]);
             s.vy[i] += buoyancy_velocity(k_a, temperature(curve, e_max, t - s.birth[i], s.lifetime[i]));
@@ -374,8 +383,8 @@ void Simulation::wind_term(const Stage &g) {
     const double fx = m[0] * wx + m[1] * wy + m[2] * wz;
     const double fy = m[3] * wx + m[4] * wy + m[5] * wz;
     const double fz = m[6] * wx + m[7] * wy + m[8] * wz;
-    tasks_->parallel_for(s.count, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) {
-        clear_velocities(g, b, e);
+    tasks_->parallel_for(s.count, min_range_light, [&](uint32_t b, uint32_t e, uint32_t worker) {
+        clear_velocities(g, b, e, worker);
         for (uint32_t i = b; i < e; ++i) {
             s.vx[i] += fx; s.vy[i] += fy; s.vz[i] += fz;
         }
@@ -383,9 +392,10 @@ void Simulation::wind_term(const Stage &g) {
     counters_.wind += s.count;
 }
 
-void Simulation::clear_velocities(const Stage &g, uint32_t b, uint32_t e) {
+void Simulation::clear_velocities(const Stage &g, uint32_t b, uint32_t e, uint32_t worker) {
     if (!g.clear) return;
     ParticleStore &s = particles_;
+    if (g.census) deaths_[worker].merge(s.census(g.t1, b, e));
     std::fill(s.vx.data() + b, s.vx.data() + e, 0.0);
     std::fill(s.vy.data() + b, s.vy.data() + e, 0.0);
     std::fill(s.vz.data() + b, s.vz.data() + e, 0.0);
@@ -393,7 +403,7 @@ void Simulation::clear_velocities(const Stage &g, uint32_t b, uint32_t e) {
 
 void Simulation::zero_velocities(const Stage &g) {
     tasks_->parallel_for(particles_.count, min_range_light,
-                         [&](uint32_t b, uint32_t e, uint32_t) { clear_velocities(g, b, e); });
+                         [&](uint32_t b, uint32_t e, uint32_t worker) { clear_velocities(g, b, e, worker); });
 }
 
 // F = 0, then each term added. The first term zeroes each range of the
@@ -412,6 +422,7 @@ void Simulation::evaluate(const Stage &g) {
     for (int k = 0; k < term_count_; ++k) {
         Stage gk = g;
         gk.clear = k == 0 && in_term;
+        gk.census = gk.clear && g.census;
         (this->*terms_[k])(gk);
     }
     counters_.force += s.count;
@@ -438,7 +449,10 @@ void Simulation::substep(double t0, double t1) {
             s.sz[i] = s.z[i] + d * s.vz[i];
         });
     };
-    const Stage at_start{s.x.data(), s.y.data(), s.z.data(), 0.0, t0, t1, first};
+    Stage at_start{s.x.data(), s.y.data(), s.z.data(), 0.0, t0, t1, first};
+    at_start.census = true;  // the dead at t1 (birth and lifetime are fixed)
+    WorkerDeaths *deaths = deaths_;
+    for (uint32_t w = 0; w < tasks_->workers(); ++w) deaths[w] = WorkerDeaths();
     const Stage staged_half{s.sx.data(), s.sy.data(), s.sz.data(), 0.5, t0, t1, first};
     const Stage staged_end{s.sx.data(), s.sy.data(), s.sz.data(), 1.0, t0, t1, first};
     evaluate(at_start);
@@ -472,18 +486,31 @@ void Simulation::substep(double t0, double t1) {
         break;
     }
     }
-    // The update, and which particles are dead at t1 (found per worker).
-    WorkerDeaths *deaths = deaths_;
-    for (uint32_t w = 0; w < tasks_->workers(); ++w) deaths[w] = WorkerDeaths();
-    tasks_->parallel_for(n, min_range_light, [&](uint32_t b, uint32_t e, uint32_t worker) {
-        advance(s.x.data(), s.y.data(), s.z.data(), s.vx.data(), s.vy.data(), s.vz.data(),
-                s.birth.data(), t0, t1, b, e);
-        deaths[worker].merge(s.census(t1, b, e));
-    });
+    // The update, and the dead removed: nothing moves when they are the
+    // oldest. Where survivors move (deaths scattered among the oldest), the
+    // span that moves is updated a piece at a time just before it does, on
+    // one worker (the compaction is serial), while the others update the
+    // rest; when that span is more than half the particles, all are updated
+    // in parallel first.
     for (uint32_t w = 1; w < tasks_->workers(); ++w) deaths[0].merge(deaths[w]);
-    // The dead removed: nothing moves when they are the oldest.
     const ParticleStore::Removal removal = s.plan(deaths[0]);
-    s.compact(removal);
+    auto update = [&](uint32_t b, uint32_t e) {
+        advance(s.x.data(), s.y.data(), s.z.data(), s.vx.data(), s.vy.data(), s.vz.data(),
+                s.birth.data(), t0, t1, first, b, e);
+    };
+    const uint32_t span = removal.hi - removal.lo;
+    if (span == 0 || span > n / 2) {
+        tasks_->parallel_for(n, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) { update(b, e); });
+        s.compact(removal);
+    } else {
+        // Item 0 is the span; item j > 0 the (j - 1)-th particle of the rest.
+        const uint32_t rest = removal.up ? removal.hi : 0;
+        tasks_->parallel_for(n - span + 1, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) {
+            if (b == 0) s.compact(removal, update);
+            b = std::max<uint32_t>(b, 1);
+            if (b < e) update(rest + b - 1, rest + e - 1);
+        });
+    }
     s.removed(removal);
     if (s.wants_front()) {
         tasks_->parallel_for(s.count, min_range_light,

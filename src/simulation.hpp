@@ -34,6 +34,10 @@ struct Stage {
     // The term given this stage is the first: it zeroes (vx, vy, vz) over
     // each range before it adds to it, in the same pass (evaluate()).
     bool clear = false;
+    // And it finds which particles are dead at t1, in the same pass
+    // (ParticleStore::census, per worker into deaths_): the first evaluation
+    // of a substep.
+    bool census = false;
     double common_time() const { return t0 + c * (t1 - t0); }
     double newborn_time(double birth) const { return birth + c * (t1 - birth); }
 };
@@ -101,8 +105,9 @@ private:
     VortexField::Selection vortex_selection() const;
     // F at a stage into (vx, vy, vz): the sum of the enabled terms.
     void evaluate(const Stage &st);
-    // (vx, vy, vz) = 0 over [b, e), or over all particles, if g.clear.
-    void clear_velocities(const Stage &g, uint32_t b, uint32_t e);
+    // (vx, vy, vz) = 0 over [b, e), or over all particles, if g.clear; and
+    // the census there if g.census.
+    void clear_velocities(const Stage &g, uint32_t b, uint32_t e, uint32_t worker);
     void zero_velocities(const Stage &g);
     // The terms of F; each adds its velocity to (vx, vy, vz), the first
     // clearing them first (Stage::clear).

@@ -250,7 +250,7 @@ static void test_store_removal(void **) {
         lcg = lcg * 6364136223846793005ull + 1442695040888963407ull;
         return static_cast<double>(lcg >> 11) * 0x1p-53;
     };
-    uint32_t fronts = 0, ups = 0, downs = 0;
+    uint32_t fronts = 0, ups = 0, downs = 0, hooked_ups = 0, hooked_downs = 0;
     for (int round = 0; round < 400; ++round) {
         // Births: birth = their id, so a particle's data says who it is.
         const auto born = static_cast<uint32_t>(std::min<double>(cap - s.count, 200 * rnd()));
@@ -291,7 +291,29 @@ static void test_store_removal(void **) {
         const ParticleStore::Removal r = s.plan(d);
         ups += r.moves > 0 && r.up;
         downs += r.moves > 0 && !r.up;
-        s.compact(r);
+        // Every other round with a pass over the pieces of the span just
+        // before they move (the simulation's update): it covers [lo, hi)
+        // once, each piece before the compaction reads it (a piece's x is
+        // stepped by 1 there, and the survivors carry it), in pieces of
+        // many sizes.
+        std::vector<uint8_t> seen(s.count, 0);
+        std::vector<uint64_t> in_span;
+        if (round % 8 < 4) {
+            s.compact(r);
+        } else {
+            hooked_ups += r.moves > 0 && r.up;
+            hooked_downs += r.moves > 0 && !r.up;
+            for (uint32_t i = r.lo; i < r.hi; ++i) in_span.push_back(s.id[i]);
+            s.compact(r, [&](uint32_t b, uint32_t e) {
+                assert_true(r.lo <= b && b < e && e <= r.hi);
+                for (uint32_t i = b; i < e; ++i) {
+                    assert_int_equal(seen[i], 0);
+                    seen[i] = 1;
+                    s.x[i] += 1.0;
+                }
+            }, 1 + round % 97);
+            for (uint32_t i = 0; i < seen.size(); ++i) assert_int_equal(seen[i], i >= r.lo && i < r.hi);
+        }
         s.removed(r);
         if (s.wants_front()) {
             for (uint32_t b = 0; b < s.count; b += 100) s.move_to_front(b, std::min(s.count, b + 100));
@@ -303,13 +325,16 @@ static void test_store_removal(void **) {
         for (uint32_t i = 0; i < s.count; ++i) {
             assert_int_equal(s.id[i], want[i]);
             const double id = static_cast<double>(want[i]);
-            assert_true(s.birth[i] == id && s.x[i] == id + 0.25 && s.y[i] == id + 0.5 && s.z[i] == id + 0.75);
+            const bool stepped = std::binary_search(in_span.begin(), in_span.end(), want[i]);
+            assert_true(s.birth[i] == id && s.x[i] == id + 0.25 + (stepped ? 1.0 : 0.0) &&
+                        s.y[i] == id + 0.5 && s.z[i] == id + 0.75);
+            s.x[i] = id + 0.25;
         }
         // Survivors live on.
         for (uint32_t i = 0; i < s.count; ++i) s.lifetime[i] = 1e13;
     }
     // Every way through was taken.
-    assert_true(fronts > 0 && ups > 0 && downs > 0);
+    assert_true(fronts > 0 && ups > 0 && downs > 0 && hooked_ups > 0 && hooked_downs > 0);
     // The serial whole.
     s.lifetime[0] = 0.0;
     const uint64_t second = s.id[1];

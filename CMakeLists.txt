@@ -50,6 +50,7 @@ set(FLAME_SOURCES
   src/api.cpp
   src/barnes_hut.cpp
   src/camera.cpp
+  src/census.cpp
   src/emitter.cpp
   src/interaction.cpp
   src/interaction_avx512.cpp

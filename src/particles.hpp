@@ -49,6 +49,22 @@ struct Deaths {
     }
 };
 
+// The census: over [b, e), alive[i] = 0 where t - birth[i] >= lifetime[i]
+// (dead at t), else 1, and which are dead and how many (src/census.cpp). The
+// portable one counts without a branch (an integer count: a count in a
+// double was a chain of additions, a quarter of the update's pass at 10^4
+// when the census was in it), then, if any, finds the first and the last by
+// scans that stop at them and marks only [first, last] one by one; the AVX2
+// one does all in one pass, eight at a time. census_marks uses the AVX2 one
+// where the CPU has it. All give the same results.
+Deaths census_portable(const double *birth, const double *lifetime, uint8_t *alive, double t,
+                       uint32_t b, uint32_t e);
+Deaths census_avx2(const double *birth, const double *lifetime, uint8_t *alive, double t,
+                   uint32_t b, uint32_t e);  // the portable one where there is no AVX2
+bool census_avx2_available();
+Deaths census_marks(const double *birth, const double *lifetime, uint8_t *alive, double t,
+                    uint32_t b, uint32_t e);
+
 struct ParticleStore {
     // Per particle, live ones at [0, count).
     Column<double> x, y, z;    // position in the flame's frame
@@ -90,30 +106,9 @@ struct ParticleStore {
 
     bool dead(uint32_t i, double t) const { return t - birth[i] >= lifetime[i]; }
     // The dead at time t among [b, e), and each particle there marked alive
-    // or not for a removal: counted without a branch (a loop the compiler
-    // vectorises: an integer count, summed in any order; a count in a double
-    // was summed one after another, a quarter of the update's pass at 10^4),
-    // then, if any, the first and the last found by scans that stop at them
-    // and only [first, last] marked one by one.
+    // or not for a removal (census_marks).
     Deaths census(double t, uint32_t b, uint32_t e) {
-        const double *__restrict bi = birth.data(), *__restrict li = lifetime.data();
-        uint64_t n = 0;
-        for (uint32_t i = b; i < e; ++i) n += t - bi[i] >= li[i];
-        uint8_t *a = alive_.data();
-        Deaths d;
-        if (n == 0) {
-            std::memset(a + b, 1, e - b);
-            return d;
-        }
-        d.count = static_cast<uint32_t>(n);
-        d.first = b;
-        while (!dead(d.first, t)) ++d.first;
-        d.last = e - 1;
-        while (!dead(d.last, t)) --d.last;
-        std::memset(a + b, 1, d.first - b);
-        for (uint32_t i = d.first; i <= d.last; ++i) a[i] = t - bi[i] >= li[i] ? 0 : 1;
-        std::memset(a + d.last + 1, 1, e - d.last - 1);
-        return d;
+        return census_marks(birth.data(), lifetime.data(), alive_.data(), t, b, e);
     }
 
     // Removing the dead at time t that census() found and marked over [0,

@@ -344,6 +344,54 @@ static void test_store_removal(void **) {
     assert_int_equal(s.id[0], second);
 }
 
+// The census kernels agree: the same count, first and last dead and marks,
+// for every offset and length up to a few groups of eight and for long runs,
+// with deaths nowhere, everywhere, alone at either end and scattered, and
+// NaN (the poison build's unwritten storage) counting as alive in both.
+static void test_census_kernels(void **) {
+    if (!census_avx2_available()) skip();
+    constexpr uint32_t n = 600;
+    std::vector<double> birth(n), lifetime(n);
+    std::vector<uint8_t> a(n + 8), b(n + 8);
+    uint64_t lcg = 99;
+    auto rnd = [&] {
+        lcg = lcg * 6364136223846793005ull + 1442695040888963407ull;
+        return static_cast<double>(lcg >> 11) * 0x1p-53;
+    };
+    const double t = 10.0;
+    uint32_t cases = 0;
+    for (int pattern = 0; pattern < 6; ++pattern) {
+        for (uint32_t i = 0; i < n; ++i) {
+            birth[i] = 9.0;
+            lifetime[i] = 2.0;  // alive at t
+            bool die = false;
+            if (pattern == 1) die = true;
+            else if (pattern == 2) die = i == 0;
+            else if (pattern == 3) die = i == n - 1;
+            else if (pattern == 4) die = rnd() < 0.3;
+            else if (pattern == 5) die = rnd() < 0.05;
+            if (die) lifetime[i] = rnd() < 0.5 ? 1.0 : 0.5;  // t - birth = 1 >= 1: dead at exactly its age
+            if (pattern == 5 && rnd() < 0.05) lifetime[i] = std::nan("");
+        }
+        for (uint32_t lo = 0; lo < 20; ++lo)
+            for (uint32_t hi : {lo, lo + 1, lo + 7, lo + 8, lo + 9, lo + 17, lo + 31, n - 1, n}) {
+                if (hi < lo || hi > n) continue;
+                std::fill(a.begin(), a.end(), 7);
+                std::fill(b.begin(), b.end(), 7);
+                const Deaths x = census_portable(birth.data(), lifetime.data(), a.data(), t, lo, hi);
+                const Deaths y = census_avx2(birth.data(), lifetime.data(), b.data(), t, lo, hi);
+                assert_int_equal(x.count, y.count);
+                if (x.count > 0) {
+                    assert_int_equal(x.first, y.first);
+                    assert_int_equal(x.last, y.last);
+                }
+                assert_memory_equal(a.data(), b.data(), a.size());  // nothing outside [lo, hi) written either
+                ++cases;
+            }
+    }
+    assert_true(cases > 500);
+}
+
 // A copied simulation is its own: stepping the copy leaves the original as
 // it was, and the copy goes on as the original would (the store's columns
 // point into its own storage, not the original's).
@@ -381,6 +429,7 @@ int main(void) {
         cmocka_unit_test(test_reset),
         cmocka_unit_test(test_store_removal),
         cmocka_unit_test(test_copy_is_independent),
+        cmocka_unit_test(test_census_kernels),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -89,6 +89,11 @@ set_source_files_properties(src/barnes_hut.cpp PROPERTIES COMPILE_OPTIONS -ffp-c
 # fused multiply-adds are written out.
 set_source_files_properties(src/splat_raster.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
+# The emitter's births go eight at a time in AVX-512 where the CPU has it
+# and one at a time otherwise, alike bit for bit: neither contracted into fma
+# (src/emitter.cpp).
+set_source_files_properties(src/emitter.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+
 # One object library, linked into both the shared and the static library.
 add_library(flame3d_objects OBJECT ${FLAME_SOURCES})
 target_include_directories(flame3d_objects

@@ -52,6 +52,20 @@ public:
     static Birth birth(const Scene &scene, const EmitterSpec &spec, uint64_t seed, uint64_t id,
                        uint64_t k);
 
+    // Particles k0 .. k0 + n - 1 of this emitter, number e: element j of
+    // each array gets what particle_id(e, k0 + j), birth() and birth_time()
+    // give, bit for bit. A grid's births go eight at a time where the CPU
+    // has AVX-512 (the draws' rounds and the cells' arithmetic in vectors:
+    // a birth one at a time cost about 17 ns); others one at a time.
+    struct Births {
+        double *x, *y, *z, *birth, *lifetime;
+        uint64_t *id;
+    };
+    void births(const Scene &scene, const EmitterSpec &spec, uint64_t seed, uint32_t e,
+                uint64_t k0, uint32_t n, const Births &out) const;
+    // Whether births() takes the vector path on this CPU (for its test).
+    static bool vector_births();
+
 private:
     uint64_t next_ = 0;         // the next particle to be born
     uint64_t epoch_index_ = 0;  // particle born at epoch_time_

@@ -210,15 +210,10 @@ void Simulation::emit(double t1) {
         // in parallel, the same particles for any split.
         const uint32_t base = s.count;
         tasks_->parallel_for(stored, min_range_births, [&](uint32_t b, uint32_t end, uint32_t) {
-            for (uint32_t j = b; j < end; ++j) {
-                const uint64_t k = first + dead + j, id = Emitter::particle_id(e, k);
-                const uint32_t i = base + j;
-                const Emitter::Birth bo = Emitter::birth(scene_, spec, seed_, id, k);
-                s.x[i] = bo.position.x; s.y[i] = bo.position.y; s.z[i] = bo.position.z;
-                s.birth[i] = em.birth_time(k);
-                s.lifetime[i] = bo.lifetime;
-                s.id[i] = id;
-            }
+            const uint32_t i = base + b;
+            em.births(scene_, spec, seed_, e, first + dead + b, end - b,
+                      {s.x.data() + i, s.y.data() + i, s.z.data() + i, s.birth.data() + i,
+                       s.lifetime.data() + i, s.id.data() + i});
         });
         s.count += stored;
         emitted_ += n;

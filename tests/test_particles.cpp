@@ -392,6 +392,64 @@ static void test_census_kernels(void **) {
     assert_true(cases > 500);
 }
 
+// Births a block at a time (Emitter::births: eight at a time in AVX-512 on a
+// grid where the CPU has it) are bit for bit what birth() and birth_time()
+// give one at a time: grids of 1 to 1024 points, any jitter, a block that
+// wraps past the grid's last cell, blocks of every length around a multiple
+// of eight, seeds with high bits set, an emitter whose rate changed (its
+// epoch is not particle 0), a centre at -0 (y = -0 + 0 = +0 both ways), and
+// the other shapes (one at a time).
+static void test_block_births(void **) {
+    uint32_t cases = 0;
+    const double grids[] = {1, 2, 7, 200, 1024};
+    const EmitterShape shapes[] = {EmitterShape::grid, EmitterShape::disk, EmitterShape::box};
+    for (EmitterShape shape : shapes)
+        for (double grid : grids)
+            for (int variant = 0; variant < 3; ++variant) {
+                Scene sc = test::quiet_scene();
+                Params &p = sc.params;
+                p[FLAME_PARAM_EMIT_GRID] = grid;
+                p[FLAME_PARAM_EMIT_SIZE] = 0.37 + variant;
+                p[FLAME_PARAM_EMIT_JITTER] = variant * 0.5;
+                p[FLAME_PARAM_PARTICLE_LIFETIME] = 0.41 + variant;
+                p[FLAME_PARAM_PARTICLE_LIFETIME_JITTER] = variant * 0.45;
+                sc.emitters[0].shape = shape;
+                sc.emitters[0].centre = {0.25 * variant - 0.3, variant == 1 ? -0.0 : 0.125, -1.5};
+                const EmitterSpec spec = Emitter::spec(sc, 0);
+                const uint64_t seed = variant == 2 ? 0xfedcba9876543210ull : 7u + variant;
+                Emitter em;
+                em.reset(0.0, 1000.0 + variant);
+                if (variant > 0) {  // a new rate from particle 12345 on
+                    em.consume(12345);
+                    em.set_rate(3.5, 777.0);
+                }
+                const uint64_t nn = static_cast<uint64_t>(grid) * static_cast<uint64_t>(grid);
+                const uint64_t starts[] = {em.next(), em.next() + 4 * nn - 3, em.next() + 5 * nn + 1};
+                for (uint64_t k0 : starts)
+                    for (uint32_t n : {1u, 7u, 8u, 9u, 16u, 23u, 64u, 101u}) {
+                        std::vector<double> x(n), y(n), z(n), birth(n), life(n);
+                        std::vector<uint64_t> id(n);
+                        const uint32_t e = variant;  // the emitter's number only makes the ids
+                        em.births(sc, spec, seed, e, k0, n,
+                                  {x.data(), y.data(), z.data(), birth.data(), life.data(), id.data()});
+                        for (uint32_t j = 0; j < n; ++j) {
+                            const uint64_t k = k0 + j, want_id = Emitter::particle_id(e, k);
+                            const Emitter::Birth b = Emitter::birth(sc, spec, seed, want_id, k);
+                            const double want_t = em.birth_time(k);
+                            assert_int_equal(id[j], want_id);
+                            assert_memory_equal(&x[j], &b.position.x, sizeof(double));
+                            assert_memory_equal(&y[j], &b.position.y, sizeof(double));
+                            assert_memory_equal(&z[j], &b.position.z, sizeof(double));
+                            assert_memory_equal(&life[j], &b.lifetime, sizeof(double));
+                            assert_memory_equal(&birth[j], &want_t, sizeof(double));
+                        }
+                        ++cases;
+                    }
+            }
+    assert_int_equal(cases, 3 * 5 * 3 * 3 * 8);
+    print_message("block births: %s path\n", Emitter::vector_births() ? "AVX-512" : "portable");
+}
+
 // A copied simulation is its own: stepping the copy leaves the original as
 // it was, and the copy goes on as the original would (the store's columns
 // point into its own storage, not the original's).
@@ -430,6 +488,7 @@ int main(void) {
         cmocka_unit_test(test_store_removal),
         cmocka_unit_test(test_copy_is_independent),
         cmocka_unit_test(test_census_kernels),
+        cmocka_unit_test(test_block_births),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -158,7 +158,7 @@ if(FLAME_BUILD_BENCH)
   target_compile_options(bench_accuracy PRIVATE ${FLAME_WARNINGS})
   # make bench: the cost of each part against N (docs/performance.md)
   add_executable(bench_scaling bench/bench_scaling.cpp)
-  target_link_libraries(bench_scaling PRIVATE flame3d)
+  target_link_libraries(bench_scaling PRIVATE flame3d Threads::Threads)
   target_compile_options(bench_scaling PRIVATE ${FLAME_WARNINGS})
   # The CPU renderer against llvmpipe on the same mesh (issue 7).
   if(NOT TARGET PkgConfig::OSMESA)

@@ -17,6 +17,7 @@
 //
 // The CSV has one line a measurement: part,threads,n,ms.
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -24,6 +25,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "flame3d.h"
@@ -91,6 +93,34 @@ flame_t *full_flame(uint64_t n, int integrator, double theta, uint32_t threads, 
     for (double t = 0; t < 2 * lifetime * (1.05 + jitter / 2); t += dt) require(flame_step(f, dt), f, "fill");
     require(flame_set_effects(f, all), f, "effects");
     return f;
+}
+
+// What a cache line costs to move between two threads: one line passed
+// back and forth 200,000 times, each thread waiting for the other's write;
+// ns a round trip (two moves), the best of 5. A pass over particles whose
+// lines the other thread wrote last waits this long for each line it has
+// to fetch (several at once where the loads are independent).
+double line_round_trip_ns() {
+    alignas(64) std::atomic<uint32_t> line{0};
+    constexpr uint32_t trips = 200000;
+    double best = 1e30;
+    for (int run = 0; run < 5; ++run) {
+        line.store(0);
+        std::thread other([&line] {
+            for (uint32_t i = 0; i < trips; ++i) {
+                while (line.load(std::memory_order_acquire) != 2 * i + 1) {}
+                line.store(2 * i + 2, std::memory_order_release);
+            }
+        });
+        const double t0 = now_ms();
+        for (uint32_t i = 0; i < trips; ++i) {
+            line.store(2 * i + 1, std::memory_order_release);
+            while (line.load(std::memory_order_acquire) != 2 * i + 2) {}
+        }
+        best = std::min(best, (now_ms() - t0) * 1e6 / trips);
+        other.join();
+    }
+    return best;
 }
 
 // This process's memory in KB (Linux): the resident part ("VmRSS") or all
@@ -352,6 +382,7 @@ int main(int argc, char **argv) {
         {"+ buoyancy + wind", FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE | FLAME_EFFECT_WIND},
         {"+ vortices", FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES},
     };
+    std::printf("\na cache line between two threads: %.0f ns a round trip\n", line_round_trip_ns());
     std::printf("\nscenes of light terms, one step (Euler), ms\n");
     std::printf("%-24s %6s %8s %12s %12s %8s %s\n", "effects", "jitter", "N", "1 thread", "2 threads",
                 "speed-up", "hashes");

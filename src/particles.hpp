@@ -38,8 +38,9 @@ private:
 };
 
 // The dead among the live particles at one time, found by any pass that reads
-// them (the substep's last update), per worker, then merged: which and how
-// many, so the removal visits only the span [first, last].
+// them (the substep's first, for the dead at its end), per worker, then
+// merged: which and how many, so the removal visits only the span [first,
+// last].
 struct Deaths {
     uint32_t first = UINT32_MAX, last = 0, count = 0;
     void merge(const Deaths &o) {

@@ -49,6 +49,7 @@ add_custom_command(OUTPUT ${FLAME_SCENES_CPP}
 set(FLAME_SOURCES
   src/api.cpp
   src/barnes_hut.cpp
+  src/buoyancy.cpp
   src/camera.cpp
   src/census.cpp
   src/emitter.cpp
@@ -93,6 +94,9 @@ set_source_files_properties(src/splat_raster.cpp PROPERTIES COMPILE_OPTIONS -ffp
 # and one at a time otherwise, alike bit for bit: neither contracted into fma
 # (src/emitter.cpp).
 set_source_files_properties(src/emitter.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# So does the buoyancy's temperature (its own exp), in vectors and one at a
+# time (src/buoyancy.cpp).
+set_source_files_properties(src/buoyancy.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 # One object library, linked into both the shared and the static library.
 add_library(flame3d_objects OBJECT ${FLAME_SOURCES})

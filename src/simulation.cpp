@@ -344,10 +344,12 @@ void Simulation::buoyancy_term(const Stage &g) {
     const double tc = g.common_time();
     tasks_->parallel_for(s.count, min_range_light, [&](uint32_t b, uint32_t e, uint32_t worker) {
         clear_velocities(g, b, e, worker);
-        for (uint32_t i = b; i < e; ++i) {
-            const double t = i < g.first_newborn ? tc : g.newborn_time(s.birth[i]);
-            s.vy[i] += buoyancy_velocity(k_a, temperature(curve, e_max, t - s.birth[i], s.lifetime[i]));
-        }
+        // Those alive before the substep at one time; the newborns each at
+        // its own (in vectors where the CPU allows).
+        const uint32_t m = std::min(std::max(b, g.first_newborn), e);
+        add_buoyancy(curve, e_max, k_a, tc, s.birth.data(), s.lifetime.data(), s.vy.data(), b, m);
+        add_newborn_buoyancy(curve, e_max, k_a, g.c, g.t1, s.birth.data(), s.lifetime.data(),
+                             s.vy.data(), m, e);
     });
     counters_.buoyancy += s.count;
 }

@@ -450,6 +450,79 @@ static void test_block_births(void **) {
     print_message("block births: %s path\n", Emitter::vector_births() ? "AVX-512" : "portable");
 }
 
+// The library's exp is within 2 ulp of the C library's (correctly rounded or
+// nearly) over the temperature's range [-1, 0], densely, and over [-708, 709]
+// sampled; exact at 0; the C library's outside and for NaN.
+static void test_model_exp(void **) {
+    auto ulps = [](double a, double b) {
+        int64_t ia, ib;
+        std::memcpy(&ia, &a, 8);
+        std::memcpy(&ib, &b, 8);
+        return ia > ib ? ia - ib : ib - ia;
+    };
+    int64_t worst = 0;
+    for (int i = 0; i <= 1000000; ++i) {
+        const double x = -static_cast<double>(i) / 1000000.0;
+        worst = std::max(worst, ulps(model_exp(x), std::exp(x)));
+    }
+    for (int i = 0; i <= 200000; ++i) {
+        const double x = -708.0 + 1417.0 * static_cast<double>(i) / 200000.0;
+        worst = std::max(worst, ulps(model_exp(x), std::exp(x)));
+    }
+    print_message("model_exp: at most %lld ulp from exp\n", static_cast<long long>(worst));
+    assert_true(worst <= 2);
+    assert_true(model_exp(0.0) == 1.0);
+    assert_true(model_exp(-800.0) == std::exp(-800.0) && model_exp(800.0) == std::exp(800.0));
+    assert_true(std::isnan(model_exp(std::nan(""))));
+}
+
+// The buoyancy of those sharing one time, and of newborns each at its own,
+// eight at a time in AVX-512 where the CPU has it, is bit for bit the
+// one-at-a-time formula: both curves,
+// every offset and length about a multiple of eight, ages past the lifetime
+// (u clamped to 1), negative and huge ages (a block outside exp's range
+// takes the scalar loop), NaN.
+static void test_vector_buoyancy(void **) {
+    constexpr uint32_t n = 300;
+    std::vector<double> birth(n), life(n), vy(n), want(n);
+    uint64_t lcg = 5;
+    auto rnd = [&] {
+        lcg = lcg * 6364136223846793005ull + 1442695040888963407ull;
+        return static_cast<double>(lcg >> 11) * 0x1p-53;
+    };
+    uint32_t cases = 0;
+    for (int curve : {0, 1})
+        for (int pattern = 0; pattern < 3; ++pattern) {
+            for (uint32_t i = 0; i < n; ++i) {
+                birth[i] = 10.0 - 2.0 * rnd();
+                life[i] = 0.2 + rnd();
+                if (pattern == 1 && i % 37 == 5) birth[i] = 1e6;    // age -10^6: exp's range left
+                if (pattern == 2 && i % 41 == 3) life[i] = std::nan("");
+            }
+            const double t = 10.5, e_max = 1.7, k_a = 0.3;
+            for (uint32_t lo = 0; lo < 17; ++lo)
+                for (uint32_t len : {0u, 1u, 7u, 8u, 9u, 16u, 63u, 200u}) {
+                    const uint32_t hi = std::min(n, lo + len);
+                    for (uint32_t i = 0; i < n; ++i) vy[i] = want[i] = 0.25 * i;
+                    add_buoyancy(curve, e_max, k_a, t, birth.data(), life.data(), vy.data(), lo, hi);
+                    for (uint32_t i = lo; i < hi; ++i)
+                        want[i] += buoyancy_velocity(k_a, temperature(curve, e_max, t - birth[i], life[i]));
+                    assert_memory_equal(vy.data(), want.data(), n * sizeof(double));
+                    // Newborns, each at its stage time birth + c (t1 - birth).
+                    const double c = 0.5 * (len % 3), t1 = 10.25;
+                    add_newborn_buoyancy(curve, e_max, k_a, c, t1, birth.data(), life.data(), vy.data(), lo, hi);
+                    for (uint32_t i = lo; i < hi; ++i) {
+                        const double ti = birth[i] + c * (t1 - birth[i]);
+                        want[i] += buoyancy_velocity(k_a, temperature(curve, e_max, ti - birth[i], life[i]));
+                    }
+                    assert_memory_equal(vy.data(), want.data(), n * sizeof(double));
+                    ++cases;
+                }
+        }
+    assert_int_equal(cases, 2 * 3 * 17 * 8);
+    print_message("buoyancy: %s path\n", vector_buoyancy() ? "AVX-512" : "portable");
+}
+
 // A copied simulation is its own: stepping the copy leaves the original as
 // it was, and the copy goes on as the original would (the store's columns
 // point into its own storage, not the original's).
@@ -489,6 +562,8 @@ int main(void) {
         cmocka_unit_test(test_copy_is_independent),
         cmocka_unit_test(test_census_kernels),
         cmocka_unit_test(test_block_births),
+        cmocka_unit_test(test_model_exp),
+        cmocka_unit_test(test_vector_buoyancy),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -11,11 +11,9 @@
 #include <cmath>
 #include <cstring>
 
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include "cpu.hpp"
+#if FLAME_X86
 #include <immintrin.h>
-#define FLAME_BUOYANCY_X86 1
-#else
-#define FLAME_BUOYANCY_X86 0
 #endif
 
 namespace flame3d {
@@ -71,8 +69,7 @@ void add_scalar(int curve, double e_max, double k_a, const Times &tm, const doub
         vy[i] += buoyancy_velocity(k_a, temperature(curve, e_max, tm.at(birth[i]) - birth[i], lifetime[i]));
 }
 
-#if FLAME_BUOYANCY_X86
-#define FLAME_AVX512_INLINE __attribute__((target("avx512f"), always_inline)) inline
+#if FLAME_X86
 FLAME_AVX512_INLINE __m512d horner(__m512d p, __m512d r, double c) {
     return _mm512_add_pd(_mm512_mul_pd(p, r), _mm512_set1_pd(c));
 }
@@ -134,24 +131,15 @@ __attribute__((target("avx512f"))) uint32_t add_avx512(int curve, double e_max, 
 }
 #endif
 
-bool has_avx512() {
-#if FLAME_BUOYANCY_X86
-    static const bool yes = __builtin_cpu_supports("avx512f");
-    return yes;
-#else
-    return false;
-#endif
-}
-
 }  // namespace
 
-bool vector_buoyancy() { return has_avx512(); }
+bool vector_buoyancy() { return cpu_avx512f(); }
 
 namespace {
 void add_any(int curve, double e_max, double k_a, const Times &tm, const double *birth,
              const double *lifetime, double *vy, uint32_t b, uint32_t e) {
-#if FLAME_BUOYANCY_X86
-    if (has_avx512()) b = add_avx512(curve, e_max, k_a, tm, birth, lifetime, vy, b, e);
+#if FLAME_X86
+    if (cpu_avx512f()) b = add_avx512(curve, e_max, k_a, tm, birth, lifetime, vy, b, e);
 #endif
     add_scalar(curve, e_max, k_a, tm, birth, lifetime, vy, b, e);
 }

@@ -9,11 +9,9 @@
 
 #include "particles.hpp"
 
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include "cpu.hpp"
+#if FLAME_X86
 #include <immintrin.h>
-#define FLAME_CENSUS_X86 1
-#else
-#define FLAME_CENSUS_X86 0
 #endif
 
 namespace flame3d {
@@ -47,7 +45,7 @@ Deaths census_portable(const double *birth, const double *lifetime, uint8_t *ali
     return d;
 }
 
-#if FLAME_CENSUS_X86
+#if FLAME_X86
 namespace {
 
 // The eight marks of eight particles, from the bits of the dead among them.
@@ -97,7 +95,7 @@ __attribute__((target("avx2"))) Deaths census_avx2(const double *birth, const do
     return d;
 }
 
-bool census_avx2_available() { return __builtin_cpu_supports("avx2"); }
+bool census_avx2_available() { return cpu_avx2(); }
 #else
 Deaths census_avx2(const double *birth, const double *lifetime, uint8_t *alive, double t,
                    uint32_t b, uint32_t e) {
@@ -108,8 +106,7 @@ bool census_avx2_available() { return false; }
 
 Deaths census_marks(const double *birth, const double *lifetime, uint8_t *alive, double t,
                     uint32_t b, uint32_t e) {
-    static const bool avx2 = census_avx2_available();
-    return avx2 ? census_avx2(birth, lifetime, alive, t, b, e)
+    return census_avx2_available() ? census_avx2(birth, lifetime, alive, t, b, e)
                 : census_portable(birth, lifetime, alive, t, b, e);
 }
 

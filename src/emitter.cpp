@@ -4,11 +4,9 @@
 
 #include "random.hpp"
 
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include "cpu.hpp"
+#if FLAME_X86
 #include <immintrin.h>
-#define FLAME_EMITTER_X86 1
-#else
-#define FLAME_EMITTER_X86 0
 #endif
 
 namespace flame3d {
@@ -96,7 +94,7 @@ Emitter::Birth Emitter::birth(const Scene &scene, const EmitterSpec &spec, uint6
 
 namespace {
 
-#if FLAME_EMITTER_X86
+#if FLAME_X86
 // Eight births of a grid emitter a loop: Philox4x32-10 on eight counters,
 // each 32-bit word in a 64-bit lane (the multiplies take the low 32 bits of
 // each and give all 64 of the product), then cell() and the lifetime in
@@ -106,7 +104,6 @@ namespace {
 // are the integer k - epoch_index converted once and added to exactly
 // (below 2^53, checked by the caller). Returns how many it did: n rounded
 // down to a multiple of eight.
-#define FLAME_AVX512_INLINE __attribute__((target("avx512f"), always_inline)) inline
 // The full 64-bit products of the lanes' low words, and the lanes' high
 // words: the maskz forms (the plain ones trip GCC 12's -Wmaybe-uninitialized).
 FLAME_AVX512_INLINE __m512i mul_low_words(__m512i a, __m512i b) { return _mm512_maskz_mul_epu32(0xff, a, b); }
@@ -192,26 +189,17 @@ __attribute__((target("avx512f"))) uint32_t grid_births_avx512(
 }
 #endif
 
-bool has_avx512() {
-#if FLAME_EMITTER_X86
-    static const bool yes = __builtin_cpu_supports("avx512f");
-    return yes;
-#else
-    return false;
-#endif
-}
-
 }  // namespace
 
-bool Emitter::vector_births() { return has_avx512(); }
+bool Emitter::vector_births() { return cpu_avx512f(); }
 
 void Emitter::births(const Scene &scene, const EmitterSpec &spec, uint64_t seed, uint32_t e,
                      uint64_t k0, uint32_t n, const Births &out) const {
     uint32_t j = 0;
-#if FLAME_EMITTER_X86
+#if FLAME_X86
     // k - epoch_index exact in a double, and k within the id's 48 bits (the
     // ids are then k0's plus j).
-    if (spec.shape == EmitterShape::grid && n >= 8 && has_avx512() && k0 >= epoch_index_ &&
+    if (spec.shape == EmitterShape::grid && n >= 8 && cpu_avx512f() && k0 >= epoch_index_ &&
         k0 - epoch_index_ < (uint64_t{1} << 53) - n && k0 < (uint64_t{1} << 48) - n)
         j = grid_births_avx512(scene, spec, seed, e, k0, n, epoch_time_,
                                static_cast<double>(k0 - epoch_index_), rate_, out);

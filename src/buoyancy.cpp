@@ -18,26 +18,28 @@
 
 namespace flame3d {
 
+namespace {
+
+// model_exp's numbers, for both of its loops: its range, the reduction's
+// constants and the Taylor coefficients 1/n!, n = 13 down to 0 (Horner's
+// order).
+constexpr double exp_lo = -708.0, exp_hi = 709.0;
+constexpr double log2e = 1.4426950408889634074, ln2_hi = 6.93147180369123816490e-01,
+                 ln2_lo = 1.90821492927058770002e-10;
+constexpr double taylor[14] = {1.0 / 6227020800.0, 1.0 / 479001600.0, 1.0 / 39916800.0,
+                               1.0 / 3628800.0,    1.0 / 362880.0,    1.0 / 40320.0,
+                               1.0 / 5040.0,       1.0 / 720.0,       1.0 / 120.0,
+                               1.0 / 24.0,         1.0 / 6.0,         0.5,
+                               1.0,                1.0};
+
+}  // namespace
+
 double model_exp(double x) {
-    if (!(x >= -708.0 && x <= 709.0)) return std::exp(x);
-    constexpr double log2e = 1.4426950408889634074, ln2_hi = 6.93147180369123816490e-01,
-                     ln2_lo = 1.90821492927058770002e-10;
+    if (!(x >= exp_lo && x <= exp_hi)) return std::exp(x);
     const double k = std::nearbyint(x * log2e);
     const double r = (x - k * ln2_hi) - k * ln2_lo;
-    double p = 1.0 / 6227020800.0;  // 1/13!
-    p = p * r + 1.0 / 479001600.0;
-    p = p * r + 1.0 / 39916800.0;
-    p = p * r + 1.0 / 3628800.0;
-    p = p * r + 1.0 / 362880.0;
-    p = p * r + 1.0 / 40320.0;
-    p = p * r + 1.0 / 5040.0;
-    p = p * r + 1.0 / 720.0;
-    p = p * r + 1.0 / 120.0;
-    p = p * r + 1.0 / 24.0;
-    p = p * r + 1.0 / 6.0;
-    p = p * r + 0.5;
-    p = p * r + 1.0;
-    p = p * r + 1.0;
+    double p = taylor[0];
+    for (int n = 1; n < 14; ++n) p = p * r + taylor[n];
     const uint64_t bits = static_cast<uint64_t>(static_cast<int64_t>(k) + 1023) << 52;
     double scale;
     std::memcpy(&scale, &bits, sizeof scale);
@@ -56,7 +58,8 @@ double temperature(int curve, double e_max, double age, double T) {
 
 namespace {
 
-// The time of particle i: t, or for newborns birth + c (t1 - birth) (Stage).
+// The time of particle i: t, or for newborns birth + c (t1 - birth), as
+// Stage::newborn_time (test_vector_buoyancy compares with it).
 struct Times {
     bool own;
     double t, c, t1;
@@ -70,10 +73,6 @@ void add_scalar(int curve, double e_max, double k_a, const Times &tm, const doub
 }
 
 #if FLAME_X86
-FLAME_AVX512_INLINE __m512d horner(__m512d p, __m512d r, double c) {
-    return _mm512_add_pd(_mm512_mul_pd(p, r), _mm512_set1_pd(c));
-}
-
 __attribute__((target("avx512f"))) uint32_t add_avx512(int curve, double e_max, double k_a,
                                                        const Times &tm, const double *birth,
                                                        const double *lifetime, double *vy,
@@ -81,10 +80,9 @@ __attribute__((target("avx512f"))) uint32_t add_avx512(int curve, double e_max, 
     const __m512d tv = _mm512_set1_pd(tm.t), cv = _mm512_set1_pd(tm.c), t1v = _mm512_set1_pd(tm.t1);
     const __m512d one = _mm512_set1_pd(1.0);
     const __m512d emax = _mm512_set1_pd(e_max), ka = _mm512_set1_pd(k_a);
-    const __m512d lo = _mm512_set1_pd(-708.0), hi = _mm512_set1_pd(709.0);
-    const __m512d log2e = _mm512_set1_pd(1.4426950408889634074);
-    const __m512d ln2_hi = _mm512_set1_pd(6.93147180369123816490e-01);
-    const __m512d ln2_lo = _mm512_set1_pd(1.90821492927058770002e-10);
+    const __m512d lo = _mm512_set1_pd(exp_lo), hi = _mm512_set1_pd(exp_hi);
+    const __m512d log2ev = _mm512_set1_pd(log2e), ln2_hiv = _mm512_set1_pd(ln2_hi);
+    const __m512d ln2_lov = _mm512_set1_pd(ln2_lo);
     const bool fade = curve == temperature_fade;
     uint32_t i = b;
     for (; i + 8 <= e; i += 8) {
@@ -99,23 +97,11 @@ __attribute__((target("avx512f"))) uint32_t add_avx512(int curve, double e_max, 
             add_scalar(curve, e_max, k_a, tm, birth, lifetime, vy, i, i + 8);
             continue;
         }
-        const __m512d k = _mm512_maskz_roundscale_pd(0xff, _mm512_mul_pd(x, log2e),
+        const __m512d k = _mm512_maskz_roundscale_pd(0xff, _mm512_mul_pd(x, log2ev),
                                                      _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
-        const __m512d r = _mm512_sub_pd(_mm512_sub_pd(x, _mm512_mul_pd(k, ln2_hi)), _mm512_mul_pd(k, ln2_lo));
-        __m512d p = _mm512_set1_pd(1.0 / 6227020800.0);
-        p = horner(p, r, 1.0 / 479001600.0);
-        p = horner(p, r, 1.0 / 39916800.0);
-        p = horner(p, r, 1.0 / 3628800.0);
-        p = horner(p, r, 1.0 / 362880.0);
-        p = horner(p, r, 1.0 / 40320.0);
-        p = horner(p, r, 1.0 / 5040.0);
-        p = horner(p, r, 1.0 / 720.0);
-        p = horner(p, r, 1.0 / 120.0);
-        p = horner(p, r, 1.0 / 24.0);
-        p = horner(p, r, 1.0 / 6.0);
-        p = horner(p, r, 0.5);
-        p = horner(p, r, 1.0);
-        p = horner(p, r, 1.0);
+        const __m512d r = _mm512_sub_pd(_mm512_sub_pd(x, _mm512_mul_pd(k, ln2_hiv)), _mm512_mul_pd(k, ln2_lov));
+        __m512d p = _mm512_set1_pd(taylor[0]);
+        for (int n = 1; n < 14; ++n) p = _mm512_add_pd(_mm512_mul_pd(p, r), _mm512_set1_pd(taylor[n]));
         // 2^k from k's integer (|k| <= 1022 here): (k + 1023) << 52.
         // (The maskz forms: the plain ones trip GCC 12's -Wmaybe-uninitialized.)
         const __m512i ki = _mm512_maskz_cvtepi32_epi64(0xff, _mm512_maskz_cvtpd_epi32(0xff, k));

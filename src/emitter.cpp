@@ -95,15 +95,6 @@ Emitter::Birth Emitter::birth(const Scene &scene, const EmitterSpec &spec, uint6
 namespace {
 
 #if FLAME_X86
-// Eight births of a grid emitter a loop: Philox4x32-10 on eight counters,
-// each 32-bit word in a 64-bit lane (the multiplies take the low 32 bits of
-// each and give all 64 of the product), then cell() and the lifetime in
-// doubles, operation by operation as birth() does them (this file is built
-// with -ffp-contract=off: nothing fused into fma, in either path). The
-// cells' indices are counted on from k0's (no division); the birth times
-// are the integer k - epoch_index converted once and added to exactly
-// (below 2^53, checked by the caller). Returns how many it did: n rounded
-// down to a multiple of eight.
 // The full 64-bit products of the lanes' low words, and the lanes' high
 // words: the maskz forms (the plain ones trip GCC 12's -Wmaybe-uninitialized).
 FLAME_AVX512_INLINE __m512i mul_low_words(__m512i a, __m512i b) { return _mm512_maskz_mul_epu32(0xff, a, b); }
@@ -121,6 +112,15 @@ FLAME_AVX512_INLINE __m512d cell_avx512(__m512d i, __m512d n, __m512d jitter, __
     return _mm512_mul_pd(_mm512_sub_pd(_mm512_div_pd(a, n), half), size);
 }
 
+// Eight births of a grid emitter a loop: Philox4x32-10 on eight counters,
+// each 32-bit word in a 64-bit lane (the multiplies take the low 32 bits of
+// each and give all 64 of the product), then cell() and the lifetime in
+// doubles, operation by operation as birth() does them (this file is built
+// with -ffp-contract=off: nothing fused into fma, in either path). The
+// cells' indices are counted on from k0's (no division); the birth times
+// are the integer k - epoch_index converted once and added to exactly
+// (below 2^53, checked by the caller). Returns how many it did: n rounded
+// down to a multiple of eight.
 __attribute__((target("avx512f"))) uint32_t grid_births_avx512(
     const Scene &scene, const EmitterSpec &spec, uint64_t seed, uint32_t e, uint64_t k0,
     uint32_t n, double epoch_time, double first_offset, double rate, const Emitter::Births &out) {
@@ -217,4 +217,3 @@ void Emitter::births(const Scene &scene, const EmitterSpec &spec, uint64_t seed,
 }
 
 }  // namespace flame3d
-

@@ -508,11 +508,14 @@ static void test_vector_buoyancy(void **) {
                     for (uint32_t i = lo; i < hi; ++i)
                         want[i] += buoyancy_velocity(k_a, temperature(curve, e_max, t - birth[i], life[i]));
                     assert_memory_equal(vy.data(), want.data(), n * sizeof(double));
-                    // Newborns, each at its stage time birth + c (t1 - birth).
-                    const double c = 0.5 * (len % 3), t1 = 10.25;
-                    add_newborn_buoyancy(curve, e_max, k_a, c, t1, birth.data(), life.data(), vy.data(), lo, hi);
+                    // Newborns, each at its stage time (the Stage's own
+                    // newborn_time, which the vector loop repeats).
+                    Stage st{};
+                    st.c = 0.5 * (len % 3);
+                    st.t1 = 10.25;
+                    add_newborn_buoyancy(curve, e_max, k_a, st.c, st.t1, birth.data(), life.data(), vy.data(), lo, hi);
                     for (uint32_t i = lo; i < hi; ++i) {
-                        const double ti = birth[i] + c * (t1 - birth[i]);
+                        const double ti = st.newborn_time(birth[i]);
                         want[i] += buoyancy_velocity(k_a, temperature(curve, e_max, ti - birth[i], life[i]));
                     }
                     assert_memory_equal(vy.data(), want.data(), n * sizeof(double));

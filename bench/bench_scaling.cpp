@@ -11,9 +11,11 @@
 // exact interaction up to 10^4 and Barnes-Hut above) on 1 and 2 threads:
 // the speed-up, and the state hashes, which must be equal; and the same for
 // the step alone of scenes of light terms only (births, buoyancy, wind, the
-// vortices).
+// vortices). Last, a frame's work a frame apart, as a game calls it: each
+// timed operation after 5 ms idle, by which time the pool's threads have
+// gone to sleep.
 //
-//   bench_scaling [--csv FILE] [--exact-max N] [--quick] [--light]
+//   bench_scaling [--csv FILE] [--exact-max N] [--quick] [--light] [--paced]
 //
 // The CSV has one line a measurement: part,threads,n,ms.
 #include <algorithm>
@@ -229,6 +231,25 @@ void time_side_by_side(flame_t *const f[3], int reps, Op op, double ms[3]) {
     for (int k = 1; k <= 2; ++k) ms[k] = median(t[k]);
 }
 
+// The same, each operation after the calling thread has slept for a frame's
+// other work (5 ms): the pool's threads stop spinning after a few hundred
+// microseconds and sleep, so each operation meets them asleep.
+template <class Op>
+void time_paced(flame_t *const f[3], int reps, Op op, double ms[3]) {
+    op(f[1]);
+    op(f[2]);
+    std::vector<double> t[3];
+    for (int r = 0; r < reps; ++r)
+        for (int j = 0; j < 2; ++j) {
+            const uint32_t threads = (r + j) % 2 ? 2 : 1;
+            std::this_thread::sleep_for(std::chrono::milliseconds(5));
+            const double t0 = now_ms();
+            op(f[threads]);
+            t[threads].push_back(now_ms() - t0);
+        }
+    for (int k = 1; k <= 2; ++k) ms[k] = median(t[k]);
+}
+
 struct Part {
     const char *name;
     uint32_t effects;  // stepped with these; -1: the render
@@ -242,13 +263,15 @@ int main(int argc, char **argv) {
     uint64_t exact_max = 100000;
     double quick = 1.0;
     bool light_only = false;  // only the scenes of light terms
+    bool paced_only = false;  // only the frames a frame apart
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv_path = argv[++i];
         else if (!std::strcmp(argv[i], "--exact-max") && i + 1 < argc) exact_max = std::strtoull(argv[++i], nullptr, 10);
         else if (!std::strcmp(argv[i], "--quick")) quick = 0.2;
         else if (!std::strcmp(argv[i], "--light")) light_only = true;
+        else if (!std::strcmp(argv[i], "--paced")) paced_only = true;
         else {
-            std::fprintf(stderr, "usage: bench_scaling [--csv FILE] [--exact-max N] [--quick] [--light]\n");
+            std::fprintf(stderr, "usage: bench_scaling [--csv FILE] [--exact-max N] [--quick] [--light] [--paced]\n");
             return 2;
         }
     }
@@ -259,7 +282,7 @@ int main(int argc, char **argv) {
     }
     if (csv) std::fprintf(csv, "part,threads,n,ms\n");
     std::vector<uint8_t> image(512 * 512 * 4);
-    if (!light_only) {
+    if (!light_only && !paced_only) {
         memory_section(csv);
 
         const Part parts[] = {
@@ -382,6 +405,7 @@ int main(int argc, char **argv) {
         {"+ buoyancy + wind", FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE | FLAME_EFFECT_WIND},
         {"+ vortices", FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES},
     };
+    if (!paced_only) {
     std::printf("\na cache line between two threads: %.0f ns a round trip\n", line_round_trip_ns());
     std::printf("\nscenes of light terms, one step (Euler), ms\n");
     std::printf("%-24s %6s %8s %12s %12s %8s %s\n", "effects", "jitter", "N", "1 thread", "2 threads",
@@ -409,6 +433,74 @@ int main(int argc, char **argv) {
                                      static_cast<unsigned long long>(n), ms[k]);
                 if (hash[1] != hash[2]) return 1;
             }
+    }
+    if (!light_only) {
+        // A frame a frame apart: the candle preset's step + 512 x 512 render
+        // (about 80 particles), the candle's pipeline at 10^4, and light
+        // scenes' steps, each after 5 ms idle.
+        std::printf("\na frame apart (each after 5 ms idle: the pool's threads asleep), ms\n");
+        std::printf("%-32s %8s %12s %12s %8s %s\n", "operation", "N", "1 thread", "2 threads", "speed-up",
+                    "hashes");
+        struct Paced {
+            const char *name;
+            uint64_t n;        // 0: the candle preset
+            int integrator;
+            uint32_t effects;  // -1: all the scene's
+            double jitter;
+            bool render;
+        };
+        const Paced paced[] = {
+            {"candle preset, step + render", 0, 1, 0xffffffffu, 0.0, true},
+            {"pipeline, step + render", 10000, 1, 0xffffffffu, 0.0, true},
+            {"births, update, deaths (j 0.5)", 10000, 0, 0, 0.5, false},
+            {"births, update, deaths (j 0.5)", 100000, 0, 0, 0.5, false},
+            {"+ buoyancy (j 0.5)", 10000, 0, FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE, 0.5, false},
+            {"+ buoyancy (j 0.5)", 100000, 0, FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE, 0.5, false},
+            {"+ vortices (j 0.5)", 10000, 0, FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES, 0.5, false},
+            {"+ vortices (j 0.5)", 100000, 0, FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES, 0.5, false},
+        };
+        for (const Paced &p : paced) {
+            double ms[3] = {0, 0, 0};
+            uint64_t hash[3] = {0, 0, 0};
+            flame_t *f[3] = {nullptr, nullptr, nullptr};
+            for (uint32_t k = 1; k <= 2; ++k) {
+                if (p.n == 0) {
+                    flame_config cfg;
+                    flame_config_init(&cfg);
+                    cfg.preset = "candle";
+                    require(flame_create(&cfg, &f[k]), nullptr, "flame_create");
+                    require(flame_set_threads(f[k], k), f[k], "flame_set_threads");
+                    for (int s = 0; s < 48; ++s) require(flame_step(f[k], dt), f[k], "fill");
+                } else {
+                    f[k] = full_flame(p.n, p.integrator, 0.0, k, p.jitter);
+                }
+                if (p.effects != 0xffffffffu) require(flame_set_effects(f[k], p.effects), f[k], "effects");
+            }
+            flame_camera cam;
+            require(flame_default_camera(f[1], 1.0f, &cam), f[1], "camera");
+            const int reps = std::max(5, static_cast<int>((p.n <= 10000 ? 61 : 31) * quick));
+            time_paced(f, reps, [&](flame_t *g) {
+                require(flame_step(g, dt), g, "step");
+                if (p.render) require(flame_render_rgba(g, &cam, image.data(), 512, 512, 512 * 4), g, "render");
+            }, ms);
+            flame_stats stats;
+            stats.struct_size = sizeof stats;
+            require(flame_get_stats(f[1], &stats), f[1], "stats");
+            const uint64_t n = stats.particles;
+            for (int k = 1; k <= 2; ++k) {
+                require(flame_state_hash(f[k], &hash[k]), f[k], "hash");
+                flame_destroy(f[k]);
+            }
+            std::printf("%-32s %8llu %12.4f %12.4f %8.2f %s\n", p.name, static_cast<unsigned long long>(n),
+                        ms[1], ms[2], ms[1] / ms[2], hash[1] == hash[2] ? "equal" : "DIFFER");
+            std::fflush(stdout);
+            if (csv)
+                for (int k = 1; k <= 2; ++k)
+                    std::fprintf(csv, "paced_%u,%d,%llu,%.6f\n", static_cast<unsigned>(&p - paced), k,
+                                 static_cast<unsigned long long>(p.n), ms[k]);
+            if (hash[1] != hash[2]) return 1;
+        }
+    }
     if (csv) std::fclose(csv);
     return 0;
 }

@@ -18,29 +18,43 @@ namespace flame3d {
 // in its own cache: from one shared counter half of them came from the other
 // core's), and a slower or a late worker is still relieved of its last
 // chunks. The caller returns only when every
-// thread has left the job, so the next job never meets a thread still
-// reading the last one. Waiting spins a little before it sleeps on a
+// thread that entered the job has left it, so the next job never meets a
+// thread still reading the last one; a thread that has not entered by the
+// time the caller has run out of chunks is shut out of it (the job is
+// closed), so a thread still waking up never holds the caller back: the job
+// ran on those that were there. Waiting spins a little before it sleeps on a
 // condition variable: a step is a dozen jobs in a row, and a futex wake-up
 // costs tens of microseconds each time (the spin is what OpenMP runtimes do).
+// On this project's machine (a virtual one) a wake-up cost the caller 17 us
+// and the thread took 20 more to arrive, and after the whole machine had
+// idled for a frame far more: with jobs that waited for every thread, a step
+// of 10^4 particles a frame apart took 1.85 ms on two threads against 0.023
+// on one (bench_scaling --paced). So a job is asked of sleeping threads once
+// (until one wakes, later jobs do not ask again), is not waited for by them,
+// and a small one is not asked of them at all (TaskSystem::run).
 struct TaskSystem::Pool {
     static constexpr int spins = 20000;  // pause instructions: about 360 us on this project's machine
 
     std::vector<std::thread> threads;
     std::mutex mutex;
     std::condition_variable wake, done;
-    // The current job, written before generation moves, the count of
-    // threads still in it and the first two workers' chunks (below): one
+    // The current job, written before its generation is published in
+    // state, state itself and the first two workers' chunks (below): one
     // cache line, which a job of two workers moves between the cores fewest
     // times (an empty job of two workers took 0.6 us, 1.0 us with these on
-    // three lines).
+    // three lines). state is the job's generation (high 32 bits), whether it
+    // is closed (bit 31) and how many threads are in it (the low bits): a
+    // thread enters with a compare-and-swap on the generation it saw while
+    // the job is open, so it never enters a later job by mistake.
     struct alignas(64) Job {
-        std::atomic<uint64_t> generation{0};
+        std::atomic<uint64_t> state{0};
         RangeFn fn = nullptr;
         void *context = nullptr;
         uint32_t count = 0, chunk = 1;
-        std::atomic<uint32_t> left{0};  // threads still in the current job
         std::atomic<uint64_t> range[2] = {};
     } job;
+    static constexpr uint64_t closed = uint64_t{1} << 31, inside = closed - 1;
+    static uint32_t generation(uint64_t state) { return static_cast<uint32_t>(state >> 32); }
     // Threads asleep on wake, and whether the caller is asleep on done: set
     // under the mutex before the sleeper's last look at its condition, read
     // without it after the change that ends the wait (both sequentially
@@ -49,6 +63,7 @@ struct TaskSystem::Pool {
     // from the other core).
     std::atomic<uint32_t> sleepers{0};
     std::atomic<bool> caller_asleep{false};
+    std::atomic<bool> waking{false};  // notified, not yet awake: no need to notify again
     std::atomic<bool> stop{false};
     // Worker w's chunks not yet taken: [low, high) as low | high << 32; a
     // cache line each from the third worker on.
@@ -95,25 +110,35 @@ struct TaskSystem::Pool {
     }
 
     void loop(uint32_t worker) {
-        uint64_t seen = 0;
+        uint32_t seen = 0;
         for (;;) {
-            auto moved = [&] { return stop.load() || job.generation.load() != seen; };
+            auto moved = [&] { return stop.load() || generation(job.state.load()) != seen; };
             for (int i = 0; i < spins && !moved(); ++i) pause();
             if (!moved()) {
                 std::unique_lock<std::mutex> lock(mutex);
                 sleepers.fetch_add(1);
                 wake.wait(lock, moved);
                 sleepers.fetch_sub(1);
+                waking.store(false);
             }
             if (stop.load()) return;
-            seen = job.generation.load(std::memory_order_acquire);
+            uint64_t st = job.state.load(std::memory_order_acquire);
+            seen = generation(st);
+            // Enter while the job is open (a closed one ran without us).
+            while (!(st & closed) && generation(st) == seen &&
+                   !job.state.compare_exchange_weak(st, st + 1, std::memory_order_acquire)) {}
+            if ((st & closed) || generation(st) != seen) continue;
             work(worker);
-            if (job.left.fetch_sub(1) == 1 && caller_asleep.load()) {
+            const uint64_t before = job.state.fetch_sub(1, std::memory_order_release);
+            if ((before & inside) == 1 && (before & closed) && caller_asleep.load()) {
                 std::lock_guard<std::mutex> lock(mutex);
                 done.notify_one();
             }
         }
     }
+
+    // Every thread asleep (none has looked for work for a while).
+    bool asleep() const { return sleepers.load() == threads.size(); }
 
     void run(RangeFn f, void *ctx, uint32_t n, uint32_t size) {
         job.fn = f;
@@ -126,14 +151,19 @@ struct TaskSystem::Pool {
             owned(w).store(pack(static_cast<uint32_t>(chunks * w / workers),
                                 static_cast<uint32_t>(chunks * (w + 1) / workers)),
                            std::memory_order_relaxed);
-        job.left.store(static_cast<uint32_t>(threads.size()), std::memory_order_relaxed);
-        job.generation.fetch_add(1);
-        if (sleepers.load() > 0) {
+        const uint32_t next = generation(job.state.load(std::memory_order_relaxed)) + 1;
+        job.state.store(uint64_t{next} << 32);  // open, nobody inside
+        if (sleepers.load() > 0 && !waking.load()) {
             std::lock_guard<std::mutex> lock(mutex);
-            wake.notify_all();
+            if (sleepers.load() > 0) {
+                waking.store(true);
+                wake.notify_all();
+            }
         }
         work(0);
-        auto finished = [&] { return job.left.load() == 0; };
+        // Every chunk is taken: those inside finish theirs, no one else enters.
+        job.state.fetch_or(closed);
+        auto finished = [&] { return (job.state.load() & inside) == 0; };
         for (int i = 0; i < spins && !finished(); ++i) pause();
         if (!finished()) {
             std::unique_lock<std::mutex> lock(mutex);
@@ -198,6 +228,24 @@ void TaskSystem::run(RangeFn fn, void *context, uint32_t count, uint32_t min_ran
         if (task) finish_(task, user_);
         return;
     }
+    const uint32_t size = chunk_size(count, min_range, workers_);
+    if (size >= count) {
+        fn(0, count, 0, context);
+        return;
+    }
+    // A job of a few least ranges of cheap items is shorter than waking
+    // threads that sleep (above): the caller runs it alone. (Items of
+    // min_range 1 may each be large: those always wake them.)
+    if (min_range > 1 && count < uint64_t{asleep_least_ranges} * min_range && pool_->asleep()) {
+        fn(0, count, 0, context);
+        return;
+    }
+    pool_->run(fn, context, count, size);
+}
+
+uint32_t TaskSystem::chunk_size(uint32_t count, uint32_t min_range, uint32_t workers) {
+    min_range = std::max<uint32_t>(min_range, 1);
+    if (workers <= 1 || count <= min_range) return count;
     // Chunks enough that a worker slower than the others (uneven items, or
     // this machine's two virtual CPUs, which differ in vector speed by up to
     // a half for minutes) leaves little behind it: Barnes-Hut at 10^6 on two
@@ -211,15 +259,11 @@ void TaskSystem::run(RangeFn fn, void *context, uint32_t count, uint32_t min_ran
     // largest first): a chunk each, however few (5 bins in chunks of 2 left
     // the largest two to one worker, and a render on two threads took as
     // long as on one).
-    const uint32_t target = workers_ * 16;
+    const uint32_t target = workers * 16;
     const uint32_t size = std::max(min_range, (count + target - 1) / target);
     uint32_t chunks = std::max<uint32_t>(1, count / size);
-    if (min_range > 1 && chunks < target && chunks >= workers_) chunks -= chunks % workers_;
-    if (chunks == 1) {
-        fn(0, count, 0, context);
-        return;
-    }
-    pool_->run(fn, context, count, (count + chunks - 1) / chunks);
+    if (min_range > 1 && chunks < target && chunks >= workers) chunks -= chunks % workers;
+    return chunks == 1 ? count : (count + chunks - 1) / chunks;
 }
 
 }  // namespace flame3d

@@ -18,6 +18,9 @@ using RangeFn = void (*)(uint32_t begin, uint32_t end, uint32_t worker, void *co
 class TaskSystem {
 public:
     static constexpr uint32_t max_workers = 64;
+    // When every thread of the built-in pool sleeps, a job of fewer items
+    // than this many min_ranges runs on the caller alone.
+    static constexpr uint32_t asleep_least_ranges = 16;
 
     TaskSystem();  // one worker: everything runs on the calling thread
     ~TaskSystem();
@@ -38,10 +41,17 @@ public:
     // each of at least min_range items (but the last), of about equal size
     // and, when few and min_range > 1, a multiple of the workers in number;
     // returns when all ran. One range on the calling thread when that is all
-    // there is room for (count < 2 min_range) or there is one worker.
+    // there is room for (count < 2 min_range), there is one worker, or the
+    // built-in pool's threads all sleep and the job is small (min_range > 1,
+    // count < asleep_least_ranges min_range). A thread still waking up when
+    // the others have taken every range is not waited for.
     // Allocates nothing. Not reentrant: fn must not call run() (no part of
     // the library nests them), and fn must not throw.
     void run(RangeFn fn, void *context, uint32_t count, uint32_t min_range) const;
+
+    // The size of the ranges the built-in pool cuts count items into for
+    // `workers` workers (the last range shorter): count for one range.
+    static uint32_t chunk_size(uint32_t count, uint32_t min_range, uint32_t workers);
 
     template <class F>
     void parallel_for(uint32_t count, uint32_t min_range, F &&f) const {

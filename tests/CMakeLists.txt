@@ -133,10 +133,14 @@ if(FLAME_TSAN_TEST)
     COMPILE_OPTIONS -fno-math-errno)
   set_source_files_properties(${CMAKE_SOURCE_DIR}/src/vortex_kernel.cpp PROPERTIES
     COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math;-ffp-contract=off;$<$<CXX_COMPILER_ID:GNU>:-fno-thread-jumps>")
-  # Both thread tests: handles on several threads, and one handle's work on
-  # the pool's and a host's threads.
-  foreach(t threads parallel)
-    add_executable(test_${t}_tsan test_${t}.c ${FLAME_TSAN_SOURCES})
+  # The thread tests: handles on several threads, one handle's work on the
+  # pool's and a host's threads, and the pool alone.
+  foreach(t threads parallel tasks)
+    set(_test_src test_${t}.c)
+    if(t STREQUAL "tasks")
+      set(_test_src test_${t}.cpp)  # the pool itself, its threads waking and sleeping
+    endif()
+    add_executable(test_${t}_tsan ${_test_src} ${FLAME_TSAN_SOURCES})
     add_dependencies(test_${t}_tsan flame3d_objects)
     # The library's include directories and definitions, whatever they become.
     target_include_directories(test_${t}_tsan PRIVATE

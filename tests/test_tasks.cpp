@@ -2,7 +2,8 @@
 // distinct workers, every item exactly once in ranges of at least min_range,
 // and one worker (or a count within min_range) runs inline on the caller.
 // The other thread tests compare results only, which a pool that ran
-// everything on the caller would pass too. Inside a task nothing asserts
+// everything on the caller would pass too. A pool whose threads all sleep
+// runs a small job on the caller and never waits for a thread still waking. Inside a task nothing asserts
 // (cmocka's failure would jump on another thread): what a task finds wrong
 // is counted and asserted after.
 #include <algorithm>
@@ -25,10 +26,8 @@ namespace {
 // Every worker of a pool of n holds a range at the same time: each range
 // waits until all n worker numbers have been seen (or 10 s pass, which a
 // working pool never needs).
-void expect_all_workers_at_once(uint32_t n) {
-    TaskSystem tasks;
-    tasks.use_pool(n);
-    assert_int_equal(tasks.workers(), n);
+void all_workers_at_once(const TaskSystem &tasks) {
+    const uint32_t n = tasks.workers();
     std::atomic<uint32_t> seen{0};
     std::atomic<int> bad{0};
     const uint32_t all = (1u << n) - 1;
@@ -46,10 +45,21 @@ void expect_all_workers_at_once(uint32_t n) {
     assert_int_equal(seen.load(), all);
 }
 
+void expect_all_workers_at_once(uint32_t n) {
+    TaskSystem tasks;
+    tasks.use_pool(n);
+    assert_int_equal(tasks.workers(), n);
+    all_workers_at_once(tasks);
+}
+
 void test_pool_runs_workers_at_once(void **) {
     expect_all_workers_at_once(2);
     expect_all_workers_at_once(3);
 }
+
+// Long enough for the pool's threads to have stopped spinning (20,000 pauses,
+// under a millisecond natively, some tens under valgrind) and to sleep.
+void let_pool_sleep() { std::this_thread::sleep_for(std::chrono::milliseconds(300)); }
 
 void test_every_item_once(void **) {
     TaskSystem tasks;
@@ -108,12 +118,21 @@ void test_one_worker_inline(void **) {
 // min_range, and when few, a multiple of the workers in number: 10,000 items
 // at 2,048 run as 4 x 2,500 on two workers, 3 x 3,334 on three (the pool cut
 // 8,192 + 1,808 for 10,000 at 8,192 before: a second worker saved a fifth).
+// The pool's jobs take exactly those ranges, or one range on the caller when
+// the job is small and the threads asleep (test_asleep_small_job_inline).
 void test_even_ranges(void **) {
     for (uint32_t threads : {2u, 3u}) {
         TaskSystem tasks;
         tasks.use_pool(threads);
         for (uint32_t count : {5000u, 7000u, 10000u, 100000u, 1000000u}) {
             const uint32_t min_range = 2048;
+            const uint32_t size = TaskSystem::chunk_size(count, min_range, threads);
+            const uint32_t k = (count + size - 1) / size, last = count - (k - 1) * size;
+            assert_true(size >= min_range);
+            assert_true(last <= size && last + k > size);
+            // As many as there is room for, down to a multiple of the workers.
+            if (count / min_range < threads) assert_int_equal(k, count / min_range);
+            else assert_true(k % threads == 0 || k == 16 * threads);
             std::mutex m;
             std::vector<std::pair<uint32_t, uint32_t>> ranges;
             tasks.parallel_for(count, min_range, [&](uint32_t b, uint32_t e, uint32_t) {
@@ -121,18 +140,83 @@ void test_even_ranges(void **) {
                 ranges.push_back({b, e});
             });
             std::sort(ranges.begin(), ranges.end());
-            const auto k = static_cast<uint32_t>(ranges.size());
-            const uint32_t size = ranges[0].second - ranges[0].first;
+            if (ranges.size() == 1 && count < TaskSystem::asleep_least_ranges * min_range) {
+                assert_int_equal(ranges[0].first, 0);
+                assert_int_equal(ranges[0].second, count);
+                continue;
+            }
+            assert_int_equal(ranges.size(), k);
             for (uint32_t r = 0; r < k; ++r) {
                 assert_int_equal(ranges[r].first, r * size);
-                if (r + 1 < k) assert_int_equal(ranges[r].second - ranges[r].first, size);
+                assert_int_equal(ranges[r].second, std::min(count, (r + 1) * size));
             }
-            assert_int_equal(ranges[k - 1].second, count);
-            assert_true(size >= min_range);
-            assert_true(ranges[k - 1].second - ranges[k - 1].first + k > size);
-            // As many as there is room for, down to a multiple of the workers.
-            if (count / min_range < threads) assert_int_equal(k, count / min_range);
-            else assert_true(k % threads == 0 || k == 16 * threads);
+        }
+    }
+    // One range: one worker, or no room for two.
+    assert_int_equal(TaskSystem::chunk_size(10000, 2048, 1), 10000);
+    assert_int_equal(TaskSystem::chunk_size(4000, 2048, 2), 4000);
+}
+
+// Every thread asleep: a job of fewer than asleep_least_ranges least ranges
+// runs as one range on the caller; a larger one, or one of min_range 1 (items
+// that may each be large), wakes the threads and they take part.
+void test_asleep_small_job_inline(void **) {
+    TaskSystem tasks;
+    tasks.use_pool(2);
+    const uint32_t min_range = 2048, small = TaskSystem::asleep_least_ranges * min_range - 1;
+    let_pool_sleep();
+    Inline one;
+    tasks.parallel_for(small, min_range, [&](uint32_t b, uint32_t e, uint32_t w) { one(b, e, w, small); });
+    assert_int_equal(one.calls.load(), 1);
+    assert_int_equal(one.off.load(), 0);
+    let_pool_sleep();
+    all_workers_at_once(tasks);  // min_range 1: both workers, however few the items
+    // A larger job wakes them: within a few tries (each after a sleep) the
+    // other worker takes a range of it (it may arrive after the caller has
+    // taken them all, and then is not waited for).
+    bool other = false;
+    for (int tries = 0; tries < 20 && !other; ++tries) {
+        let_pool_sleep();
+        std::atomic<uint32_t> workers{0};
+        std::vector<std::atomic<int>> hits(1u << 20);
+        tasks.parallel_for(1u << 20, min_range, [&](uint32_t b, uint32_t e, uint32_t w) {
+            workers.fetch_or(1u << w);
+            for (uint32_t i = b; i < e; ++i) hits[i].fetch_add(1);
+            // Long enough ranges for a waking thread to find some left.
+            const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(200);
+            while (std::chrono::steady_clock::now() < until) {}
+        });
+        for (uint32_t i = 0; i < hits.size(); ++i) assert_int_equal(hits[i].load(), 1);
+        other = (workers.load() & 2) != 0;
+    }
+    assert_true(other);
+}
+
+// Jobs that meet threads in every state (spinning, asleep, waking up, arriving
+// after the caller has closed the job, or in time for the last ranges): each
+// item exactly once, and no thread still in a job when the next starts (the
+// next job's items would be hit by the last one's function).
+void test_jobs_meet_waking_threads(void **) {
+    for (uint32_t threads : {2u, 3u}) {
+        TaskSystem tasks;
+        tasks.use_pool(threads);
+        std::vector<std::atomic<uint32_t>> hits(60000);
+        for (uint32_t round = 1; round <= 120; ++round) {
+            // Now and then long asleep; otherwise idle for 0 to 1 ms, about
+            // when the threads stop spinning and go to sleep.
+            if (round % 20 == 0) let_pool_sleep();
+            else std::this_thread::sleep_for(std::chrono::microseconds(53 * (round % 20)));
+            const uint32_t count = 1000 + 1657 * round % 59000;
+            const uint32_t min_range = round % 2 ? 64 : 2048;
+            std::atomic<int> bad{0};
+            tasks.parallel_for(count, min_range, [&](uint32_t b, uint32_t e, uint32_t w) {
+                if (!(b < e && e <= count) || w >= threads) bad.fetch_add(1);
+                for (uint32_t i = b; i < e && i < count; ++i)
+                    if (hits[i].exchange(round) != round - 1) bad.fetch_add(1);
+            });
+            assert_int_equal(bad.load(), 0);
+            for (uint32_t i = 0; i < count; ++i) assert_int_equal(hits[i].load(), round);
+            for (uint32_t i = count; i < hits.size(); ++i) hits[i].store(round);
         }
     }
 }
@@ -145,6 +229,8 @@ int main() {
         cmocka_unit_test(test_every_item_once),
         cmocka_unit_test(test_one_worker_inline),
         cmocka_unit_test(test_even_ranges),
+        cmocka_unit_test(test_asleep_small_job_inline),
+        cmocka_unit_test(test_jobs_meet_waking_threads),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

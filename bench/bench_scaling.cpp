@@ -13,7 +13,8 @@
 // the step alone of scenes of light terms only (births, buoyancy, wind, the
 // vortices). Last, a frame's work a frame apart, as a game calls it: each
 // timed operation after 5 ms idle, by which time the pool's threads have
-// gone to sleep.
+// gone to sleep. And what two threads can do at best with a light pass on
+// this machine, whatever the library (light_pass_floor).
 //
 //   bench_scaling [--csv FILE] [--exact-max N] [--quick] [--light] [--paced]
 //
@@ -123,6 +124,74 @@ double line_round_trip_ns() {
         other.join();
     }
     return best;
+}
+
+// The best two threads can do with a light pass here, whatever the library:
+// 8 columns of n doubles, x = 0.999 x + p, each thread always given the same
+// part (so no part changes core), dispatched through one spinning flag a
+// pass; one thread and each split on copies of their own, alternating. Split
+// three ways: each thread half of every column (as the library splits its
+// passes), the halves 4 KB apart in memory, and each thread whole columns
+// (half the columns). Median us a pass: one thread, then the three splits.
+struct PassFloor {
+    double one, halves, apart, columns;
+};
+PassFloor light_pass_floor(uint32_t n) {
+    constexpr int cols = 8, reps = 2001;
+    constexpr uint32_t gap = 512;  // doubles: 4 KB
+    std::vector<std::vector<double>> data[4];
+    for (auto &d : data) d.assign(cols, std::vector<double>(n + gap, 1.0));
+    auto pass = [](std::vector<std::vector<double>> &c, int c0, int c1, uint32_t lo, uint32_t hi, double p) {
+        for (int k = c0; k < c1; ++k) {
+            double *x = c[k].data();
+            for (uint32_t i = lo; i < hi; ++i) x[i] = x[i] * 0.999 + p;
+        }
+    };
+    struct Part {
+        int c0, c1;
+        uint32_t lo, hi;
+    };
+    alignas(64) std::atomic<uint64_t> go{0};
+    alignas(64) std::atomic<uint64_t> done{0};
+    Part theirs{0, 0, 0, 0};
+    std::vector<std::vector<double>> *shared = &data[1];
+    std::thread other([&] {
+        for (uint64_t seen = 0;;) {
+            uint64_t g;
+            while ((g = go.load(std::memory_order_acquire)) == seen) {}
+            if (g == ~uint64_t{0}) return;
+            seen = g;
+            pass(*shared, theirs.c0, theirs.c1, theirs.lo, theirs.hi, static_cast<double>(g & 7));
+            done.store(g, std::memory_order_release);
+        }
+    });
+    uint64_t g = 0;
+    auto two = [&](std::vector<std::vector<double>> &d, Part mine, Part other_part) {
+        theirs = other_part;
+        shared = &d;
+        go.store(++g, std::memory_order_release);
+        pass(d, mine.c0, mine.c1, mine.lo, mine.hi, static_cast<double>(g & 7));
+        while (done.load(std::memory_order_acquire) != g) {}
+    };
+    const uint32_t h = n / 2;
+    std::vector<double> t[4];
+    for (int r = 0; r < reps; ++r) {
+        double t0 = now_ms();
+        pass(data[0], 0, cols, 0, n, r & 7);
+        t[0].push_back(now_ms() - t0);
+        t0 = now_ms();
+        two(data[1], {0, cols, 0, h}, {0, cols, h, n});
+        t[1].push_back(now_ms() - t0);
+        t0 = now_ms();
+        two(data[2], {0, cols, 0, h}, {0, cols, h + gap, n + gap});
+        t[2].push_back(now_ms() - t0);
+        t0 = now_ms();
+        two(data[3], {0, cols / 2, 0, n}, {cols / 2, cols, 0, n});
+        t[3].push_back(now_ms() - t0);
+    }
+    go.store(~uint64_t{0}, std::memory_order_release);
+    other.join();
+    return {median(t[0]) * 1e3, median(t[1]) * 1e3, median(t[2]) * 1e3, median(t[3]) * 1e3};
 }
 
 // This process's memory in KB (Linux): the resident part ("VmRSS") or all
@@ -407,6 +476,20 @@ int main(int argc, char **argv) {
     };
     if (!paced_only) {
     std::printf("\na cache line between two threads: %.0f ns a round trip\n", line_round_trip_ns());
+    for (uint32_t n : {10000u, 100000u}) {
+        const PassFloor pf = light_pass_floor(n);
+        std::printf("an ideal light pass, 8 columns of %u doubles, us: one thread %.2f; two threads, each "
+                    "half of every column %.2f (%.2fx), the halves 4 KB apart %.2f (%.2fx), each half "
+                    "the columns %.2f (%.2fx)\n",
+                    n, pf.one, pf.halves, pf.one / pf.halves, pf.apart, pf.one / pf.apart, pf.columns,
+                    pf.one / pf.columns);
+        if (csv) {
+            std::fprintf(csv, "pass_floor_one,1,%u,%.6f\n", n, pf.one / 1e3);
+            std::fprintf(csv, "pass_floor_halves,2,%u,%.6f\n", n, pf.halves / 1e3);
+            std::fprintf(csv, "pass_floor_apart,2,%u,%.6f\n", n, pf.apart / 1e3);
+            std::fprintf(csv, "pass_floor_columns,2,%u,%.6f\n", n, pf.columns / 1e3);
+        }
+    }
     std::printf("\nscenes of light terms, one step (Euler), ms\n");
     std::printf("%-24s %6s %8s %12s %12s %8s %s\n", "effects", "jitter", "N", "1 thread", "2 threads",
                 "speed-up", "hashes");

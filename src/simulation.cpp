@@ -209,7 +209,7 @@ void Simulation::emit(double t1) {
         // Each birth is a function of its index alone (counter-based draws):
         // in parallel, the same particles for any split.
         const uint32_t base = s.count;
-        tasks_->parallel_for(stored, min_range_births, [&](uint32_t b, uint32_t end, uint32_t) {
+        tasks_->parallel_for_light(stored, min_range_births, [&](uint32_t b, uint32_t end, uint32_t) {
             const uint32_t i = base + b;
             em.births(scene_, spec, seed_, e, first + dead + b, end - b,
                       {s.x.data() + i, s.y.data() + i, s.z.data() + i, s.birth.data() + i,
@@ -342,7 +342,7 @@ void Simulation::buoyancy_term(const Stage &g) {
     const int curve = static_cast<int>(p[FLAME_PARAM_TEMPERATURE_CURVE]);
     const double e_max = p[FLAME_PARAM_TEMPERATURE_MAX], k_a = p[FLAME_PARAM_BUOYANCY_K];
     const double tc = g.common_time();
-    tasks_->parallel_for(s.count, min_range_light, [&](uint32_t b, uint32_t e, uint32_t worker) {
+    tasks_->parallel_for_light(s.count, min_range_light, [&](uint32_t b, uint32_t e, uint32_t worker) {
         clear_velocities(g, b, e, worker);
         // Those alive before the substep at one time; the newborns each at
         // its own (in vectors where the CPU allows).
@@ -380,7 +380,7 @@ void Simulation::wind_term(const Stage &g) {
     const double fx = m[0] * wx + m[1] * wy + m[2] * wz;
     const double fy = m[3] * wx + m[4] * wy + m[5] * wz;
     const double fz = m[6] * wx + m[7] * wy + m[8] * wz;
-    tasks_->parallel_for(s.count, min_range_light, [&](uint32_t b, uint32_t e, uint32_t worker) {
+    tasks_->parallel_for_light(s.count, min_range_light, [&](uint32_t b, uint32_t e, uint32_t worker) {
         clear_velocities(g, b, e, worker);
         for (uint32_t i = b; i < e; ++i) {
             s.vx[i] += fx; s.vy[i] += fy; s.vz[i] += fz;
@@ -399,7 +399,7 @@ void Simulation::clear_velocities(const Stage &g, uint32_t b, uint32_t e, uint32
 }
 
 void Simulation::zero_velocities(const Stage &g) {
-    tasks_->parallel_for(particles_.count, min_range_light,
+    tasks_->parallel_for_light(particles_.count, min_range_light,
                          [&](uint32_t b, uint32_t e, uint32_t worker) { clear_velocities(g, b, e, worker); });
 }
 
@@ -497,12 +497,12 @@ void Simulation::substep(double t0, double t1) {
     };
     const uint32_t span = removal.hi - removal.lo;
     if (span == 0 || span > n / 2) {
-        tasks_->parallel_for(n, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) { update(b, e); });
+        tasks_->parallel_for_light(n, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) { update(b, e); });
         s.compact(removal);
     } else {
         // Item 0 is the span; item j > 0 the (j - 1)-th particle of the rest.
         const uint32_t rest = removal.up ? removal.hi : 0;
-        tasks_->parallel_for(n - span + 1, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) {
+        tasks_->parallel_for_light(n - span + 1, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) {
             if (b == 0) s.compact(removal, update);
             b = std::max<uint32_t>(b, 1);
             if (b < e) update(rest + b - 1, rest + e - 1);
@@ -510,7 +510,7 @@ void Simulation::substep(double t0, double t1) {
     }
     s.removed(removal);
     if (s.wants_front()) {
-        tasks_->parallel_for(s.count, min_range_light,
+        tasks_->parallel_for_light(s.count, min_range_light,
                              [&s](uint32_t b, uint32_t e, uint32_t) { s.move_to_front(b, e); });
         s.moved_to_front();
     }

@@ -118,7 +118,7 @@ private:
     // f(i) for i in [0, n), in parallel; each i independent of the others.
     template <class F>
     void for_each_particle(uint32_t n, F &&f) {
-        tasks_->parallel_for(n, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) {
+        tasks_->parallel_for_light(n, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) {
             for (uint32_t i = b; i < e; ++i) f(i);
         });
     }

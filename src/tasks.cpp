@@ -216,7 +216,7 @@ void TaskSystem::use_host(uint32_t workers, flame_enqueue_task_fn *enqueue,
     user_ = user;
 }
 
-void TaskSystem::run(RangeFn fn, void *context, uint32_t count, uint32_t min_range) const {
+void TaskSystem::run(RangeFn fn, void *context, uint32_t count, uint32_t min_range, bool light) const {
     if (count == 0) return;
     min_range = std::max<uint32_t>(min_range, 1);
     if (workers_ == 1 || count <= min_range) {
@@ -233,10 +233,10 @@ void TaskSystem::run(RangeFn fn, void *context, uint32_t count, uint32_t min_ran
         fn(0, count, 0, context);
         return;
     }
-    // A job of a few least ranges of cheap items is shorter than waking
-    // threads that sleep (above): the caller runs it alone. (Items of
-    // min_range 1 may each be large: those always wake them.)
-    if (min_range > 1 && count < uint64_t{asleep_least_ranges} * min_range && pool_->asleep()) {
+    // A light job of a few least ranges is shorter than waking threads that
+    // sleep (above): the caller runs it alone. (The exact interaction's least
+    // range is 0.1 ms, Barnes-Hut's tens of microseconds: those wake them.)
+    if (light && count < uint64_t{asleep_least_ranges} * min_range && pool_->asleep()) {
         fn(0, count, 0, context);
         return;
     }

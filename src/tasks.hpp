@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <memory>
 #include <type_traits>
+#include <utility>
 
 #include "flame3d.h"
 
@@ -18,8 +19,8 @@ using RangeFn = void (*)(uint32_t begin, uint32_t end, uint32_t worker, void *co
 class TaskSystem {
 public:
     static constexpr uint32_t max_workers = 64;
-    // When every thread of the built-in pool sleeps, a job of fewer items
-    // than this many min_ranges runs on the caller alone.
+    // When every thread of the built-in pool sleeps, a light job of fewer
+    // items than this many min_ranges runs on the caller alone.
     static constexpr uint32_t asleep_least_ranges = 16;
 
     TaskSystem();  // one worker: everything runs on the calling thread
@@ -42,22 +43,29 @@ public:
     // and, when few and min_range > 1, a multiple of the workers in number;
     // returns when all ran. One range on the calling thread when that is all
     // there is room for (count < 2 min_range), there is one worker, or the
-    // built-in pool's threads all sleep and the job is small (min_range > 1,
-    // count < asleep_least_ranges min_range). A thread still waking up when
-    // the others have taken every range is not waited for.
+    // built-in pool's threads all sleep and the job is light and small.
+    // light: a range of min_range items is a few microseconds of work at most
+    // (a light pass over particles), so that fewer than asleep_least_ranges of
+    // them take less than waking a sleeping thread. A thread still waking up
+    // when the others have taken every range is not waited for.
     // Allocates nothing. Not reentrant: fn must not call run() (no part of
     // the library nests them), and fn must not throw.
-    void run(RangeFn fn, void *context, uint32_t count, uint32_t min_range) const;
+    void run(RangeFn fn, void *context, uint32_t count, uint32_t min_range, bool light = false) const;
 
     // The size of the ranges the built-in pool cuts count items into for
     // `workers` workers (the last range shorter): count for one range.
     static uint32_t chunk_size(uint32_t count, uint32_t min_range, uint32_t workers);
 
     template <class F>
-    void parallel_for(uint32_t count, uint32_t min_range, F &&f) const {
+    void parallel_for(uint32_t count, uint32_t min_range, F &&f, bool light = false) const {
         using Fn = std::remove_reference_t<F>;
         run([](uint32_t b, uint32_t e, uint32_t w, void *c) { (*static_cast<Fn *>(c))(b, e, w); },
-            const_cast<void *>(static_cast<const void *>(&f)), count, min_range);
+            const_cast<void *>(static_cast<const void *>(&f)), count, min_range, light);
+    }
+    // A light job (run()).
+    template <class F>
+    void parallel_for_light(uint32_t count, uint32_t min_range, F &&f) const {
+        parallel_for(count, min_range, std::forward<F>(f), true);
     }
 
     // A one-worker system for code that has none of its own (tests).

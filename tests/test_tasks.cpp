@@ -118,8 +118,8 @@ void test_one_worker_inline(void **) {
 // min_range, and when few, a multiple of the workers in number: 10,000 items
 // at 2,048 run as 4 x 2,500 on two workers, 3 x 3,334 on three (the pool cut
 // 8,192 + 1,808 for 10,000 at 8,192 before: a second worker saved a fifth).
-// The pool's jobs take exactly those ranges, or one range on the caller when
-// the job is small and the threads asleep (test_asleep_small_job_inline).
+// The pool's jobs take exactly those ranges (asleep or not: these jobs are
+// not light ones).
 void test_even_ranges(void **) {
     for (uint32_t threads : {2u, 3u}) {
         TaskSystem tasks;
@@ -140,11 +140,6 @@ void test_even_ranges(void **) {
                 ranges.push_back({b, e});
             });
             std::sort(ranges.begin(), ranges.end());
-            if (ranges.size() == 1 && count < TaskSystem::asleep_least_ranges * min_range) {
-                assert_int_equal(ranges[0].first, 0);
-                assert_int_equal(ranges[0].second, count);
-                continue;
-            }
             assert_int_equal(ranges.size(), k);
             for (uint32_t r = 0; r < k; ++r) {
                 assert_int_equal(ranges[r].first, r * size);
@@ -157,20 +152,20 @@ void test_even_ranges(void **) {
     assert_int_equal(TaskSystem::chunk_size(4000, 2048, 2), 4000);
 }
 
-// Every thread asleep: a job of fewer than asleep_least_ranges least ranges
-// runs as one range on the caller; a larger one, or one of min_range 1 (items
-// that may each be large), wakes the threads and they take part.
+// Every thread asleep: a light job of fewer than asleep_least_ranges least
+// ranges runs as one range on the caller; a larger one, or one not light
+// (ranges that may each be long), wakes the threads and they take part.
 void test_asleep_small_job_inline(void **) {
     TaskSystem tasks;
     tasks.use_pool(2);
     const uint32_t min_range = 2048, small = TaskSystem::asleep_least_ranges * min_range - 1;
     let_pool_sleep();
     Inline one;
-    tasks.parallel_for(small, min_range, [&](uint32_t b, uint32_t e, uint32_t w) { one(b, e, w, small); });
+    tasks.parallel_for_light(small, min_range, [&](uint32_t b, uint32_t e, uint32_t w) { one(b, e, w, small); });
     assert_int_equal(one.calls.load(), 1);
     assert_int_equal(one.off.load(), 0);
     let_pool_sleep();
-    all_workers_at_once(tasks);  // min_range 1: both workers, however few the items
+    all_workers_at_once(tasks);  // not light: both workers, however few the items
     // A larger job wakes them: within a few tries (each after a sleep) the
     // other worker takes a range of it (it may arrive after the caller has
     // taken them all, and then is not waited for).
@@ -179,7 +174,7 @@ void test_asleep_small_job_inline(void **) {
         let_pool_sleep();
         std::atomic<uint32_t> workers{0};
         std::vector<std::atomic<int>> hits(1u << 20);
-        tasks.parallel_for(1u << 20, min_range, [&](uint32_t b, uint32_t e, uint32_t w) {
+        tasks.parallel_for_light(1u << 20, min_range, [&](uint32_t b, uint32_t e, uint32_t w) {
             workers.fetch_or(1u << w);
             for (uint32_t i = b; i < e; ++i) hits[i].fetch_add(1);
             // Long enough ranges for a waking thread to find some left.
@@ -213,7 +208,7 @@ void test_jobs_meet_waking_threads(void **) {
                 if (!(b < e && e <= count) || w >= threads) bad.fetch_add(1);
                 for (uint32_t i = b; i < e && i < count; ++i)
                     if (hits[i].exchange(round) != round - 1) bad.fetch_add(1);
-            });
+            }, round % 4 < 2);  // light jobs and others
             assert_int_equal(bad.load(), 0);
             for (uint32_t i = 0; i < count; ++i) assert_int_equal(hits[i].load(), round);
             for (uint32_t i = count; i < hits.size(); ++i) hits[i].store(round);

@@ -13,7 +13,8 @@
 // the step alone of scenes of light terms only (births, buoyancy, wind, the
 // vortices). Last, a frame's work a frame apart, as a game calls it: each
 // timed operation after 5 ms idle, by which time the pool's threads have
-// gone to sleep. And what two threads can do at best with a light pass on
+// gone to sleep, with what waking a sleeping thread costs here on its own
+// (wake_up_us). And what two threads can do at best with a light pass on
 // this machine, whatever the library (light_pass_floor).
 //
 //   bench_scaling [--csv FILE] [--exact-max N] [--quick] [--light] [--paced]
@@ -22,6 +23,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -124,6 +127,49 @@ double line_round_trip_ns() {
         other.join();
     }
     return best;
+}
+
+// What waking a thread asleep on a condition variable costs after the
+// caller has slept `idle_us` (a frame's other work): the notify call's time,
+// and how long after the call began the thread ran; medians of 101, us.
+struct Wake {
+    double call, ran;
+};
+Wake wake_up_us(int idle_us) {
+    std::mutex m;
+    std::condition_variable cv;
+    bool go = false, quit = false;
+    std::atomic<double> ran{0.0};
+    std::thread sleeper([&] {
+        std::unique_lock<std::mutex> lock(m);
+        for (;;) {
+            cv.wait(lock, [&] { return go || quit; });
+            if (quit) return;
+            go = false;
+            ran.store(now_ms());
+        }
+    });
+    std::vector<double> call, woke;
+    for (int r = 0; r < 101; ++r) {
+        std::this_thread::sleep_for(std::chrono::microseconds(idle_us));
+        ran.store(0.0);
+        const double t0 = now_ms();
+        {
+            std::lock_guard<std::mutex> lock(m);
+            go = true;
+        }
+        cv.notify_one();
+        call.push_back((now_ms() - t0) * 1e3);
+        while (ran.load() == 0.0) {}
+        woke.push_back((ran.load() - t0) * 1e3);
+    }
+    {
+        std::lock_guard<std::mutex> lock(m);
+        quit = true;
+    }
+    cv.notify_one();
+    sleeper.join();
+    return {median(call), median(woke)};
 }
 
 // The best two threads can do with a light pass here, whatever the library:
@@ -521,6 +567,13 @@ int main(int argc, char **argv) {
         // A frame a frame apart: the candle preset's step + 512 x 512 render
         // (about 80 particles), the candle's pipeline at 10^4, and light
         // scenes' steps, each after 5 ms idle.
+        const Wake wk = wake_up_us(5000);
+        std::printf("\na thread asleep on a condition variable, woken after 5 ms idle: the notify %.1f us, "
+                    "the thread running %.1f us after it began\n", wk.call, wk.ran);
+        if (csv) {
+            std::fprintf(csv, "wake_notify_us,1,0,%.3f\n", wk.call);
+            std::fprintf(csv, "wake_ran_us,1,0,%.3f\n", wk.ran);
+        }
         std::printf("\na frame apart (each after 5 ms idle: the pool's threads asleep), ms\n");
         std::printf("%-32s %8s %12s %12s %8s %s\n", "operation", "N", "1 thread", "2 threads", "speed-up",
                     "hashes");

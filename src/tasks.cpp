@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <mutex>
 #include <thread>
@@ -140,6 +141,26 @@ struct TaskSystem::Pool {
     // Every thread asleep (none has looked for work for a while).
     bool asleep() const { return sleepers.load() == threads.size(); }
 
+    // Light jobs that run on the caller while the threads sleep (TaskSystem::
+    // run) and come back to back for long, with no pause longer than
+    // burst_gap between them, are a burst of work (a tool stepping a small
+    // flame in a loop, not a game stepping it once a frame): after burst_wake
+    // of one, the threads are woken after all. The caller's alone.
+    static constexpr double burst_gap = 1.0, burst_wake = 2.0;  // ms
+    double burst_start = 0.0, last_alone = -1e300;
+    static double now_ms() {
+        using namespace std::chrono;
+        return duration<double, std::milli>(steady_clock::now().time_since_epoch()).count();
+    }
+    // Whether the next light job, the threads asleep, runs on the caller
+    // alone (true), noting when; false when a burst has lasted long enough.
+    bool alone_again() {
+        const double t = now_ms();
+        if (t - last_alone > burst_gap) burst_start = t;
+        last_alone = t;
+        return t - burst_start < burst_wake;
+    }
+
     void run(RangeFn f, void *ctx, uint32_t n, uint32_t size) {
         job.fn = f;
         job.context = ctx;
@@ -234,9 +255,12 @@ void TaskSystem::run(RangeFn fn, void *context, uint32_t count, uint32_t min_ran
         return;
     }
     // A light job of a few least ranges is shorter than waking threads that
-    // sleep (above): the caller runs it alone. (The exact interaction's least
-    // range is 0.1 ms, Barnes-Hut's tens of microseconds: those wake them.)
-    if (light && count < uint64_t{asleep_least_ranges} * min_range && pool_->asleep()) {
+    // sleep (above): the caller runs it alone, unless such jobs have come
+    // back to back for a while (Pool::alone_again). (The exact interaction's
+    // least range is 0.1 ms, Barnes-Hut's tens of microseconds: those always
+    // wake them.)
+    if (light && count < uint64_t{asleep_least_ranges} * min_range && pool_->asleep() &&
+        pool_->alone_again()) {
         fn(0, count, 0, context);
         return;
     }

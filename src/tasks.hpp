@@ -43,7 +43,8 @@ public:
     // and, when few and min_range > 1, a multiple of the workers in number;
     // returns when all ran. One range on the calling thread when that is all
     // there is room for (count < 2 min_range), there is one worker, or the
-    // built-in pool's threads all sleep and the job is light and small.
+    // built-in pool's threads all sleep and the job is light and small (but
+    // for a burst of such jobs back to back for over 2 ms, which wakes them).
     // light: a range of min_range items is a few microseconds of work at most
     // (a light pass over particles), so that fewer than asleep_least_ranges of
     // them take less than waking a sleeping thread. A thread still waking up

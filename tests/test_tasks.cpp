@@ -187,6 +187,32 @@ void test_asleep_small_job_inline(void **) {
     assert_true(other);
 }
 
+// Small light jobs back to back, the threads asleep: the first run on the
+// caller, but a burst of them (over 2 ms with no pause over 1 ms) wakes the
+// threads, and they take part in the jobs that follow.
+void test_burst_wakes_threads(void **) {
+    TaskSystem tasks;
+    tasks.use_pool(2);
+    const uint32_t min_range = 2048, count = 4 * min_range;
+    let_pool_sleep();
+    bool other = false;
+    int jobs = 0;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (!other && std::chrono::steady_clock::now() < deadline) {
+        std::atomic<uint32_t> workers{0};
+        tasks.parallel_for_light(count, min_range, [&](uint32_t b, uint32_t e, uint32_t w) {
+            workers.fetch_or(1u << w);
+            // About 20 us a range, as a light pass over 2,048 particles.
+            const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(20 * (e - b) / min_range);
+            while (std::chrono::steady_clock::now() < until) {}
+        });
+        other = (workers.load() & 2) != 0;
+        ++jobs;
+    }
+    assert_true(other);
+    assert_true(jobs > 1);  // the first ran on the caller alone
+}
+
 // Jobs that meet threads in every state (spinning, asleep, waking up, arriving
 // after the caller has closed the job, or in time for the last ranges): each
 // item exactly once, and no thread still in a job when the next starts (the
@@ -225,6 +251,7 @@ int main() {
         cmocka_unit_test(test_one_worker_inline),
         cmocka_unit_test(test_even_ranges),
         cmocka_unit_test(test_asleep_small_job_inline),
+        cmocka_unit_test(test_burst_wakes_threads),
         cmocka_unit_test(test_jobs_meet_waking_threads),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);

@@ -349,8 +349,10 @@ void time_side_by_side(flame_t *const f[3], int reps, Op op, double ms[3]) {
 // The same, each operation after the calling thread has slept for a frame's
 // other work (5 ms): the pool's threads stop spinning after a few hundred
 // microseconds and sleep, so each operation meets them asleep.
+// With burst > 1, each time `burst` operations in a row after the idle, of
+// which the second half are timed: a tool's loop after a pause.
 template <class Op>
-void time_paced(flame_t *const f[3], int reps, Op op, double ms[3]) {
+void time_paced(flame_t *const f[3], int reps, Op op, double ms[3], int burst = 1) {
     op(f[1]);
     op(f[2]);
     std::vector<double> t[3];
@@ -358,9 +360,11 @@ void time_paced(flame_t *const f[3], int reps, Op op, double ms[3]) {
         for (int j = 0; j < 2; ++j) {
             const uint32_t threads = (r + j) % 2 ? 2 : 1;
             std::this_thread::sleep_for(std::chrono::milliseconds(5));
-            const double t0 = now_ms();
-            op(f[threads]);
-            t[threads].push_back(now_ms() - t0);
+            for (int b = 0; b < burst; ++b) {
+                const double t0 = now_ms();
+                op(f[threads]);
+                if (b >= burst / 2) t[threads].push_back(now_ms() - t0);
+            }
         }
     for (int k = 1; k <= 2; ++k) ms[k] = median(t[k]);
 }
@@ -584,6 +588,7 @@ int main(int argc, char **argv) {
             uint32_t effects;  // -1: all the scene's
             double jitter;
             bool render;
+            int burst = 1;  // operations in a row after each idle
         };
         const Paced paced[] = {
             {"candle preset, step + render", 0, 1, 0xffffffffu, 0.0, true},
@@ -594,6 +599,8 @@ int main(int argc, char **argv) {
             {"+ buoyancy (j 0.5)", 100000, 0, FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE, 0.5, false},
             {"+ vortices (j 0.5)", 10000, 0, FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES, 0.5, false},
             {"+ vortices (j 0.5)", 100000, 0, FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES, 0.5, false},
+            // A tool's loop after a pause: 400 steps in a row, the last 200 timed.
+            {"+ buoyancy, 400 in a row", 10000, 0, FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE, 0.0, false, 400},
         };
         for (const Paced &p : paced) {
             double ms[3] = {0, 0, 0};
@@ -614,11 +621,12 @@ int main(int argc, char **argv) {
             }
             flame_camera cam;
             require(flame_default_camera(f[1], 1.0f, &cam), f[1], "camera");
-            const int reps = std::max(5, static_cast<int>((p.n <= 10000 ? 61 : 31) * quick));
+            const int reps = p.burst > 1 ? std::max(3, static_cast<int>(11 * quick))
+                                         : std::max(5, static_cast<int>((p.n <= 10000 ? 61 : 31) * quick));
             time_paced(f, reps, [&](flame_t *g) {
                 require(flame_step(g, dt), g, "step");
                 if (p.render) require(flame_render_rgba(g, &cam, image.data(), 512, 512, 512 * 4), g, "render");
-            }, ms);
+            }, ms, p.burst);
             flame_stats stats;
             stats.struct_size = sizeof stats;
             require(flame_get_stats(f[1], &stats), f[1], "stats");

@@ -330,36 +330,21 @@ int reps_for(uint64_t n, double quick) {
 // meet the same spells of a noisy host; the median of each. One operation of
 // each first, untimed: the first use of a part writes its scratch for the
 // first time (src/buffer.hpp: reserved, not yet written), and this machine's
-// page faults cost about 10 us a page.
+// page faults cost about 10 us a page. With idle_ms > 0 (time_paced), each
+// timed turn comes after the calling thread has slept that long, a frame's
+// other work: the pool's threads stop spinning after a few hundred
+// microseconds and sleep, so each turn meets them asleep. A turn is `burst`
+// operations in a row, of which the second half are timed when burst > 1 (a
+// tool's loop after a pause).
 template <class Op>
-void time_side_by_side(flame_t *const f[3], int reps, Op op, double ms[3]) {
+void time_side_by_side(flame_t *const f[3], int reps, Op op, double ms[3], int idle_ms = 0, int burst = 1) {
     op(f[1]);
     op(f[2]);
     std::vector<double> t[3];
     for (int r = 0; r < reps; ++r)
         for (int j = 0; j < 2; ++j) {
             const uint32_t threads = (r + j) % 2 ? 2 : 1;
-            const double t0 = now_ms();
-            op(f[threads]);
-            t[threads].push_back(now_ms() - t0);
-        }
-    for (int k = 1; k <= 2; ++k) ms[k] = median(t[k]);
-}
-
-// The same, each operation after the calling thread has slept for a frame's
-// other work (5 ms): the pool's threads stop spinning after a few hundred
-// microseconds and sleep, so each operation meets them asleep.
-// With burst > 1, each time `burst` operations in a row after the idle, of
-// which the second half are timed: a tool's loop after a pause.
-template <class Op>
-void time_paced(flame_t *const f[3], int reps, Op op, double ms[3], int burst = 1) {
-    op(f[1]);
-    op(f[2]);
-    std::vector<double> t[3];
-    for (int r = 0; r < reps; ++r)
-        for (int j = 0; j < 2; ++j) {
-            const uint32_t threads = (r + j) % 2 ? 2 : 1;
-            std::this_thread::sleep_for(std::chrono::milliseconds(5));
+            if (idle_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(idle_ms));
             for (int b = 0; b < burst; ++b) {
                 const double t0 = now_ms();
                 op(f[threads]);
@@ -367,6 +352,11 @@ void time_paced(flame_t *const f[3], int reps, Op op, double ms[3], int burst = 
             }
         }
     for (int k = 1; k <= 2; ++k) ms[k] = median(t[k]);
+}
+
+template <class Op>
+void time_paced(flame_t *const f[3], int reps, Op op, double ms[3], int burst = 1) {
+    time_side_by_side(f, reps, op, ms, 5, burst);
 }
 
 struct Part {

@@ -145,7 +145,7 @@ struct TaskSystem::Pool {
     // run) and come back to back for long, with no pause longer than
     // burst_gap between them, are a burst of work (a tool stepping a small
     // flame in a loop, not a game stepping it once a frame): after burst_wake
-    // of one, the threads are woken after all. The caller's alone.
+    // of one, the threads are woken after all. Only the caller touches these.
     static constexpr double burst_gap = 1.0, burst_wake = 2.0;  // ms
     double burst_start = 0.0, last_alone = -1e300;
     static double now_ms() {

@@ -3,9 +3,10 @@
 // and one worker (or a count within min_range) runs inline on the caller.
 // The other thread tests compare results only, which a pool that ran
 // everything on the caller would pass too. A pool whose threads all sleep
-// runs a small job on the caller and never waits for a thread still waking. Inside a task nothing asserts
-// (cmocka's failure would jump on another thread): what a task finds wrong
-// is counted and asserted after.
+// runs a small light job on the caller, wakes them for a burst of those or
+// for a larger job, and never waits for a thread still waking. Inside a task
+// nothing asserts (cmocka's failure would jump on another thread): what a
+// task finds wrong is counted and asserted after.
 #include <algorithm>
 #include <atomic>
 #include <mutex>

@@ -7,6 +7,8 @@
 // AVX-512 code could be the copy the linker keeps for everyone.
 #include "interaction_kernel.hpp"
 
+#include "cpu.hpp"
+
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #include <immintrin.h>
 
@@ -362,12 +364,7 @@ FLAME_AVX512 void interaction_sum_avx512(const FloatPoints &t, const FloatPoints
         sum_any<false>(t, s, eps2, ox, oy, oz);
 }
 
-// The CPU and the OS (which must save the zmm registers): libgcc and
-// compiler-rt check both. The init makes it safe before static constructors.
-bool avx512_kernel_available() {
-    __builtin_cpu_init();
-    return __builtin_cpu_supports("avx512f");
-}
+bool avx512_kernel_available() { return cpu_avx512f(); }
 
 }  // namespace flame3d
 

@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include "camera.hpp"
+#include "cpu.hpp"
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define FLAME_KERNEL_AVX512 1
@@ -168,14 +169,6 @@ __attribute__((target("avx512f,avx512dq"))) bool rim_avx512(const Fan &fan, cons
     }
     return true;
 }
-
-bool cpu_has_avx512dq() {
-    static const bool has = [] {
-        __builtin_cpu_init();
-        return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
-    }();
-    return has;
-}
 #endif
 
 }  // namespace
@@ -209,7 +202,7 @@ void setup_fan(const flame_camera &cam, const Fan &fan, Splat &s, int32_t width,
     int64_t minx = 0, maxx = 0, miny = 0, maxy = 0;  // relative to S0, which they include
 #ifdef FLAME_KERNEL_AVX512
     RimShape shape;
-    const bool vector = all_inside && kernel_isa() == KernelIsa::avx512 && cpu_has_avx512dq();
+    const bool vector = all_inside && kernel_isa() == KernelIsa::avx512 && cpu_avx512dq();
     if (vector) {
         if (!rim_avx512(fan, c, iw0, width, height, X0, Y0, shape)) return;
         minx = shape.minx;
@@ -696,19 +689,10 @@ __attribute__((target("avx512f"))) void terms_avx512(const FanSetup &f, int K, K
 }
 #endif
 
-bool cpu_has_avx512() {
-#ifdef FLAME_KERNEL_AVX512
-    __builtin_cpu_init();
-    return __builtin_cpu_supports("avx512f");
-#else
-    return false;
-#endif
-}
-
 // The process's choice (the CPU's, or a test's force_kernel_isa): atomic,
 // since flames on other threads read it while a test may set it.
 std::atomic<KernelIsa> &isa_in_use() {
-    static std::atomic<KernelIsa> isa{cpu_has_avx512() ? KernelIsa::avx512 : KernelIsa::portable};
+    static std::atomic<KernelIsa> isa{cpu_avx512f() ? KernelIsa::avx512 : KernelIsa::portable};
     return isa;
 }
 
@@ -723,7 +707,7 @@ KernelIsa kernel_isa() { return chosen_isa(); }
 void set_kernel_quadrants(bool on) { quadrants_on.store(on, std::memory_order_relaxed); }
 
 void force_kernel_isa(KernelIsa isa) {
-    isa_in_use().store(isa == KernelIsa::avx512 && !cpu_has_avx512() ? KernelIsa::portable : isa,
+    isa_in_use().store(isa == KernelIsa::avx512 && !cpu_avx512f() ? KernelIsa::portable : isa,
                        std::memory_order_relaxed);
 }
 

@@ -9,6 +9,8 @@
 // -ffp-contract=off (no fma: every instruction set rounds the same).
 #include "vortex_kernel.hpp"
 
+#include "cpu.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -219,8 +221,8 @@ bool available(VortexKernel k) {
     switch (k) {
     case VortexKernel::portable: return true;
 #if FLAME_VORTEX_X86
-    case VortexKernel::avx2: return __builtin_cpu_supports("avx2");
-    case VortexKernel::avx512: return __builtin_cpu_supports("avx512f");
+    case VortexKernel::avx2: return cpu_avx2();
+    case VortexKernel::avx512: return cpu_avx512f();
 #endif
     default: return false;
     }

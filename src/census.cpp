@@ -16,19 +16,11 @@
 
 namespace flame3d {
 
-namespace {
-
-bool dead_at(const double *birth, const double *lifetime, uint32_t i, double t) {
-    return t - birth[i] >= lifetime[i];
-}
-
-}  // namespace
-
 Deaths census_portable(const double *birth, const double *lifetime, uint8_t *alive, double t,
                        uint32_t b, uint32_t e) {
     const double *__restrict bi = birth, *__restrict li = lifetime;
     uint64_t n = 0;
-    for (uint32_t i = b; i < e; ++i) n += t - bi[i] >= li[i];
+    for (uint32_t i = b; i < e; ++i) n += dead_at(bi[i], li[i], t);
     Deaths d;
     if (n == 0) {
         std::memset(alive + b, 1, e - b);
@@ -36,11 +28,11 @@ Deaths census_portable(const double *birth, const double *lifetime, uint8_t *ali
     }
     d.count = static_cast<uint32_t>(n);
     d.first = b;
-    while (!dead_at(bi, li, d.first, t)) ++d.first;
+    while (!dead_at(bi[d.first], li[d.first], t)) ++d.first;
     d.last = e - 1;
-    while (!dead_at(bi, li, d.last, t)) --d.last;
+    while (!dead_at(bi[d.last], li[d.last], t)) --d.last;
     std::memset(alive + b, 1, d.first - b);
-    for (uint32_t i = d.first; i <= d.last; ++i) alive[i] = t - bi[i] >= li[i] ? 0 : 1;
+    for (uint32_t i = d.first; i <= d.last; ++i) alive[i] = dead_at(bi[i], li[i], t) ? 0 : 1;
     std::memset(alive + d.last + 1, 1, e - d.last - 1);
     return d;
 }
@@ -85,7 +77,7 @@ __attribute__((target("avx2"))) Deaths census_avx2(const double *birth, const do
         }
     }
     for (; i < e; ++i) {
-        const bool x = t - birth[i] >= lifetime[i];
+        const bool x = dead_at(birth[i], lifetime[i], t);
         alive[i] = x ? 0 : 1;
         if (x) {
             if (d.count++ == 0) d.first = i;

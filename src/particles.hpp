@@ -37,6 +37,11 @@ private:
     T *p_ = nullptr;
 };
 
+// Whether a particle of this birth and lifetime is dead at time t: its age has
+// reached its lifetime (MODEL.md section 1). The one rule, for the store and
+// both censuses (a NaN compares false: alive).
+inline bool dead_at(double birth, double lifetime, double t) { return t - birth >= lifetime; }
+
 // The dead among the live particles at one time, found by any pass that reads
 // them (the substep's first, for the dead at its end), per worker, then
 // merged: which and how many, so the removal visits only the span [first,
@@ -105,7 +110,7 @@ struct ParticleStore {
         set_base(0);
     }
 
-    bool dead(uint32_t i, double t) const { return t - birth[i] >= lifetime[i]; }
+    bool dead(uint32_t i, double t) const { return dead_at(birth[i], lifetime[i], t); }
     // The dead at time t among [b, e), and each particle there marked alive
     // or not for a removal (census_marks).
     Deaths census(double t, uint32_t b, uint32_t e) {

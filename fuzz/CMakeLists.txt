@@ -12,7 +12,8 @@ set(FLAME_BUILD_TESTS OFF CACHE BOOL "" FORCE)
 set(FLAME_BUILD_DEMO OFF CACHE BOOL "" FORCE)
 set(FLAME_FUZZ_SANITIZE -fsanitize=address,undefined -fno-sanitize-recover=all
     -fno-omit-frame-pointer)
-add_compile_options(-fsanitize=fuzzer-no-link ${FLAME_FUZZ_SANITIZE} -g -O1)
+add_compile_options(-fsanitize=fuzzer-no-link ${FLAME_FUZZ_SANITIZE} -g -O1
+  -fsanitize-coverage-ignorelist=${CMAKE_CURRENT_SOURCE_DIR}/coverage-ignore.txt)
 add_link_options(${FLAME_FUZZ_SANITIZE})
 # Only the static library is built here (make's targets name the fuzzers):
 # the shared one links with --no-undefined, which the sanitizer runtime of an

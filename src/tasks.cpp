@@ -24,15 +24,16 @@ namespace flame3d {
 // time the caller has run out of chunks is shut out of it (the job is
 // closed), so a thread still waking up never holds the caller back: the job
 // ran on those that were there. Waiting spins a little before it sleeps on a
-// condition variable: a step is a dozen jobs in a row, and a futex wake-up
-// costs tens of microseconds each time (the spin is what OpenMP runtimes do).
-// On this project's machine (a virtual one) a wake-up cost the caller 17 us
-// and the thread took 20 more to arrive, and after the whole machine had
-// idled for a frame far more: with jobs that waited for every thread, a step
-// of 10^4 particles a frame apart took 1.85 ms on two threads against 0.023
-// on one (bench_scaling --paced). So a job is asked of sleeping threads once
-// (until one wakes, later jobs do not ask again), is not waited for by them,
-// and a small one is not asked of them at all (TaskSystem::run).
+// condition variable: a step is a dozen jobs in a row, each of which would
+// otherwise pay a futex wake-up (the spin is what OpenMP runtimes do). On
+// this project's machine (a virtual one) the notify itself costs the caller
+// about 6 us and the thread runs 3 us later (bench_scaling --paced, after 5
+// ms idle), but a thread woken after the machine has idled helps late: with
+// jobs that waited for every thread, a step of 10^4 particles a frame apart
+// took about 1.9 ms on two threads against 0.023 on one (docs/performance.md,
+// "A frame apart"). So a job is asked of sleeping threads once (until one
+// wakes, later jobs do not ask again), is not waited for by them, and a
+// small one is not asked of them at all (TaskSystem::run).
 struct TaskSystem::Pool {
     static constexpr int spins = 20000;  // pause instructions: about 360 us on this project's machine
 

@@ -43,7 +43,7 @@ Simulation::Simulation(const Scene &scene, uint64_t seed, uint32_t capacity)
         static_cast<uint32_t>(param_info(FLAME_PARAM_VORTEX_COUNT).max_value) +
         static_cast<uint32_t>(scene_.fixed.size());
     states_.reserve(max_vortices);
-    lanes_.reserve(max_vortices);
+    for (VortexArrays &l : lanes_) l.reserve(max_vortices);
     bounds_.resize(max_vortices);
     grid_.reserve(max_vortices);
     tree_.reserve(capacity);
@@ -97,11 +97,11 @@ void Simulation::set_effects(uint32_t mask) {
 // effect costs no work and no branch per particle.
 void Simulation::rebuild_pipeline() {
     term_count_ = 0;
-    if (effects_ & (FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES))
-        terms_[term_count_++] = &Simulation::vortex_term;
-    if (effects_ & FLAME_EFFECT_BUOYANCY) terms_[term_count_++] = &Simulation::buoyancy_term;
-    if (effects_ & FLAME_EFFECT_INTERACTION) terms_[term_count_++] = &Simulation::interaction_term;
-    if (effects_ & FLAME_EFFECT_WIND) terms_[term_count_++] = &Simulation::wind_term;
+    if (effects_ & (FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES)) terms_[term_count_++] = Term::vortex;
+    if (effects_ & FLAME_EFFECT_BUOYANCY) terms_[term_count_++] = Term::buoyancy;
+    if (effects_ & FLAME_EFFECT_INTERACTION) terms_[term_count_++] = Term::interaction;
+    if (effects_ & FLAME_EFFECT_WIND) terms_[term_count_++] = Term::wind;
+    pointwise_ = (effects_ & FLAME_EFFECT_INTERACTION) == 0;
 }
 
 void Simulation::set_transform(const float m[16], const double inv[9]) {
@@ -232,126 +232,171 @@ VortexField::Selection Simulation::vortex_selection() const {
     return sel;
 }
 
-// F_s: the sum of w over the selected vortices, each at the particle's stage
-// time. Visits every vortex, or only those the grid lists near the particle.
-// Parallel over the particles alive before the substep; the newborns (few,
-// and each needing the field at its own time in shared scratch) follow on
-// the calling thread.
-void Simulation::vortex_term(const Stage &g) {
-    ParticleStore &s = particles_;
-    const VortexField::Selection sel = vortex_selection();
-    VortexState *st = states_.data();
-    const uint32_t nv = field_.states_at(g.common_time(), sel, st);
-    const uint64_t drifted = sel.drift ? field_.random_count() : 0;
-    if (nv == 0) {
-        if (g.clear) zero_velocities(g);
-        return;
-    }
-    counters_.drift += drifted;
-    const VortexLanes lanes = lanes_.lanes(nv);
-    for (uint32_t j = 0; j < nv; ++j) lanes.set(j, st[j]);
-    auto add = [&s](uint32_t i, Vec3 w) { s.vx[i] += w.x; s.vy[i] += w.y; s.vz[i] += w.z; };
-    const bool use_grid = grid_mode_ == 1 || (grid_mode_ == -1 && nv > grid_threshold);
-    if (!use_grid) {
-        tasks_->parallel_for(g.first_newborn, min_range_heavy, [&](uint32_t b, uint32_t e, uint32_t worker) {
-            clear_velocities(g, b, e, worker);
-            vortex_sum(lanes, g.x + b, g.y + b, g.z + b, e - b, s.vx.data() + b, s.vy.data() + b,
-                       s.vz.data() + b);
-        });
-        // The newborns, each at its own time: own_lanes of them at once, the
-        // vortex states at their times computed a block of vortices at a time
-        // on the worker's stack (state_at writes no scratch).
-        const uint32_t first = g.first_newborn, born = s.count - first;
-        tasks_->parallel_for(born, min_range_heavy, [&](uint32_t b, uint32_t e, uint32_t worker) {
-            constexpr uint32_t L = own_lanes, block = OwnStates::block;
-            clear_velocities(g, first + b, first + e, worker);
-            OwnStates own;
-            for (uint32_t c = b; c < e; c += L) {
-                const uint32_t k = std::min(L, e - c);
-                double px[L], py[L], pz[L], t[L], wx[L] = {}, wy[L] = {}, wz[L] = {};
-                for (uint32_t l = 0; l < L; ++l) {
-                    const uint32_t i = first + c + (l < k ? l : 0);
-                    px[l] = g.x[i]; py[l] = g.y[i]; pz[l] = g.z[i];
-                    t[l] = g.newborn_time(s.birth[i]);
-                }
-                for (uint32_t j0 = 0; j0 < nv; j0 += block) {
-                    const uint32_t m = std::min(block, nv - j0);
-                    for (uint32_t j = 0; j < m; ++j) {
-                        VortexState v0 = field_.state_at(j0 + j, t[0], sel);
-                        own.set(j, 0, v0);
-                        for (uint32_t l = 1; l < L; ++l)  // padding lanes repeat lane 0
-                            own.set(j, l, l < k ? field_.state_at(j0 + j, t[l], sel) : v0);
-                    }
-                    vortex_accumulate_own(own, m, px, py, pz, wx, wy, wz);
-                }
-                for (uint32_t l = 0; l < k; ++l) add(first + c + l, {wx[l], wy[l], wz[l]});
+// A stage's pointwise terms, prepared: F_s's vortex states at the stage's
+// common time (the newborns compute their own in the ranges, each at its own
+// time) and the grid that lists them near a place, built once a substep
+// over all of it; the buoyancy's and the wind's constants.
+PreparedStage Simulation::prepare(const Stage &g, VortexArrays &arrays) {
+    PreparedStage p;
+    p.g = g;
+    const Params &par = scene_.params;
+    for (int k = 0; k < term_count_; ++k) {
+        switch (terms_[k]) {
+        case Term::vortex: {
+            p.sel = vortex_selection();
+            VortexState *st = states_.data();
+            const uint32_t nv = field_.states_at(g.common_time(), p.sel, st);
+            if (nv == 0) break;
+            p.vortices = nv;
+            p.lanes = arrays.lanes(nv);
+            for (uint32_t j = 0; j < nv; ++j) p.lanes.set(j, st[j]);
+            p.grid = grid_mode_ == 1 || (grid_mode_ == -1 && nv > grid_threshold);
+            // The grid holds each vortex's sphere over the whole substep:
+            // built once, it serves every stage.
+            if (p.grid && !grid_built_) {
+                field_.bounds_over(g.t0, g.t1, p.sel, bounds_.data());
+                grid_.build(bounds_.data(), nv);
+                grid_built_ = true;
             }
-        });
-        counters_.drift += drifted * born;
-        counters_.vortex += uint64_t{s.count} * nv;
-        return;
-    }
-    // The grid holds each vortex's sphere over the whole substep: built once,
-    // it serves every stage. For a newborn only the listed vortices' states at
-    // its own time are computed, a block at a time on the worker's stack
-    // (state_at writes no scratch: newborns run in parallel too). Visits are
-    // counted per worker and summed after, so the totals do not depend on the
-    // split.
-    if (!grid_built_) {
-        field_.bounds_over(g.t0, g.t1, sel, bounds_.data());
-        grid_.build(bounds_.data(), nv);
-        grid_built_ = true;
-    }
-    WorkerCounts *wc = worker_counts_;
-    for (uint32_t w = 0; w < tasks_->workers(); ++w) wc[w] = WorkerCounts();
-    tasks_->parallel_for(s.count, min_range_heavy, [&](uint32_t b, uint32_t e, uint32_t worker) {
-        WorkerCounts &c = wc[worker];
-        clear_velocities(g, b, e, worker);
-        VortexBlock own;
-        for (uint32_t i = b; i < e; ++i) {
-            const Vec3 x{g.x[i], g.y[i], g.z[i]};
-            uint32_t m;
-            const uint32_t *list = grid_.query(x, &m);
-            Vec3 w;
-            if (i < g.first_newborn) {
-                vortex_accumulate(lanes, list, m, x, w);
-            } else {
-                const double t = g.newborn_time(s.birth[i]);
-                for (uint32_t j0 = 0; j0 < m; j0 += VortexBlock::size) {
-                    const uint32_t k = std::min(VortexBlock::size, m - j0);
-                    const VortexLanes block = own.lanes(k);
-                    for (uint32_t j = 0; j < k; ++j) block.set(j, field_.state_at(list[j0 + j], t, sel));
-                    vortex_accumulate(block, nullptr, k, x, w);
-                }
-                c.drift += sel.drift ? m : 0;
-            }
-            add(i, w);
-            c.vortex += m;
+            break;
         }
-    });
-    for (uint32_t w = 0; w < tasks_->workers(); ++w) {
-        counters_.vortex += wc[w].vortex;
-        counters_.drift += wc[w].drift;
+        case Term::buoyancy:
+            p.curve = static_cast<int>(par[FLAME_PARAM_TEMPERATURE_CURVE]);
+            p.e_max = par[FLAME_PARAM_TEMPERATURE_MAX];
+            p.k_a = par[FLAME_PARAM_BUOYANCY_K];
+            p.tc = g.common_time();
+            break;
+        case Term::wind: {
+            // A constant wind, given in world space, in the flame's frame.
+            const double wx = par[FLAME_PARAM_WIND_X], wy = par[FLAME_PARAM_WIND_Y], wz = par[FLAME_PARAM_WIND_Z];
+            const double *m = flame_from_world_;
+            p.wind[0] = m[0] * wx + m[1] * wy + m[2] * wz;
+            p.wind[1] = m[3] * wx + m[4] * wy + m[5] * wz;
+            p.wind[2] = m[6] * wx + m[7] * wy + m[8] * wz;
+            break;
+        }
+        case Term::interaction:
+            break;
+        }
+    }
+    return p;
+}
+
+// What one evaluation of a prepared stage costs (flame_stats), but the
+// grid's visits, which the ranges count per worker.
+void Simulation::count(const PreparedStage &p) {
+    const uint32_t n = particles_.count;
+    counters_.force += n;
+    for (int k = 0; k < term_count_; ++k) {
+        switch (terms_[k]) {
+        case Term::vortex:
+            if (p.vortices == 0) break;
+            if (p.sel.drift) {
+                counters_.drift += field_.random_count();
+                if (!p.grid) counters_.drift += field_.random_count() * (n - p.g.first_newborn);
+            }
+            if (!p.grid) counters_.vortex += uint64_t{n} * p.vortices;
+            break;
+        case Term::buoyancy: counters_.buoyancy += n; break;
+        case Term::wind: counters_.wind += n; break;
+        case Term::interaction: break;
+        }
     }
 }
 
-// F_a = k_a e(t) U, e at each particle's stage time.
-void Simulation::buoyancy_term(const Stage &g) {
+// F_s over [b, e): the sum of w over the selected vortices, each at the
+// particle's stage time. Visits every vortex, or only those the grid lists
+// near the particle. The newborns (from first_newborn on) each see the
+// vortices at their own time: computed a block of vortices at a time on the
+// worker's stack (state_at writes no scratch).
+void Simulation::vortex_range(const PreparedStage &p, uint32_t b, uint32_t e, uint32_t worker) {
+    const uint32_t nv = p.vortices;
+    if (nv == 0 || b >= e) return;
     ParticleStore &s = particles_;
-    const Params &p = scene_.params;
-    const int curve = static_cast<int>(p[FLAME_PARAM_TEMPERATURE_CURVE]);
-    const double e_max = p[FLAME_PARAM_TEMPERATURE_MAX], k_a = p[FLAME_PARAM_BUOYANCY_K];
-    const double tc = g.common_time();
-    tasks_->parallel_for_light(s.count, min_range_light, [&](uint32_t b, uint32_t e, uint32_t worker) {
-        clear_velocities(g, b, e, worker);
-        // Those alive before the substep at one time; the newborns each at
-        // its own (in vectors where the CPU allows).
+    const Stage &g = p.g;
+    auto add = [&s](uint32_t i, Vec3 w) { s.vx[i] += w.x; s.vy[i] += w.y; s.vz[i] += w.z; };
+    if (!p.grid) {
         const uint32_t m = std::min(std::max(b, g.first_newborn), e);
-        add_buoyancy(curve, e_max, k_a, tc, s.birth.data(), s.lifetime.data(), s.vy.data(), b, m);
-        add_newborn_buoyancy(curve, e_max, k_a, g.c, g.t1, s.birth.data(), s.lifetime.data(),
-                             s.vy.data(), m, e);
-    });
-    counters_.buoyancy += s.count;
+        if (b < m)
+            vortex_sum(p.lanes, g.x + b, g.y + b, g.z + b, m - b, s.vx.data() + b, s.vy.data() + b,
+                       s.vz.data() + b);
+        // The newborns own_lanes at once.
+        constexpr uint32_t L = own_lanes, block = OwnStates::block;
+        OwnStates own;
+        for (uint32_t c = m; c < e; c += L) {
+            const uint32_t k = std::min(L, e - c);
+            double px[L], py[L], pz[L], t[L], wx[L] = {}, wy[L] = {}, wz[L] = {};
+            for (uint32_t l = 0; l < L; ++l) {
+                const uint32_t i = c + (l < k ? l : 0);
+                px[l] = g.x[i]; py[l] = g.y[i]; pz[l] = g.z[i];
+                t[l] = g.newborn_time(s.birth[i]);
+            }
+            for (uint32_t j0 = 0; j0 < nv; j0 += block) {
+                const uint32_t mj = std::min(block, nv - j0);
+                for (uint32_t j = 0; j < mj; ++j) {
+                    VortexState v0 = field_.state_at(j0 + j, t[0], p.sel);
+                    own.set(j, 0, v0);
+                    for (uint32_t l = 1; l < L; ++l)  // padding lanes repeat lane 0
+                        own.set(j, l, l < k ? field_.state_at(j0 + j, t[l], p.sel) : v0);
+                }
+                vortex_accumulate_own(own, mj, px, py, pz, wx, wy, wz);
+            }
+            for (uint32_t l = 0; l < k; ++l) add(c + l, {wx[l], wy[l], wz[l]});
+        }
+        return;
+    }
+    // Visits are counted per worker and summed after, so the totals do not
+    // depend on the split.
+    WorkerCounts &c = worker_counts_[worker];
+    VortexBlock own;
+    for (uint32_t i = b; i < e; ++i) {
+        const Vec3 x{g.x[i], g.y[i], g.z[i]};
+        uint32_t m;
+        const uint32_t *list = grid_.query(x, &m);
+        Vec3 w;
+        if (i < g.first_newborn) {
+            vortex_accumulate(p.lanes, list, m, x, w);
+        } else {
+            const double t = g.newborn_time(s.birth[i]);
+            for (uint32_t j0 = 0; j0 < m; j0 += VortexBlock::size) {
+                const uint32_t k = std::min(VortexBlock::size, m - j0);
+                const VortexLanes block = own.lanes(k);
+                for (uint32_t j = 0; j < k; ++j) block.set(j, field_.state_at(list[j0 + j], t, p.sel));
+                vortex_accumulate(block, nullptr, k, x, w);
+            }
+            c.drift += p.sel.drift ? m : 0;
+        }
+        add(i, w);
+        c.vortex += m;
+    }
+}
+
+// F_a = k_a e(t) U over [b, e), e at each particle's stage time: those alive
+// before the substep at one time, the newborns each at its own (in vectors
+// where the CPU allows).
+void Simulation::buoyancy_range(const PreparedStage &p, uint32_t b, uint32_t e) {
+    ParticleStore &s = particles_;
+    const uint32_t m = std::min(std::max(b, p.g.first_newborn), e);
+    add_buoyancy(p.curve, p.e_max, p.k_a, p.tc, s.birth.data(), s.lifetime.data(), s.vy.data(), b, m);
+    add_newborn_buoyancy(p.curve, p.e_max, p.k_a, p.g.c, p.g.t1, s.birth.data(), s.lifetime.data(),
+                         s.vy.data(), m, e);
+}
+
+void Simulation::wind_range(const PreparedStage &p, uint32_t b, uint32_t e) {
+    ParticleStore &s = particles_;
+    const double fx = p.wind[0], fy = p.wind[1], fz = p.wind[2];
+    for (uint32_t i = b; i < e; ++i) {
+        s.vx[i] += fx; s.vy[i] += fy; s.vz[i] += fz;
+    }
+}
+
+void Simulation::add_term(Term t, const PreparedStage &p, uint32_t b, uint32_t e, uint32_t worker) {
+    switch (t) {
+    case Term::vortex: vortex_range(p, b, e, worker); break;
+    case Term::buoyancy: buoyancy_range(p, b, e); break;
+    case Term::wind: wind_range(p, b, e); break;
+    case Term::interaction: break;  // not pointwise: interaction_term
+    }
 }
 
 // F_r at the stage's positions: the exact all-pairs sum, or Barnes-Hut.
@@ -371,26 +416,7 @@ void Simulation::interaction_term(const Stage &g) {
     counters_.pairs += s.count > 0 ? uint64_t{s.count} * (s.count - 1) : 0;
 }
 
-// A constant wind, given in world space, in the flame's frame.
-void Simulation::wind_term(const Stage &g) {
-    ParticleStore &s = particles_;
-    const Params &p = scene_.params;
-    const double wx = p[FLAME_PARAM_WIND_X], wy = p[FLAME_PARAM_WIND_Y], wz = p[FLAME_PARAM_WIND_Z];
-    const double *m = flame_from_world_;
-    const double fx = m[0] * wx + m[1] * wy + m[2] * wz;
-    const double fy = m[3] * wx + m[4] * wy + m[5] * wz;
-    const double fz = m[6] * wx + m[7] * wy + m[8] * wz;
-    tasks_->parallel_for_light(s.count, min_range_light, [&](uint32_t b, uint32_t e, uint32_t worker) {
-        clear_velocities(g, b, e, worker);
-        for (uint32_t i = b; i < e; ++i) {
-            s.vx[i] += fx; s.vy[i] += fy; s.vz[i] += fz;
-        }
-    });
-    counters_.wind += s.count;
-}
-
 void Simulation::clear_velocities(const Stage &g, uint32_t b, uint32_t e, uint32_t worker) {
-    if (!g.clear) return;
     ParticleStore &s = particles_;
     if (g.census) deaths_[worker].merge(s.census(g.t1, b, e));
     std::fill(s.vx.data() + b, s.vx.data() + e, 0.0);
@@ -398,99 +424,156 @@ void Simulation::clear_velocities(const Stage &g, uint32_t b, uint32_t e, uint32
     std::fill(s.vz.data() + b, s.vz.data() + e, 0.0);
 }
 
-void Simulation::zero_velocities(const Stage &g) {
-    tasks_->parallel_for_light(particles_.count, min_range_light,
-                         [&](uint32_t b, uint32_t e, uint32_t worker) { clear_velocities(g, b, e, worker); });
-}
-
-// F = 0, then each term added. The first term zeroes each range of the
-// velocities before it adds to it, in its own pass over the particles (one
-// pass over the memory fewer; the same sums, 0 + w first), but for the
+// F = 0, then each term added in a pass of its own. The first term zeroes
+// each range of the velocities before it adds to it, in its pass (one pass
+// over the memory fewer; the same sums, 0 + w first), but for the
 // interaction, whose forces are scattered (a tree's leaf, a block of pairs):
 // then a pass of its own does it.
 void Simulation::evaluate(const Stage &g) {
     ParticleStore &s = particles_;
-    const bool in_term = term_count_ > 0 && terms_[0] != &Simulation::interaction_term;
-    if (!in_term) {
-        Stage zero = g;
-        zero.clear = true;
-        zero_velocities(zero);
-    }
+    const PreparedStage p = prepare(g, lanes_[0]);
+    count(p);
+    if (term_count_ == 0 || terms_[0] == Term::interaction)
+        tasks_->parallel_for_light(s.count, min_range_light,
+                                   [&](uint32_t b, uint32_t e, uint32_t worker) { clear_velocities(g, b, e, worker); });
     for (int k = 0; k < term_count_; ++k) {
-        Stage gk = g;
-        gk.clear = k == 0 && in_term;
-        gk.census = gk.clear && g.census;
-        (this->*terms_[k])(gk);
+        const Term t = terms_[k];
+        if (t == Term::interaction) {
+            interaction_term(g);
+            continue;
+        }
+        auto pass = [&, t, k](uint32_t b, uint32_t e, uint32_t worker) {
+            if (k == 0) clear_velocities(g, b, e, worker);
+            add_term(t, p, b, e, worker);
+        };
+        if (t == Term::vortex && p.vortices > 0) tasks_->parallel_for(s.count, min_range_heavy, pass);
+        else tasks_->parallel_for_light(s.count, min_range_light, pass);
     }
-    counters_.force += s.count;
 }
 
-// One substep over [t0, t1]: dP/dt = F(P, t), the force acting as a velocity
-// (MODEL.md section 3, "Motion"), integrated by explicit Euler (the paper),
-// the midpoint rule or classic RK4 (sim.integrator). Each particle's update
-// runs from max(t0, its birth) to t1.
-void Simulation::substep(double t0, double t1) {
-    field_.advance_to(scene_, seed_, t1);
-    grid_built_ = false;
+// dP/dt = F(P, t), the force acting as a velocity (MODEL.md section 3,
+// "Motion"), integrated by explicit Euler (the paper), the midpoint rule or
+// classic RK4 (sim.integrator), each particle from max(t0, its birth) to t1:
+// the stages, leaving in (vx, vy, vz) the velocity the update applies. Stage
+// positions are X + a h_i k, with k the last stage's velocity.
+template <class Each, class Eval>
+void Simulation::integrate(double t0, double t1, Each &&each, Eval &&eval) {
     ParticleStore &s = particles_;
-    const uint32_t first = s.count;
-    emit(t1);
-    const uint32_t n = s.count;
-    auto h = [&](uint32_t i) { return t1 - std::max(t0, s.birth[i]); };
-    // Stage positions X + a h_i k, with k the last stage's velocity.
     auto offset = [&](double a) {
-        for_each_particle(n, [&](uint32_t i) {
-            const double d = a * h(i);
-            s.sx[i] = s.x[i] + d * s.vx[i];
-            s.sy[i] = s.y[i] + d * s.vy[i];
-            s.sz[i] = s.z[i] + d * s.vz[i];
+        each([&](uint32_t b, uint32_t e) {
+            for (uint32_t i = b; i < e; ++i) {
+                const double d = a * (t1 - std::max(t0, s.birth[i]));
+                s.sx[i] = s.x[i] + d * s.vx[i];
+                s.sy[i] = s.y[i] + d * s.vy[i];
+                s.sz[i] = s.z[i] + d * s.vz[i];
+            }
         });
     };
-    Stage at_start{s.x.data(), s.y.data(), s.z.data(), 0.0, t0, t1, first};
-    at_start.census = true;  // the dead at t1 (birth and lifetime are fixed)
-    WorkerDeaths *deaths = deaths_;
-    for (uint32_t w = 0; w < tasks_->workers(); ++w) deaths[w] = WorkerDeaths();
-    const Stage staged_half{s.sx.data(), s.sy.data(), s.sz.data(), 0.5, t0, t1, first};
-    const Stage staged_end{s.sx.data(), s.sy.data(), s.sz.data(), 1.0, t0, t1, first};
-    evaluate(at_start);
+    eval(0);
     switch (static_cast<int>(scene_.params[FLAME_PARAM_SIM_INTEGRATOR])) {
     case 0:  // explicit Euler: X += h k1
         break;
     case 1:  // midpoint: X += h F(X + h/2 k1, t + h/2)
         offset(0.5);
-        evaluate(staged_half);
+        eval(1);
         break;
     default: {  // RK4: X += h/6 (k1 + 2 k2 + 2 k3 + k4)
         const double w[3] = {2.0, 2.0, 1.0};
         const double a[3] = {0.5, 0.5, 1.0};
-        for_each_particle(n, [&](uint32_t i) {
-            s.ax[i] = s.vx[i]; s.ay[i] = s.vy[i]; s.az[i] = s.vz[i];
+        each([&](uint32_t b, uint32_t e) {
+            for (uint32_t i = b; i < e; ++i) {
+                s.ax[i] = s.vx[i]; s.ay[i] = s.vy[i]; s.az[i] = s.vz[i];
+            }
         });
         for (int k = 0; k < 3; ++k) {
             offset(a[k]);
-            evaluate(k < 2 ? staged_half : staged_end);
-            for_each_particle(n, [&](uint32_t i) {
-                s.ax[i] += w[k] * s.vx[i];
-                s.ay[i] += w[k] * s.vy[i];
-                s.az[i] += w[k] * s.vz[i];
+            eval(k < 2 ? 1 : 2);
+            each([&](uint32_t b, uint32_t e) {
+                for (uint32_t i = b; i < e; ++i) {
+                    s.ax[i] += w[k] * s.vx[i];
+                    s.ay[i] += w[k] * s.vy[i];
+                    s.az[i] += w[k] * s.vz[i];
+                }
             });
         }
-        for_each_particle(n, [&](uint32_t i) {
-            s.vx[i] = s.ax[i] / 6.0;
-            s.vy[i] = s.ay[i] / 6.0;
-            s.vz[i] = s.az[i] / 6.0;
+        each([&](uint32_t b, uint32_t e) {
+            for (uint32_t i = b; i < e; ++i) {
+                s.vx[i] = s.ax[i] / 6.0;
+                s.vy[i] = s.ay[i] / 6.0;
+                s.vz[i] = s.az[i] / 6.0;
+            }
         });
         break;
     }
     }
-    // The update, and the dead removed: nothing moves when they are the
-    // oldest. Where survivors move (deaths scattered among the oldest), the
-    // span that moves is updated a piece at a time just before it does, on
-    // one worker (the compaction is serial), while the others update the
-    // rest; when that span is more than half the particles, all are updated
-    // in parallel first.
-    for (uint32_t w = 1; w < tasks_->workers(); ++w) deaths[0].merge(deaths[w]);
-    const ParticleStore::Removal removal = s.plan(deaths[0]);
+}
+
+namespace {
+// The evaluations of each stage an integrator makes.
+constexpr int stage_evaluations[3][3] = {{1, 0, 0}, {1, 1, 0}, {1, 2, 1}};
+}  // namespace
+
+// Every term acts on each particle alone: each range of particles runs
+// through all the stages and its update, a block at a time, in one pass (one
+// job where the stages took up to five, and the block's columns in the
+// first-level cache from stage to stage). The same operations on each
+// particle as stage by stage: the same bits. Then the dead are removed.
+void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
+    ParticleStore &s = particles_;
+    const int integrator = static_cast<int>(scene_.params[FLAME_PARAM_SIM_INTEGRATOR]);
+    const int *evaluations = stage_evaluations[std::min(integrator, 2)];
+    const Stage stage[3] = {{s.x.data(), s.y.data(), s.z.data(), 0.0, t0, t1, first, true},
+                            {s.sx.data(), s.sy.data(), s.sz.data(), 0.5, t0, t1, first},
+                            {s.sx.data(), s.sy.data(), s.sz.data(), 1.0, t0, t1, first}};
+    PreparedStage p[3];
+    bool heavy = false;
+    for (int k = 0; k < 3; ++k) {
+        if (evaluations[k] == 0) continue;
+        p[k] = prepare(stage[k], lanes_[k]);
+        for (int r = 0; r < evaluations[k]; ++r) count(p[k]);
+        heavy = heavy || p[k].vortices > 0;
+    }
+    auto pass = [&](uint32_t b, uint32_t e, uint32_t worker) {
+        for (uint32_t c = b; c < e; c += pointwise_block) {
+            const uint32_t ce = std::min(e, c + pointwise_block);
+            integrate(t0, t1, [&](auto &&f) { f(c, ce); }, [&](int k) {
+                clear_velocities(p[k].g, c, ce, worker);
+                for (int j = 0; j < term_count_; ++j) add_term(terms_[j], p[k], c, ce, worker);
+            });
+            advance(s.x.data(), s.y.data(), s.z.data(), s.vx.data(), s.vy.data(), s.vz.data(),
+                    s.birth.data(), t0, t1, first, c, ce);
+        }
+    };
+    if (heavy) tasks_->parallel_for(s.count, min_range_heavy, pass);
+    else tasks_->parallel_for_light(s.count, min_range_light, pass);
+    // The dead removed: nothing moves when they are the oldest.
+    for (uint32_t w = 1; w < tasks_->workers(); ++w) deaths_[0].merge(deaths_[w]);
+    const ParticleStore::Removal removal = s.plan(deaths_[0]);
+    s.compact(removal);
+    s.removed(removal);
+}
+
+// The interaction couples the particles: each stage evaluated over all of
+// them before the next. Then the update, and the dead removed: nothing moves
+// when they are the oldest. Where survivors move (deaths scattered among the
+// oldest), the span that moves is updated a piece at a time just before it
+// does, on one worker (the compaction is serial), while the others update
+// the rest; when that span is more than half the particles, all are updated
+// in parallel first.
+void Simulation::staged_substep(double t0, double t1, uint32_t first) {
+    ParticleStore &s = particles_;
+    const uint32_t n = s.count;
+    const Stage stage[3] = {{s.x.data(), s.y.data(), s.z.data(), 0.0, t0, t1, first, true},
+                            {s.sx.data(), s.sy.data(), s.sz.data(), 0.5, t0, t1, first},
+                            {s.sx.data(), s.sy.data(), s.sz.data(), 1.0, t0, t1, first}};
+    integrate(
+        t0, t1,
+        [&](auto &&f) {
+            tasks_->parallel_for_light(n, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) { f(b, e); });
+        },
+        [&](int k) { evaluate(stage[k]); });
+    for (uint32_t w = 1; w < tasks_->workers(); ++w) deaths_[0].merge(deaths_[w]);
+    const ParticleStore::Removal removal = s.plan(deaths_[0]);
     auto update = [&](uint32_t b, uint32_t e) {
         advance(s.x.data(), s.y.data(), s.z.data(), s.vx.data(), s.vy.data(), s.vz.data(),
                 s.birth.data(), t0, t1, first, b, e);
@@ -509,6 +592,26 @@ void Simulation::substep(double t0, double t1) {
         });
     }
     s.removed(removal);
+}
+
+// One substep over [t0, t1]: the vortex field at t1, the births in it, the
+// particles' motion over it, the dead at t1 removed.
+void Simulation::substep(double t0, double t1) {
+    field_.advance_to(scene_, seed_, t1);
+    grid_built_ = false;
+    ParticleStore &s = particles_;
+    const uint32_t first = s.count;
+    emit(t1);
+    for (uint32_t w = 0; w < tasks_->workers(); ++w) {
+        deaths_[w] = WorkerDeaths();
+        worker_counts_[w] = WorkerCounts();
+    }
+    if (pointwise_ && !force_staged_) pointwise_substep(t0, t1, first);
+    else staged_substep(t0, t1, first);
+    for (uint32_t w = 0; w < tasks_->workers(); ++w) {
+        counters_.vortex += worker_counts_[w].vortex;
+        counters_.drift += worker_counts_[w].drift;
+    }
     if (s.wants_front()) {
         tasks_->parallel_for_light(s.count, min_range_light,
                              [&s](uint32_t b, uint32_t e, uint32_t) { s.move_to_front(b, e); });

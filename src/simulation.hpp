@@ -31,15 +31,25 @@ struct Stage {
     const double *x, *y, *z;
     double c, t0, t1;
     uint32_t first_newborn;
-    // The term given this stage is the first: it zeroes (vx, vy, vz) over
-    // each range before it adds to it, in the same pass (evaluate()).
-    bool clear = false;
-    // And it finds which particles are dead at t1, in the same pass
-    // (ParticleStore::census, per worker into deaths_): the first evaluation
-    // of a substep.
+    // Its first pass (which zeroes (vx, vy, vz) over each range) finds
+    // which particles are dead at t1 there too (ParticleStore::census, per
+    // worker into deaths_): the first evaluation of a substep.
     bool census = false;
     double common_time() const { return t0 + c * (t1 - t0); }
     double newborn_time(double birth) const { return birth + c * (t1 - birth); }
+};
+
+// A stage's terms that act on each particle alone (all but the
+// interaction), prepared on the calling thread: what every range reads.
+struct PreparedStage {
+    Stage g;
+    uint32_t vortices = 0;  // the vortex term's (0: none to visit)
+    VortexLanes lanes{};    // their states at the stage's common time
+    VortexField::Selection sel;
+    bool grid = false;      // visit those the grid lists
+    int curve = 0;          // the buoyancy term's
+    double e_max = 0.0, k_a = 0.0, tc = 0.0;
+    double wind[3] = {0.0, 0.0, 0.0};  // the wind term's, in the flame's frame
 };
 
 class Simulation {
@@ -80,6 +90,9 @@ public:
     // Select vortices with the grid (true) or visit every vortex (false):
     // the same velocities bit for bit. Automatic by default.
     void force_vortex_grid(int mode) { grid_mode_ = mode; }
+    // Evaluate stage by stage even where every term is pointwise (tests: the
+    // one-pass substep must give the same bits).
+    void force_staged(bool on) { force_staged_ = on; }
 
     const Scene &scene() const { return scene_; }
     const ParticleStore &particles() const { return particles_; }
@@ -98,23 +111,38 @@ public:
     double coincidence_distance() const { return 1e-9 * scene_.length_scale; }
 
 private:
-    using Term = void (Simulation::*)(const Stage &st);
+    // The terms of F, in the order they are added.
+    enum class Term : uint8_t { vortex, buoyancy, interaction, wind };
     void rebuild_pipeline();
     void substep(double t0, double t1);
     void emit(double t1);
     VortexField::Selection vortex_selection() const;
-    // F at a stage into (vx, vy, vz): the sum of the enabled terms.
+    // The stages of the integrator over some particles: each(f) runs f(b, e)
+    // over them, eval(k) sets (vx, vy, vz) = F there at stage k (0 at the
+    // substep's start, 1 half way, 2 at its end).
+    template <class Each, class Eval>
+    void integrate(double t0, double t1, Each &&each, Eval &&eval);
+    // Every term acts on each particle alone: the whole substep of a range
+    // runs in one pass (pointwise_substep), else stage by stage.
+    void pointwise_substep(double t0, double t1, uint32_t first);
+    void staged_substep(double t0, double t1, uint32_t first);
+    // The stage's pointwise terms prepared (the vortex states at its time
+    // into `lanes`, the grid built once a substep) and counted.
+    PreparedStage prepare(const Stage &g, VortexArrays &lanes);
+    // What one evaluation of it costs, into counters_ (flame_stats).
+    void count(const PreparedStage &p);
+    // F at a stage into (vx, vy, vz): the sum of the enabled terms, each in a
+    // pass of its own (the interaction's forces are scattered).
     void evaluate(const Stage &st);
-    // (vx, vy, vz) = 0 over [b, e), or over all particles, if g.clear; and
-    // the census there if g.census.
+    // (vx, vy, vz) = 0 over [b, e), and the census there if g.census.
     void clear_velocities(const Stage &g, uint32_t b, uint32_t e, uint32_t worker);
-    void zero_velocities(const Stage &g);
-    // The terms of F; each adds its velocity to (vx, vy, vz), the first
-    // clearing them first (Stage::clear).
-    void vortex_term(const Stage &st);
-    void buoyancy_term(const Stage &st);
+    // The pointwise terms add their velocities over [b, e): one, or all.
+    void vortex_range(const PreparedStage &p, uint32_t b, uint32_t e, uint32_t worker);
+    void buoyancy_range(const PreparedStage &p, uint32_t b, uint32_t e);
+    void wind_range(const PreparedStage &p, uint32_t b, uint32_t e);
+    void add_term(Term t, const PreparedStage &p, uint32_t b, uint32_t e, uint32_t worker);
+    // The interaction: all pairs, or Barnes-Hut; over every particle.
     void interaction_term(const Stage &st);
-    void wind_term(const Stage &st);
     // f(i) for i in [0, n), in parallel; each i independent of the others.
     template <class F>
     void for_each_particle(uint32_t n, F &&f) {
@@ -125,6 +153,9 @@ private:
     // The least particles a task gets: below this the pool's wake-up costs
     // more than the work (light: a few flops a particle; heavy: a vortex sum).
     static constexpr uint32_t min_range_light = 2048, min_range_heavy = 256, min_range_births = 128;
+    // The particles of a range that a pointwise substep takes through all
+    // its stages at a time: their columns stay in the first-level cache.
+    static constexpr uint32_t pointwise_block = 256;
     // What a worker counted, summed after the parallel part: integers, so the
     // totals are the same for any split.
     struct alignas(64) WorkerCounts {  // a cache line each: updated a particle at a time
@@ -139,11 +170,13 @@ private:
     uint32_t effects_;
     Term terms_[4];
     int term_count_ = 0;
+    bool pointwise_ = true;            // no interaction term
+    bool force_staged_ = false;
     VortexField field_;
     std::vector<Emitter> emitters_;
     ParticleStore particles_;
     std::vector<VortexState> states_;  // scratch, room for every vortex
-    VortexArrays lanes_;               // states_ as arrays, for vortex_kernel.hpp
+    VortexArrays lanes_[3];            // states_ as arrays, a stage each (vortex_kernel.hpp)
     std::vector<Box> bounds_;          // scratch, room for every vortex
     VortexGrid grid_;
     InteractionTree tree_;

@@ -14,6 +14,7 @@ extern "C" {
 #include "camera.hpp"
 #include "render.hpp"
 #include "simulation.hpp"
+#include "tasks.hpp"
 
 using namespace flame3d;
 
@@ -155,6 +156,49 @@ static void test_vortex_grid_exact(void **) {
                   static_cast<unsigned long long>(brute.counters().vortex),
                   static_cast<unsigned long long>(grid.counters().vortex), ratio);
     assert_true(ratio > 20.0);
+}
+
+// Where every term acts on each particle alone, a substep takes each range
+// of particles through all its stages and its update in one pass
+// (Simulation::pointwise_substep): the same particles and the same counted
+// work, bit for bit, as evaluating stage by stage over all of them, for every
+// integrator and set of pointwise effects, with the grid and without, deaths
+// scattered among the oldest (jittered lifetimes), steps of one and of
+// several substeps, on one worker and on two.
+static void test_one_pass_equals_staged(void **) {
+    const uint32_t vortices = FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES | FLAME_EFFECT_VORTEX_DRIFT;
+    const uint32_t sets[] = {0, FLAME_EFFECT_BUOYANCY, FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_WIND, vortices,
+                             FLAME_EFFECT_ALL & ~uint32_t{FLAME_EFFECT_INTERACTION}};
+    TaskSystem two;
+    two.use_pool(2);
+    int compared = 0;
+    for (int integrator = 0; integrator < 3; ++integrator)
+        for (uint32_t effects : sets)
+            for (int grid = 0; grid < 2; ++grid)
+                for (uint32_t threads = 1; threads <= 2; ++threads) {
+                    Scene s = all_effects_scene();
+                    s.effects = effects;
+                    s.params[FLAME_PARAM_SIM_INTEGRATOR] = integrator;
+                    s.params[FLAME_PARAM_PARTICLE_LIFETIME_JITTER] = 0.5;
+                    s.params[FLAME_PARAM_EMIT_RATE] = 6000;
+                    s.params[FLAME_PARAM_EMIT_SIZE] = 0.3;
+                    Simulation one_pass(s, 9, 8192), staged(s, 9, 8192);
+                    staged.force_staged(true);
+                    for (Simulation *sim : {&one_pass, &staged}) {
+                        sim->force_vortex_grid(grid);
+                        if (threads == 2) {
+                            sim->reserve_workers(2);
+                            sim->set_tasks(two);
+                        }
+                        for (int i = 0; i < 24; ++i) sim->step(i % 3 == 2 ? 0.1 : 1.0 / 24);
+                    }
+                    assert_true(one_pass.particles().count > 1000);
+                    assert_true(same_positions(one_pass, staged));
+                    assert_true(one_pass.state_hash() == staged.state_hash());
+                    assert_memory_equal(&one_pass.counters(), &staged.counters(), sizeof(Counters));
+                    ++compared;
+                }
+    print_message("%d flames: one pass = stage by stage\n", compared);
 }
 
 // Emitters of every shape, several in one scene: each particle's identity
@@ -323,6 +367,7 @@ int main(void) {
         cmocka_unit_test(test_nothing_enabled),
         cmocka_unit_test(test_fade_is_the_curve),
         cmocka_unit_test(test_vortex_grid_exact),
+        cmocka_unit_test(test_one_pass_equals_staged),
         cmocka_unit_test(test_emitters),
         cmocka_unit_test(test_transform),
         cmocka_unit_test(test_no_accumulation),

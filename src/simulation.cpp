@@ -49,6 +49,7 @@ Simulation::Simulation(const Scene &scene, uint64_t seed, uint32_t capacity)
     tree_.reserve(capacity);
     exact_.reserve(capacity);
     emitters_.resize(scene_.emitters.size());
+    birth_runs_.resize(scene_.emitters.size());
     set_transform(nullptr, nullptr);
     set_effects(effects_ | (scene_.params[FLAME_PARAM_TEMPERATURE_CURVE] == 1.0
                                 ? uint32_t{FLAME_EFFECT_TEMPERATURE_FADE} : 0u));
@@ -185,7 +186,8 @@ double Simulation::temperature_of(uint32_t i) const {
 }
 
 // Births before t1 not yet emitted (those in [t0, t1) of the substep), each at
-// its exact time (MODEL.md section 1), emitter by emitter.
+// its exact time (MODEL.md section 1), emitter by emitter: their places in
+// the store planned here, the particles made by born().
 void Simulation::emit(double t1) {
     const Params &p = scene_.params;
     // Births that are sure to be dead at t1 (older than the longest possible
@@ -193,11 +195,11 @@ void Simulation::emit(double t1) {
     const double T_longest =
         p[FLAME_PARAM_PARTICLE_LIFETIME] * (1.0 + 0.5 * p[FLAME_PARAM_PARTICLE_LIFETIME_JITTER]);
     ParticleStore &s = particles_;
+    birth_run_count_ = 0;
     for (uint32_t e = 0; e < emitters_.size(); ++e) {
         Emitter &em = emitters_[e];
         const uint64_t n = em.count_before(t1);
         if (n == 0) continue;
-        const EmitterSpec spec = Emitter::spec(scene_, e);
         const uint64_t first = em.next();
         uint64_t lo = 0, hi = n;
         while (lo < hi) {
@@ -206,19 +208,26 @@ void Simulation::emit(double t1) {
         }
         const uint64_t dead = lo, live = n - dead;
         const auto stored = static_cast<uint32_t>(std::min<uint64_t>(live, s.capacity - s.count));
-        // Each birth is a function of its index alone (counter-based draws):
-        // in parallel, the same particles for any split.
-        const uint32_t base = s.count;
-        tasks_->parallel_for_light(stored, min_range_births, [&](uint32_t b, uint32_t end, uint32_t) {
-            const uint32_t i = base + b;
-            em.births(scene_, spec, seed_, e, first + dead + b, end - b,
-                      {s.x.data() + i, s.y.data() + i, s.z.data() + i, s.birth.data() + i,
-                       s.lifetime.data() + i, s.id.data() + i});
-        });
+        if (stored > 0) birth_runs_[birth_run_count_++] = {e, s.count, stored, first + dead, Emitter::spec(scene_, e)};
         s.count += stored;
         emitted_ += n;
         dropped_ += live - stored;
         em.consume(n);
+    }
+}
+
+// The planned births at places [b, e) of the store. Each birth is a function
+// of its index alone (counter-based draws): in parallel, the same particles
+// for any split.
+void Simulation::born(uint32_t b, uint32_t e) {
+    ParticleStore &s = particles_;
+    for (uint32_t r = 0; r < birth_run_count_; ++r) {
+        const BirthRun &run = birth_runs_[r];
+        const uint32_t lo = std::max(b, run.at), hi = std::min(e, run.at + run.count);
+        if (lo >= hi) continue;
+        emitters_[run.emitter].births(scene_, run.spec, seed_, run.emitter, run.k0 + (lo - run.at), hi - lo,
+                                      {s.x.data() + lo, s.y.data() + lo, s.z.data() + lo,
+                                       s.birth.data() + lo, s.lifetime.data() + lo, s.id.data() + lo});
     }
 }
 
@@ -514,10 +523,11 @@ constexpr int stage_evaluations[3][3] = {{1, 0, 0}, {1, 1, 0}, {1, 2, 1}};
 }  // namespace
 
 // Every term acts on each particle alone: each range of particles runs
-// through all the stages and its update, a block at a time, in one pass (one
-// job where the stages took up to five, and the block's columns in the
-// first-level cache from stage to stage). The same operations on each
-// particle as stage by stage: the same bits. Then the dead are removed.
+// through its births (the newborns' part), all the stages and its update, a
+// block at a time, in one pass (one job where births and stages took up to
+// six, the block's columns in the first-level cache from stage to stage, and
+// the newborns made by the worker that moves them). The same operations on
+// each particle as stage by stage: the same bits. Then the dead are removed.
 void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
     ParticleStore &s = particles_;
     const int integrator = static_cast<int>(scene_.params[FLAME_PARAM_SIM_INTEGRATOR]);
@@ -536,6 +546,7 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
     auto pass = [&](uint32_t b, uint32_t e, uint32_t worker) {
         for (uint32_t c = b; c < e; c += pointwise_block) {
             const uint32_t ce = std::min(e, c + pointwise_block);
+            if (ce > first) born(std::max(c, first), ce);
             integrate(t0, t1, [&](auto &&f) { f(c, ce); }, [&](int k) {
                 clear_velocities(p[k].g, c, ce, worker);
                 for (int j = 0; j < term_count_; ++j) add_term(terms_[j], p[k], c, ce, worker);
@@ -563,6 +574,8 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
 void Simulation::staged_substep(double t0, double t1, uint32_t first) {
     ParticleStore &s = particles_;
     const uint32_t n = s.count;
+    tasks_->parallel_for_light(n - first, min_range_births,
+                               [&](uint32_t b, uint32_t e, uint32_t) { born(first + b, first + e); });
     const Stage stage[3] = {{s.x.data(), s.y.data(), s.z.data(), 0.0, t0, t1, first, true},
                             {s.sx.data(), s.sy.data(), s.sz.data(), 0.5, t0, t1, first},
                             {s.sx.data(), s.sy.data(), s.sz.data(), 1.0, t0, t1, first}};

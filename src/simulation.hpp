@@ -116,6 +116,7 @@ private:
     void rebuild_pipeline();
     void substep(double t0, double t1);
     void emit(double t1);
+    void born(uint32_t b, uint32_t e);
     VortexField::Selection vortex_selection() const;
     // The stages of the integrator over some particles: each(f) runs f(b, e)
     // over them, eval(k) sets (vx, vy, vz) = F there at stage k (0 at the
@@ -174,6 +175,16 @@ private:
     bool force_staged_ = false;
     VortexField field_;
     std::vector<Emitter> emitters_;
+    // A substep's births: emitter `emitter`'s particles k0 .. k0 + count - 1
+    // at the store's places at .. at + count - 1 (emit() plans them, born()
+    // makes them); one run an emitter at most.
+    struct BirthRun {
+        uint32_t emitter, at, count;
+        uint64_t k0;
+        EmitterSpec spec;
+    };
+    std::vector<BirthRun> birth_runs_;
+    uint32_t birth_run_count_ = 0;
     ParticleStore particles_;
     std::vector<VortexState> states_;  // scratch, room for every vortex
     VortexArrays lanes_[3];            // states_ as arrays, a stage each (vortex_kernel.hpp)

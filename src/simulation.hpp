@@ -155,8 +155,11 @@ private:
     // more than the work (light: a few flops a particle; heavy: a vortex sum).
     static constexpr uint32_t min_range_light = 2048, min_range_heavy = 256, min_range_births = 128;
     // The particles of a range that a pointwise substep takes through all
-    // its stages at a time: their columns stay in the first-level cache.
-    static constexpr uint32_t pointwise_block = 256;
+    // its stages at a time: their columns (96 KB) stay in the second-level
+    // cache from stage to stage. Side by side with 256 (its columns in the
+    // first-level cache), light steps of 10^4 took 3-5% less time, of 10^6
+    // the same or less (two builds side by side in one process, CPUs far apart).
+    static constexpr uint32_t pointwise_block = 1024;
     // What a worker counted, summed after the parallel part: integers, so the
     // totals are the same for any split.
     struct alignas(64) WorkerCounts {  // a cache line each: updated a particle at a time

@@ -164,6 +164,11 @@ if(FLAME_BUILD_BENCH)
   add_executable(bench_scaling bench/bench_scaling.cpp)
   target_link_libraries(bench_scaling PRIVATE flame3d Threads::Threads)
   target_compile_options(bench_scaling PRIVATE ${FLAME_WARNINGS})
+  # Two builds' libraries side by side in one process (not run by make bench).
+  add_executable(bench_ab bench/bench_ab.cpp)
+  target_include_directories(bench_ab PRIVATE include)
+  target_link_libraries(bench_ab PRIVATE ${CMAKE_DL_LIBS})
+  target_compile_options(bench_ab PRIVATE ${FLAME_WARNINGS})
   # The CPU renderer against llvmpipe on the same mesh (issue 7).
   if(NOT TARGET PkgConfig::OSMESA)
     pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)

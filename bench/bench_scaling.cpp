@@ -530,7 +530,7 @@ int main(int argc, char **argv) {
             std::fprintf(csv, "pass_floor_columns,2,%u,%.6f\n", n, pf.columns / 1e3);
         }
     }
-    std::printf("\nscenes of light terms, one step (Euler), ms\n");
+    std::printf("\nscenes of light terms, one step (Euler; 4 in a row, the last 2 timed), ms\n");
     std::printf("%-24s %6s %8s %12s %12s %8s %s\n", "effects", "jitter", "N", "1 thread", "2 threads",
                 "speed-up", "hashes");
     for (const Light &l : lights)
@@ -540,8 +540,13 @@ int main(int argc, char **argv) {
                 uint64_t hash[3] = {0, 0, 0};
                 flame_t *f[3] = {nullptr, full_flame(n, 0, 0.0, 1, jitter), full_flame(n, 0, 0.0, 2, jitter)};
                 for (int k = 1; k <= 2; ++k) require(flame_set_effects(f[k], l.effects), f[k], "effects");
-                const int reps = std::max(1, static_cast<int>((n <= 10000 ? 301 : n <= 100000 ? 101 : 21) * quick));
-                time_side_by_side(f, reps, [&](flame_t *g) { require(flame_step(g, dt), g, "step"); }, ms);
+                // Four steps of a flame in a row, the last two timed, the
+                // flames on one and two threads taking turns: a loop of
+                // steps, whose pool threads do not fall asleep while the other
+                // flame steps (a step of 10^4 with the vortices on one thread
+                // is about the pool's spin; a frame apart is its own section).
+                const int reps = std::max(1, static_cast<int>((n <= 10000 ? 151 : n <= 100000 ? 51 : 11) * quick));
+                time_side_by_side(f, reps, [&](flame_t *g) { require(flame_step(g, dt), g, "step"); }, ms, 0, 4);
                 for (int k = 1; k <= 2; ++k) {
                     require(flame_state_hash(f[k], &hash[k]), f[k], "hash");
                     flame_destroy(f[k]);

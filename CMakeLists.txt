@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-project(flame3d VERSION 0.2.0 LANGUAGES C CXX)
+project(flame3d VERSION 0.3.0 LANGUAGES C CXX)
 
 option(FLAME_WERROR "Treat warnings as errors" OFF)
 option(FLAME_BUILD_TESTS "Build the cmocka tests" ON)
@@ -56,6 +56,7 @@ set(FLAME_SOURCES
   src/interaction.cpp
   src/interaction_avx512.cpp
   src/interaction_kernel.cpp
+  src/memory.cpp
   src/message.cpp
   src/params.cpp
   src/presets.cpp

@@ -47,7 +47,7 @@ extern "C" {
 /* ---- Version ------------------------------------------------------------ */
 
 #define FLAME_VERSION_MAJOR 0
-#define FLAME_VERSION_MINOR 2
+#define FLAME_VERSION_MINOR 3
 #define FLAME_VERSION_PATCH 0
 /** The version this header belongs to: MAJOR*10000 + MINOR*100 + PATCH. */
 #define FLAME_VERSION_NUMBER \
@@ -88,6 +88,20 @@ FLAME_API const char *flame_last_error(const flame_t *f);
 /* ---- Creation ----------------------------------------------------------- */
 
 /**
+ * The host's memory for a flame (flame_config.mem_alloc, mem_free; libjxl's
+ * memory manager, zstd's customMem): mem_alloc returns `size` bytes aligned as
+ * malloc aligns them, or NULL when it has none (the call then fails with
+ * FLAME_ERR_OUT_OF_MEMORY and changes nothing); mem_free gives back a block
+ * mem_alloc returned (never NULL). Both get the config's mem_user. They are
+ * called during flame_create() and flame_destroy() and the calls that say
+ * they may allocate (flame_set_param of vortex.count, flame_set_threads,
+ * flame_set_task_callbacks, and a failing call's message), on the thread
+ * making the call; never by flame_step() or the renders.
+ */
+typedef void *flame_alloc_fn(void *user, size_t size);
+typedef void flame_free_fn(void *user, void *block);
+
+/**
  * Creation options. Always fill with flame_config_init() first, then change
  * fields: new fields are appended at the end in later versions, and
  * struct_size tells the library which fields the caller knows.
@@ -112,6 +126,20 @@ typedef struct flame_config {
                                  with FLAME_ERR_PARSE and a message giving the
                                  line, the column and what was expected. Read
                                  only during flame_create(). */
+    /* ---- 0.3 ---- */
+    flame_alloc_fn *mem_alloc; /**< NULL (default): the C++ runtime's operator
+                                    new. Else, with mem_free (both or neither),
+                                    where every block the flame keeps comes
+                                    from: its particles, scratch, scene, pool
+                                    and messages, until flame_destroy() gives
+                                    them all back. Not from it: a scene text's
+                                    parse (freed before flame_create returns),
+                                    the built-in presets (made once a process,
+                                    shared), the pool's threads themselves
+                                    (their stacks, the C++ runtime's state of
+                                    each) and flame_create's own messages. */
+    flame_free_fn *mem_free;   /**< with mem_alloc */
+    void *mem_user;            /**< passed to both; may be NULL */
 } flame_config;
 
 /** Fill cfg with the defaults and set cfg->struct_size. cfg NULL: no-op. */

@@ -9,6 +9,7 @@
 
 #include "camera.hpp"
 #include "flame3d.h"
+#include "memory.hpp"
 #include "message.hpp"
 #include "params.hpp"
 #include "presets.hpp"
@@ -17,14 +18,17 @@
 #include "simulation.hpp"
 #include "tasks.hpp"
 
+// Made and freed with the hooks (src/memory.hpp), which every block it
+// holds records: the flame's own copy of them lives as long as it does.
 struct flame {
-    flame3d::TaskSystem tasks;  // first: the others point at it
+    flame3d::MemoryHooks hooks;
+    flame3d::TaskSystem tasks;  // before the others: they point at it
     flame3d::Simulation sim;
     flame3d::RenderScratch scratch;
-    mutable std::string error;
+    mutable flame3d::String error;
 
-    flame(const flame3d::Scene &scene, uint64_t seed, uint32_t capacity)
-        : sim(scene, seed, capacity), scratch(capacity) {
+    flame(const flame3d::MemoryHooks &h, const flame3d::Scene &scene, uint64_t seed, uint32_t capacity)
+        : hooks(h), sim(scene, seed, capacity), scratch(capacity) {
         sim.set_tasks(tasks);
         scratch.tasks = &tasks;
     }
@@ -42,16 +46,29 @@ constexpr uint32_t max_capacity = 1u << 24;
 constexpr double max_substeps_per_call = 1 << 20;
 // flame_config as version 0.1 knows it: the smallest struct_size accepted.
 constexpr uint32_t config_size_0_1 = offsetof(flame_config, preset) + sizeof(const char *);
+constexpr uint32_t config_size_0_2 = offsetof(flame_config, scene_text) + sizeof(const char *);
 constexpr uint32_t stats_size_0_1 = offsetof(flame_stats, time) + sizeof(double);
 
+// The message kept (in the flame's memory); if even that fails, none.
 flame_result fail(const flame_t *f, flame_result r, const std::string &msg) {
-    if (f) f->error = msg; else create_error = msg;
+    try {
+        if (f) {
+            flame3d::MemoryScope scope(&f->hooks);
+            f->error.assign(msg.data(), msg.size());
+        } else {
+            create_error = msg;
+        }
+    } catch (...) {
+        if (f) f->error.clear(); else create_error.clear();
+    }
     return r;
 }
 
 // Run body, turning exceptions into results; body returns a flame_result.
 template <class Body>
 flame_result guarded(const flame_t *f, const char *fn, Body body) {
+    // What a call on a flame allocates comes from the flame's hooks.
+    flame3d::MemoryScope scope(f ? &f->hooks : nullptr);
     try {
         return body();
     } catch (const std::bad_alloc &) {
@@ -121,6 +138,9 @@ void config_init(flame_config *cfg, uint32_t size) {
     c.seed = 1;
     c.preset = nullptr;
     c.scene_text = nullptr;
+    c.mem_alloc = nullptr;
+    c.mem_free = nullptr;
+    c.mem_user = nullptr;
     std::memcpy(cfg, &c, size);
 }
 }  // namespace
@@ -130,11 +150,16 @@ FLAME_API void flame3d_config_init_0_1(flame_config *cfg) {
 }
 
 FLAME_API void flame3d_config_init_0_2(flame_config *cfg) {
+    if (cfg) config_init(cfg, config_size_0_2);
+}
+
+FLAME_API void flame3d_config_init_0_3(flame_config *cfg) {
     if (cfg) config_init(cfg, sizeof *cfg);
 }
 
 __asm__(".symver flame3d_config_init_0_1,flame_config_init@FLAME_0.1");
-__asm__(".symver flame3d_config_init_0_2,flame_config_init@@FLAME_0.2");
+__asm__(".symver flame3d_config_init_0_2,flame_config_init@FLAME_0.2");
+__asm__(".symver flame3d_config_init_0_3,flame_config_init@@FLAME_0.3");
 
 flame_result flame_create(const flame_config *cfg, flame_t **out) {
     return guarded(nullptr, "flame_create", [&]() -> flame_result {
@@ -145,22 +170,30 @@ flame_result flame_create(const flame_config *cfg, flame_t **out) {
         if (cfg) {
             // Only the sizes of released versions: a size between them would
             // cut a field (a pointer) in two.
-            FLAME_REQUIRE(nullptr, cfg->struct_size == config_size_0_1 || cfg->struct_size == sizeof c,
+            FLAME_REQUIRE(nullptr,
+                          cfg->struct_size == config_size_0_1 || cfg->struct_size == config_size_0_2 ||
+                              cfg->struct_size == sizeof c,
                           "flame_create: cfg->struct_size = %u is not a flame_config size this "
-                          "library knows (%u for 0.1, %u since 0.2); call flame_config_init(&cfg) first",
-                          cfg->struct_size, config_size_0_1, static_cast<unsigned>(sizeof c));
+                          "library knows (%u for 0.1, %u for 0.2, %u since 0.3); call "
+                          "flame_config_init(&cfg) first",
+                          cfg->struct_size, config_size_0_1, config_size_0_2, static_cast<unsigned>(sizeof c));
             // An older caller's smaller struct: the fields it lacks keep their defaults.
             std::memcpy(&c, cfg, cfg->struct_size);
         }
         FLAME_REQUIRE(nullptr, c.max_particles >= 1 && c.max_particles <= max_capacity,
                       "flame_create: cfg->max_particles = %u is out of range [1, %u]",
                       c.max_particles, max_capacity);
+        FLAME_REQUIRE(nullptr, (c.mem_alloc == nullptr) == (c.mem_free == nullptr),
+                      "flame_create: cfg->mem_alloc and cfg->mem_free must be set both or neither "
+                      "(mem_alloc %s, mem_free %s)", c.mem_alloc ? "set" : "NULL", c.mem_free ? "set" : "NULL");
+        const flame3d::MemoryHooks hooks{c.mem_alloc, c.mem_free, c.mem_user};
+        flame3d::MemoryScope scope(&hooks);
         if (c.scene_text) {
             flame3d::Scene parsed;
             std::string error;
             if (!flame3d::parse_scene(c.scene_text, parsed, error))
                 return fail(nullptr, FLAME_ERR_PARSE, "flame_create: cfg->scene_text: " + error);
-            *out = new flame(parsed, c.seed, c.max_particles);
+            *out = flame3d::new_object<flame>(hooks, parsed, c.seed, c.max_particles);
             return FLAME_OK;
         }
         const char *name = c.preset ? c.preset : "candle";
@@ -173,12 +206,12 @@ flame_result flame_create(const flame_config *cfg, flame_t **out) {
                         strf("flame_create: no preset named \"%.100s\"; presets: %s", name,
                              names.c_str()));
         }
-        *out = new flame(*scene, c.seed, c.max_particles);
+        *out = flame3d::new_object<flame>(hooks, *scene, c.seed, c.max_particles);
         return FLAME_OK;
     });
 }
 
-void flame_destroy(flame_t *f) { delete f; }
+void flame_destroy(flame_t *f) { flame3d::delete_object(f); }
 
 flame_result flame_reset(flame_t *f) {
     if (!f) return fail(f, FLAME_ERR_INVALID_ARGUMENT, "flame_reset: f must not be NULL");

@@ -74,7 +74,7 @@ void InteractionTree::reserve(uint32_t n) {
 void InteractionTree::reserve_workers(uint32_t workers) {
     if (lists_.size() >= workers) return;
     // Built aside, so that a failed allocation leaves the tree as it was.
-    std::vector<Lists> lists(workers);
+    Vector<Lists> lists(workers);
     for (Lists &l : lists) {
         l.near_points.resize(list_size + vector_slack);
         l.far_points.resize(list_size + vector_slack);

@@ -193,7 +193,7 @@ private:
         double sum[3], lo[3], hi[3];
         uint32_t counts[8];
     };
-    std::vector<ChunkStats> chunks_;  // room for n / top_chunk + 1
+    Vector<ChunkStats> chunks_;  // room for n / top_chunk + 1
     const TaskSystem *build_on_ = nullptr;  // the tasks of the build running
     bool root_chunks_ = false;  // chunks_ hold the root's stats (build)
     const double *in_[3] = {nullptr, nullptr, nullptr};  // the root's points, until partitioned
@@ -218,8 +218,8 @@ private:
     uint32_t n_ = 0, groups_used_ = 0;
     Cells cells_;
     Buffer<Group> groups_;
-    std::vector<BuildTask> build_tasks_;  // room for n / task_min + 8
-    std::vector<uint32_t> task_order_;    // the tasks, largest first (as many)
+    Vector<BuildTask> build_tasks_;  // room for n / task_min + 8
+    Vector<uint32_t> task_order_;    // the tasks, largest first (as many)
     uint32_t build_tasks_used_ = 0;
     uint64_t expanded_cells_ = 0;
     // The original index of each tree slot (order_ after the build) and the
@@ -238,7 +238,7 @@ private:
     }
     Buffer<uint8_t> octant_;
     FloatCloud points_;                        // tree order, kernel frame
-    std::vector<Lists> lists_;
+    Vector<Lists> lists_;
 };
 
 }  // namespace flame3d

@@ -1,5 +1,6 @@
 // Scratch arrays reserved at creation for the particle capacity: a
-// std::vector whose resize() leaves elements of trivial types uninitialised,
+// std::vector (in the flame's memory, src/memory.hpp) whose resize() leaves
+// elements of trivial types uninitialised,
 // so that the memory is reserved but not written. A large block then comes
 // from pages the system has not handed over yet, and a flame resides in only
 // what it uses: a candle of 80 particles at the default capacity of 16,384
@@ -21,10 +22,12 @@
 #include <utility>
 #include <vector>
 
+#include "memory.hpp"
+
 namespace flame3d {
 
 template <class T>
-struct DefaultInitAllocator : std::allocator<T> {
+struct DefaultInitAllocator : Allocator<T> {
     template <class U>
     struct rebind {
         using other = DefaultInitAllocator<U>;

@@ -1,5 +1,7 @@
 #include "presets.hpp"
 
+#include "memory.hpp"
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -23,9 +25,12 @@ void add_updraft_ring(Scene &scene, Vec3 centre, double y, double ring, int n, d
 
 namespace {
 
-// Parsed once, in order: a preset may take an earlier one as its base.
+// Parsed once, in order: a preset may take an earlier one as its base. In
+// the C++ runtime's memory, whatever flame's call first asks for them: they
+// outlive every flame.
 const std::vector<Scene> &all() {
     static const std::vector<Scene> presets = [] {
+        MemoryScope runtime(nullptr);
         std::vector<Scene> list;
         for (int i = 0; i < preset_text_count; ++i) {
             Scene s;

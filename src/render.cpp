@@ -32,8 +32,8 @@ void RenderScratch::reserve_workers(uint32_t workers) {
     if (tiles.size() >= floats && work.size() >= workers && terms.size() >= workers) return;
     // All or none: the new ones are built first, then swapped in.
     Buffer<float> t(std::max(floats, tiles.size()));  // zeroed by the renders, as they need it
-    std::vector<Work> w(std::max<size_t>(workers, work.size()));
-    std::vector<KernelTermsCache> c(std::max<size_t>(workers, terms.size()));
+    Vector<Work> w(std::max<size_t>(workers, work.size()));
+    Vector<KernelTermsCache> c(std::max<size_t>(workers, terms.size()));
     tiles.swap(t);
     work.swap(w);
     terms.swap(c);

@@ -68,9 +68,9 @@ struct RenderScratch {
     // (Buffers: written by each render before it reads them.)
     Buffer<Splat> splats;             // one per particle of capacity
     Buffer<FanSetup> setups;          // one per splat
-    std::vector<uint32_t> bin_start;  // max_bins + 1: each bin's first entry
-    std::vector<uint32_t> bin_fill;   // max_bins: a bin's next entry while binning
-    std::vector<uint32_t> bin_order;  // max_bins: the order the workers take the bins in
+    Vector<uint32_t> bin_start;  // max_bins + 1: each bin's first entry
+    Vector<uint32_t> bin_fill;   // max_bins: a bin's next entry while binning
+    Vector<uint32_t> bin_order;  // max_bins: the order the workers take the bins in
     Buffer<uint32_t> entries;         // splat indices, bin by bin
     Buffer<uint32_t> big;             // splats in no bin, in splat order
     // The workers' planes, each worker's sized for the bands (the larger
@@ -98,8 +98,8 @@ struct RenderScratch {
         double area[row_buckets];
         bool triangle_splats;  // some splat takes the triangle path (set up with the area)
     };
-    std::vector<Work> work;  // per worker, summed after each render
-    std::vector<KernelTermsCache> terms;  // per worker
+    Vector<Work> work;  // per worker, summed after each render
+    Vector<KernelTermsCache> terms;  // per worker
     uint64_t renders = 0;                 // renders so far: the caches' serial
     // The work of every render so far (flame_stats), the same whatever the
     // tiles (so for any thread count) and on every instruction set: the

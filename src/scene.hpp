@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "color.hpp"
+#include "memory.hpp"
 #include "params.hpp"
 #include "vec3.hpp"
 
@@ -58,14 +59,14 @@ struct CameraSpec {
 };
 
 struct Scene {
-    std::string name;
+    String name;
     Params params;
     uint32_t effects = FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES |
                        FLAME_EFFECT_INTERACTION | FLAME_EFFECT_BUOYANCY;
-    std::vector<EmitterSpec> emitters = std::vector<EmitterSpec>(1);  // at least one
+    Vector<EmitterSpec> emitters = Vector<EmitterSpec>(1);  // at least one
     Box vortex_region{{-0.25, 0.1, -0.25}, {0.25, 1.2, 0.25}};  // random vortex centres, uniform
     AxisMode vortex_axes = AxisMode::sphere;
-    std::vector<FixedVortex> fixed;
+    Vector<FixedVortex> fixed;
     CameraSpec camera;
     ColorRamp ramp;
     double length_scale = 1.0;  // the flame's size: sets the coincidence distance

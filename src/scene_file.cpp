@@ -180,8 +180,8 @@ void base(const toml::node &n, Scene &s, const std::vector<Scene> *bases) {
     std::string list;
     if (bases) {
         for (const Scene &b : *bases) {
-            if (b.name == name) p = &b;
-            list += std::string(list.empty() ? "" : ", ") + b.name;
+            if (name == b.name.c_str()) p = &b;
+            list += std::string(list.empty() ? "" : ", ") + b.name.c_str();
         }
     } else {
         p = preset_find(name.c_str());
@@ -196,7 +196,7 @@ void parse_into(const toml::table &root, Scene &s, const std::vector<Scene> *bas
                                   "vortex_region", "fixed_vortices", "updraft_rings", "color_ramp",
                                   "camera"});
     if (const toml::node *n = root.get("base")) base(*n, s, bases);
-    if (const toml::node *n = root.get("name")) s.name = text(*n, "name");
+    if (const toml::node *n = root.get("name")) s.name = text(*n, "name").c_str();
     bool curve_set = false;
     if (const toml::node *n = root.get("params"))
         params(table(*n, "params"), "", s.params, curve_set);
@@ -216,7 +216,7 @@ void parse_into(const toml::table &root, Scene &s, const std::vector<Scene> *bas
     if (const toml::node *n = root.get("length_scale"))
         s.length_scale = number_in(*n, "length_scale", 1e-6, 1e6);
     if (const toml::node *n = root.get("emitters")) {
-        std::vector<EmitterSpec> list;
+        Vector<EmitterSpec> list;
         each_table(*n, "emitters", [&](const toml::table &t) {
             const bool first = list.empty();
             if (first)

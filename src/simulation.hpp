@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "barnes_hut.hpp"
+#include "memory.hpp"
 #include "emitter.hpp"
 #include "interaction.hpp"
 #include "particles.hpp"
@@ -177,7 +178,7 @@ private:
     bool pointwise_ = true;            // no interaction term
     bool force_staged_ = false;
     VortexField field_;
-    std::vector<Emitter> emitters_;
+    Vector<Emitter> emitters_;
     // A substep's births: emitter `emitter`'s particles k0 .. k0 + count - 1
     // at the store's places at .. at + count - 1 (emit() plans them, born()
     // makes them); one run an emitter at most.
@@ -186,12 +187,12 @@ private:
         uint64_t k0;
         EmitterSpec spec;
     };
-    std::vector<BirthRun> birth_runs_;
+    Vector<BirthRun> birth_runs_;
     uint32_t birth_run_count_ = 0;
     ParticleStore particles_;
-    std::vector<VortexState> states_;  // scratch, room for every vortex
+    Vector<VortexState> states_;  // scratch, room for every vortex
     VortexArrays lanes_[3];            // states_ as arrays, a stage each (vortex_kernel.hpp)
-    std::vector<Box> bounds_;          // scratch, room for every vortex
+    Vector<Box> bounds_;          // scratch, room for every vortex
     VortexGrid grid_;
     InteractionTree tree_;
     ExactInteraction exact_;

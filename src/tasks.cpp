@@ -1,5 +1,7 @@
 #include "tasks.hpp"
 
+#include "memory.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -37,7 +39,7 @@ namespace flame3d {
 struct TaskSystem::Pool {
     static constexpr int spins = 20000;  // pause instructions: about 360 us on this project's machine
 
-    std::vector<std::thread> threads;
+    Vector<std::thread> threads;
     std::mutex mutex;
     std::condition_variable wake, done;
     // The current job, written before its generation is published in
@@ -205,6 +207,8 @@ struct TaskSystem::Pool {
     }
 };
 
+void TaskSystem::PoolDelete::operator()(Pool *p) const noexcept { delete_object(p); }
+
 TaskSystem::TaskSystem() = default;
 TaskSystem::~TaskSystem() = default;
 
@@ -214,9 +218,9 @@ const TaskSystem &TaskSystem::serial() {
 }
 
 void TaskSystem::use_pool(uint32_t threads) {
-    std::unique_ptr<Pool> pool;
+    std::unique_ptr<Pool, PoolDelete> pool;
     if (threads > 1) {
-        pool = std::make_unique<Pool>();
+        pool.reset(new_object<Pool>());
         pool->threads.reserve(threads - 1);
         // A failed start destroys the pool, which stops the threads started.
         for (uint32_t w = 1; w < threads; ++w)

@@ -74,8 +74,11 @@ public:
 
 private:
     struct Pool;
+    struct PoolDelete {  // made and freed in the flame's memory (memory.hpp)
+        void operator()(Pool *p) const noexcept;
+    };
     uint32_t workers_ = 1;
-    std::unique_ptr<Pool> pool_;
+    std::unique_ptr<Pool, PoolDelete> pool_;
     flame_enqueue_task_fn *enqueue_ = nullptr;
     flame_finish_task_fn *finish_ = nullptr;
     void *user_ = nullptr;

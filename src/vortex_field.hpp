@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "scene.hpp"
+#include "memory.hpp"
 #include "vec3.hpp"
 
 namespace flame3d {
@@ -142,7 +143,7 @@ public:
         Vortex previous;   // the generation before current, for times just before its birth
         uint32_t rebirth;  // r: current is the r-th generation of this slot
     };
-    const std::vector<Slot> &slots() const { return slots_; }
+    const Vector<Slot> &slots() const { return slots_; }
 
     // The r-th generation of slot j born at time birth (r = 0: the first
     // generation, whose birth is drawn before t0). Pure function of its keys.
@@ -150,8 +151,8 @@ public:
                                   double birth);
 
 private:
-    std::vector<Vortex> fixed_;
-    std::vector<Slot> slots_;
+    Vector<Vortex> fixed_;
+    Vector<Slot> slots_;
 };
 
 // Inline: the newborns of a substep call it once a vortex a particle.

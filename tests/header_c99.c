@@ -20,9 +20,11 @@ FLAME_C99_ASSERT(stats_time_at_40, offsetof(flame_stats, time) == 40);
 FLAME_C99_ASSERT(camera_32_floats, sizeof(flame_camera) == 32 * sizeof(float));
 FLAME_C99_ASSERT(vertex_6_floats, sizeof(flame_vertex) == 6 * sizeof(float));
 #if defined(__LP64__) || defined(_LP64)
-/* 0.1's fields keep their places; 0.2 appended scene_text and the counters. */
+/* 0.1's fields keep their places; 0.2 appended scene_text and the counters,
+   0.3 the memory hooks. */
 FLAME_C99_ASSERT(config_preset_at_16, offsetof(flame_config, preset) == 16);
-FLAME_C99_ASSERT(config_32, sizeof(flame_config) == 32);
+FLAME_C99_ASSERT(config_scene_text_at_24, offsetof(flame_config, scene_text) == 24);
+FLAME_C99_ASSERT(config_56, sizeof(flame_config) == 56);
 FLAME_C99_ASSERT(stats_effects_at_48, offsetof(flame_stats, effects) == 48);
 FLAME_C99_ASSERT(stats_128, sizeof(flame_stats) == 128);
 #endif
@@ -53,7 +55,7 @@ int header_c99_check(void) {
     if (FLAME_ERR_INVALID_ARGUMENT != 1 || FLAME_ERR_INTERNAL != 5) return 4;
     if (FLAME_PARAM_SIM_MAX_SUBSTEP != 0 || FLAME_PARAM_PARTICLE_LIFETIME_JITTER != 24) return 5;
 #if defined(__LP64__) || defined(_LP64)
-    if (sizeof(flame_config) != 32 || sizeof(flame_stats) != 128) return 6;
+    if (sizeof(flame_config) != 56 || sizeof(flame_stats) != 128) return 6;
 #endif
     if (FLAME_VERSION_NUMBER != FLAME_VERSION_MAJOR * 10000 + FLAME_VERSION_MINOR * 100 +
                                     FLAME_VERSION_PATCH)

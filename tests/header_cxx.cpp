@@ -17,7 +17,8 @@ static_assert(std::is_standard_layout<flame_stats>::value, "flame_stats is C lay
 static_assert(offsetof(flame_stats, time) == 40, "flame_stats.time at 40");
 #if defined(__LP64__) || defined(_LP64)
 static_assert(offsetof(flame_config, preset) == 16, "0.1's flame_config prefix is kept");
-static_assert(sizeof(flame_config) == 32, "flame_config is 32 bytes on LP64 since 0.2");
+static_assert(offsetof(flame_config, scene_text) == 24, "0.2's flame_config prefix is kept");
+static_assert(sizeof(flame_config) == 56, "flame_config is 56 bytes on LP64 since 0.3");
 static_assert(offsetof(flame_stats, effects) == 48, "0.1's flame_stats prefix is kept");
 static_assert(sizeof(flame_stats) == 128, "flame_stats is 128 bytes on LP64 since 0.2");
 #endif

@@ -6,6 +6,7 @@
 // 3,000 particles with the exact interaction, each on 1 and 2 pool threads
 // and on a host task system; with 4 and 16 samples a pixel and without
 // accumulation; and through flame_render_float and flame_build_mesh.
+// The host's memory hooks of flame_config, counting (test_memory_hooks).
 // And what creation reserves is not written until it is used (src/buffer.hpp):
 // the resident memory of a flame of 2^22 particles of capacity.
 // Not in the sanitizer build, whose runtime owns the allocation functions.
@@ -242,11 +243,123 @@ void test_the_counter_counts(void **) {
     flame_destroy(f);
 }
 
+// The host's memory hooks (flame_config.mem_alloc, mem_free), counting:
+// every block a flame keeps comes from them and goes back by flame_destroy;
+// with them set, flame_create of a preset calls the C++ runtime's
+// allocation functions not at all, and flame_set_threads(f, n) only for the
+// n - 1 threads' own state (std::thread's); stepping and rendering call
+// neither. An allocator that fails at its k-th call, for every k creation
+// reaches: flame_create fails with FLAME_ERR_OUT_OF_MEMORY and gives back
+// every block it had.
+struct Hooked {
+    long allocs = 0, frees = 0, fail_at = -1;
+};
+
+void *hooked_alloc(void *user, size_t size) {
+    Hooked *h = static_cast<Hooked *>(user);
+    if (h->fail_at >= 0 && h->allocs >= h->fail_at) return nullptr;
+    ++h->allocs;
+    return std::malloc(size);
+}
+
+void hooked_free(void *user, void *p) {
+    ++static_cast<Hooked *>(user)->frees;
+    std::free(p);
+}
+
+flame_result create_hooked(Hooked &h, const char *preset, const char *text, flame_t **f) {
+    flame_config cfg;
+    flame_config_init(&cfg);
+    cfg.preset = preset;
+    cfg.scene_text = text;
+    cfg.mem_alloc = hooked_alloc;
+    cfg.mem_free = hooked_free;
+    cfg.mem_user = &h;
+    return flame_create(&cfg, f);
+}
+
+void test_memory_hooks(void **) {
+    flame_t *warm = nullptr;  // the presets are parsed once a process, not in a flame's memory
+    assert_ok(flame_create(nullptr, &warm));
+    flame_destroy(warm);
+    for (const char *p : {"candle", "bonfire"}) {
+        Hooked h;
+        flame_t *f = nullptr;
+        allocations = 0;
+        counting = true;
+        assert_ok(create_hooked(h, p, nullptr, &f));
+        counting = false;
+        const long runtime_create = allocations.load();
+        const long hooked_create = h.allocs;
+        allocations = 0;
+        counting = true;
+        assert_ok(flame_set_threads(f, 3));
+        counting = false;
+        const long runtime_threads = allocations.load();
+        const long hooked_threads = h.allocs - hooked_create;
+        const long before = h.allocs;
+        std::vector<uint8_t> rgba(64 * 64 * 4);
+        allocations = 0;
+        counting = true;
+        flame_camera cam;
+        assert_ok(flame_default_camera(f, 1.0f, &cam));
+        for (int s = 0; s < 12; ++s) {
+            assert_ok(flame_step(f, 1.0 / 24.0));
+            assert_ok(flame_render_rgba(f, &cam, rgba.data(), 64, 64, 64 * 4));
+        }
+        counting = false;
+        print_message("%s: flame_create %ld blocks from the hooks, %ld from the runtime; "
+                      "flame_set_threads(3) %ld and %ld\n",
+                      p, hooked_create, runtime_create, hooked_threads, runtime_threads);
+        assert_true(hooked_create > 10);
+        assert_int_equal(runtime_create, 0);
+        assert_true(hooked_threads > 0);
+        assert_int_equal(runtime_threads, 2);
+        assert_int_equal(h.allocs, before);
+        assert_int_equal(allocations.load(), 0);
+        // A failing call's message is the flame's too.
+        assert_int_equal(flame_step(f, -1.0), FLAME_ERR_INVALID_ARGUMENT);
+        assert_true(h.allocs > before);
+        flame_destroy(f);
+        assert_int_equal(h.frees, h.allocs);
+    }
+    // A scene text: the parse's own temporaries are the runtime's, the flame's all hooked.
+    Hooked t;
+    flame_t *f = nullptr;
+    assert_ok(create_hooked(t, nullptr, "base = \"candle\"\n[params]\nvortex.count = 12\n", &f));
+    assert_ok(flame_set_param(f, FLAME_PARAM_VORTEX_COUNT, 40));
+    const long grown = t.allocs;
+    assert_ok(flame_step(f, 1.0 / 24.0));
+    assert_int_equal(t.allocs, grown);
+    flame_destroy(f);
+    assert_int_equal(t.frees, t.allocs);
+    // Out of the host's memory at every allocation creation makes.
+    Hooked all;
+    assert_ok(create_hooked(all, "bonfire", nullptr, &f));
+    flame_destroy(f);
+    for (long k = 0; k < all.allocs; ++k) {
+        Hooked h;
+        h.fail_at = k;
+        f = reinterpret_cast<flame_t *>(&h);
+        assert_int_equal(create_hooked(h, "bonfire", nullptr, &f), FLAME_ERR_OUT_OF_MEMORY);
+        assert_null(f);
+        assert_int_equal(h.allocs, k);
+        assert_int_equal(h.frees, h.allocs);
+    }
+    // One hook without the other is refused.
+    flame_config cfg;
+    flame_config_init(&cfg);
+    cfg.mem_alloc = hooked_alloc;
+    assert_int_equal(flame_create(&cfg, &f), FLAME_ERR_INVALID_ARGUMENT);
+    assert_non_null(std::strstr(flame_last_error(nullptr), "mem_free"));
+}
+
 }  // namespace
 
 int main() {
     const CMUnitTest tests[] = {
         cmocka_unit_test(test_the_counter_counts),
+        cmocka_unit_test(test_memory_hooks),
         cmocka_unit_test(test_presets_allocate_nothing),
         cmocka_unit_test(test_exact_interaction_allocates_nothing),
         cmocka_unit_test(test_render_modes_allocate_nothing),

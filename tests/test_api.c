@@ -3,6 +3,8 @@
  * stepping, state, the camera and the argument checks of every call. A failed
  * call must leave the flame (and every output it refuses) exactly as it was.
  */
+#define _GNU_SOURCE /* dlvsym */
+#include <dlfcn.h>
 #include <float.h>
 #include <math.h>
 #include <setjmp.h>
@@ -112,7 +114,7 @@ static void assert_same_after(flame_t *f, flame_t *g, int n) {
 static void test_version(void **state) {
     (void)state;
     assert_int_equal(flame_version_number(), FLAME_VERSION_NUMBER);
-    assert_int_equal(FLAME_VERSION_NUMBER, 200); /* 0.2.0 */
+    assert_int_equal(FLAME_VERSION_NUMBER, 300); /* 0.3.0 */
     char expect[64];
     snprintf(expect, sizeof expect, "%d.%d.%d", FLAME_VERSION_MAJOR, FLAME_VERSION_MINOR,
              FLAME_VERSION_PATCH);
@@ -233,6 +235,39 @@ static void test_create_struct_size(void **state) {
     flame_t *f = NULL;
     assert_int_equal(flame_create(&cfg, &f), FLAME_OK);
     assert_non_null(f);
+    flame_destroy(f);
+}
+
+/* The sizes of 0.1 (24 bytes on LP64) and 0.2 (32) are accepted, those
+   between versions refused (they would cut a pointer in two). A binary built
+   against 0.2 binds to flame_config_init@FLAME_0.2, which writes 0.2's 32
+   bytes and not one more; the library then reads no field beyond them (the
+   memory hooks behind are garbage here, and the flame works). */
+static void test_config_0_2(void **state) {
+    (void)state;
+    const uint32_t size_0_2 = (uint32_t)(offsetof(flame_config, scene_text) + sizeof(const char *));
+    const uint32_t between[] = {size_0_2 - 4, size_0_2 + 4, size_0_2 + 8, (uint32_t)sizeof(flame_config) - 8};
+    flame_config cfg;
+    for (size_t i = 0; i < sizeof between / sizeof between[0]; ++i) {
+        flame_config_init(&cfg);
+        cfg.struct_size = between[i];
+        expect_create_fails(&cfg, FLAME_ERR_INVALID_ARGUMENT, "struct_size");
+    }
+    void (*init_0_2)(flame_config *) =
+        (void (*)(flame_config *))dlvsym(RTLD_DEFAULT, "flame_config_init", "FLAME_0.2");
+    assert_non_null(init_0_2);
+    unsigned char raw[sizeof(flame_config)];
+    memset(raw, 0xab, sizeof raw);
+    init_0_2((flame_config *)(void *)raw);
+    for (size_t i = size_0_2; i < sizeof raw; ++i) assert_int_equal(raw[i], 0xab);
+    memcpy(&cfg, raw, sizeof cfg);
+    assert_int_equal(cfg.struct_size, size_0_2);
+    assert_int_equal(cfg.max_particles, 16384);
+    flame_t *f = NULL;
+    assert_int_equal(flame_create(&cfg, &f), FLAME_OK);
+    assert_int_equal(flame_step(f, STEP), FLAME_OK);
+    assert_int_equal(flame_set_threads(f, 2), FLAME_OK);
+    assert_int_equal(flame_step(f, STEP), FLAME_OK);
     flame_destroy(f);
 }
 
@@ -1129,6 +1164,7 @@ int main(void) {
         cmocka_unit_test(test_create_null_cfg),
         cmocka_unit_test(test_create_null_out),
         cmocka_unit_test(test_create_struct_size),
+        cmocka_unit_test(test_config_0_2),
         cmocka_unit_test(test_create_max_particles),
         cmocka_unit_test(test_create_unknown_preset),
         cmocka_unit_test(test_create_preset_copied),

@@ -46,12 +46,18 @@ const char *flame_result_string(flame_result r);
 
 const char *flame_last_error(const flame_t *f);
 
+typedef void *flame_alloc_fn(void *user, size_t size);
+typedef void flame_free_fn(void *user, void *block);
+
 typedef struct flame_config {
     uint32_t struct_size;
     uint32_t max_particles;
     uint64_t seed;
     const char *preset;
     const char *scene_text;
+    flame_alloc_fn *mem_alloc;
+    flame_free_fn *mem_free;
+    void *mem_user;
 } flame_config;
 
 void flame_config_init(flame_config *cfg);
@@ -211,7 +217,7 @@ flame_result flame_get_threads(const flame_t *f, uint32_t *workers);
 ]]
 
 -- The binding's own version: the header it was written from.
-M.HEADER_VERSION = {0, 2, 0}
+M.HEADER_VERSION = {0, 3, 0}
 M.cdef = CDEF
 
 ffi.cdef(CDEF)

@@ -24,6 +24,7 @@ from ctypes import (
     c_uint8,
     c_uint32,
     c_uint64,
+    c_void_p,
 )
 from pathlib import Path
 from typing import List, Optional, Tuple
@@ -41,7 +42,7 @@ __all__ = [
 ]
 
 #: The header version this binding was written against (FLAME_VERSION_*).
-HEADER_VERSION: Tuple[int, int, int] = (0, 2, 0)
+HEADER_VERSION: Tuple[int, int, int] = (0, 3, 0)
 #: FLAME_VERSION_NUMBER of that header: MAJOR*10000 + MINOR*100 + PATCH.
 HEADER_VERSION_NUMBER: int = HEADER_VERSION[0] * 10000 + HEADER_VERSION[1] * 100 + HEADER_VERSION[2]
 
@@ -71,6 +72,11 @@ class FlameConfig(Structure):
         # 0.2: flame_config_init writes the whole struct, so this layout must
         # be the header's in full (tests: test_config_struct_matches_library).
         ("scene_text", c_char_p),
+        # 0.3: the host's memory hooks (flame_alloc_fn *, flame_free_fn *,
+        # void *); this binding leaves them NULL (the C++ runtime's memory).
+        ("mem_alloc", c_void_p),
+        ("mem_free", c_void_p),
+        ("mem_user", c_void_p),
     ]
 
 

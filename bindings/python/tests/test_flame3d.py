@@ -127,7 +127,7 @@ class ModuleTest(unittest.TestCase):
             want = tuple(int(re.search(r"#define FLAME_VERSION_%s (\d+)" % part, header).group(1))
                          for part in ("MAJOR", "MINOR", "PATCH"))
         else:
-            want = (0, 2, 0)
+            want = (0, 3, 0)
         self.assertEqual(flame3d.HEADER_VERSION, want)
         self.assertEqual(flame3d.version(), ".".join(map(str, want)))
         self.assertEqual(flame3d.version_number(), want[0] * 10000 + want[1] * 100 + want[2])

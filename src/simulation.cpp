@@ -532,7 +532,7 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
     ParticleStore &s = particles_;
     const int integrator = static_cast<int>(scene_.params[FLAME_PARAM_SIM_INTEGRATOR]);
     const int *evaluations = stage_evaluations[std::min(integrator, 2)];
-    const Stage stage[3] = {{s.x.data(), s.y.data(), s.z.data(), 0.0, t0, t1, first, true},
+    const Stage stage[3] = {{s.x.data(), s.y.data(), s.z.data(), 0.0, t0, t1, first},
                             {s.sx.data(), s.sy.data(), s.sz.data(), 0.5, t0, t1, first},
                             {s.sx.data(), s.sy.data(), s.sz.data(), 1.0, t0, t1, first}};
     PreparedStage p[3];
@@ -544,9 +544,12 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
         heavy = heavy || p[k].vortices > 0;
     }
     auto pass = [&](uint32_t b, uint32_t e, uint32_t worker) {
+        // The range's births and its census once (neither depends on a
+        // stage), then its blocks.
+        if (e > first) born(std::max(b, first), e);
+        deaths_[worker].merge(s.census(t1, b, e));
         for (uint32_t c = b; c < e; c += pointwise_block) {
             const uint32_t ce = std::min(e, c + pointwise_block);
-            if (ce > first) born(std::max(c, first), ce);
             integrate(t0, t1, [&](auto &&f) { f(c, ce); }, [&](int k) {
                 clear_velocities(p[k].g, c, ce, worker);
                 for (int j = 0; j < term_count_; ++j) add_term(terms_[j], p[k], c, ce, worker);

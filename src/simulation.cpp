@@ -59,6 +59,7 @@ Simulation::Simulation(const Scene &scene, uint64_t seed, uint32_t capacity)
 void Simulation::reset() {
     time_ = 0.0;
     substeps_ = emitted_ = dropped_ = 0;
+    last_moves_ = 0;
     counters_ = Counters();
     particles_.clear();
     field_.reset(scene_, seed_, 0.0);
@@ -525,9 +526,17 @@ constexpr int stage_evaluations[3][3] = {{1, 0, 0}, {1, 1, 0}, {1, 2, 1}};
 // Every term acts on each particle alone: each range of particles runs
 // through its births (the newborns' part), all the stages and its update, a
 // block at a time, in one pass (one job where births and stages took up to
-// six, the block's columns in the first-level cache from stage to stage, and
-// the newborns made by the worker that moves them). The same operations on
-// each particle as stage by stage: the same bits. Then the dead are removed.
+// six, the block's columns in cache from stage to stage, and the newborns
+// made by the worker that moves them). The same operations on each particle
+// as stage by stage: the same bits. Then the dead are removed, on the
+// calling thread. With more than one worker, where the last substep's
+// removal moved many survivors (deaths scattered among the oldest: lifetimes
+// jittered), the births and the census go first in a pass of their own, so
+// that the span that moves is known before the stages: then one worker takes
+// it through its stages a piece at a time just before it moves it, while the
+// others take the rest (update_and_remove). Side by side, two threads, the
+// CPUs far: jitter 0.5 at 10^5 and 10^6, 0.80x to 0.97x the time of the one
+// pass; at 10^4 (a few thousand moves) the extra pass costs what it saves.
 void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
     ParticleStore &s = particles_;
     const int integrator = static_cast<int>(scene_.params[FLAME_PARAM_SIM_INTEGRATOR]);
@@ -543,11 +552,9 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
         for (int r = 0; r < evaluations[k]; ++r) count(p[k]);
         heavy = heavy || p[k].vortices > 0;
     }
-    auto pass = [&](uint32_t b, uint32_t e, uint32_t worker) {
-        // The range's births and its census once (neither depends on a
-        // stage), then its blocks.
-        if (e > first) born(std::max(b, first), e);
-        deaths_[worker].merge(s.census(t1, b, e));
+    const uint32_t min_range = heavy ? min_range_heavy : min_range_light;
+    // The stages and the update of [b, e), a block at a time.
+    auto blocks = [&](uint32_t b, uint32_t e, uint32_t worker) {
         for (uint32_t c = b; c < e; c += pointwise_block) {
             const uint32_t ce = std::min(e, c + pointwise_block);
             integrate(t0, t1, [&](auto &&f) { f(c, ce); }, [&](int k) {
@@ -558,22 +565,60 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
                     s.birth.data(), t0, t1, first, c, ce);
         }
     };
-    if (heavy) tasks_->parallel_for(s.count, min_range_heavy, pass);
-    else tasks_->parallel_for_light(s.count, min_range_light, pass);
-    // The dead removed: nothing moves when they are the oldest.
+    // A range's births and its census (neither depends on a stage).
+    auto births_and_census = [&](uint32_t b, uint32_t e, uint32_t worker) {
+        if (e > first) born(std::max(b, first), e);
+        deaths_[worker].merge(s.census(t1, b, e));
+    };
+    const bool overlap = overlap_mode_ == 1 ||
+                         (overlap_mode_ == -1 && tasks_->workers() > 1 && last_moves_ >= overlap_moves);
+    if (!overlap) {
+        tasks_->parallel_for(s.count, min_range, [&](uint32_t b, uint32_t e, uint32_t worker) {
+            births_and_census(b, e, worker);
+            blocks(b, e, worker);
+        }, !heavy);
+        for (uint32_t w = 1; w < tasks_->workers(); ++w) deaths_[0].merge(deaths_[w]);
+        const ParticleStore::Removal removal = s.plan(deaths_[0]);
+        s.compact(removal);
+        s.removed(removal);
+        last_moves_ = removal.moves;
+        return;
+    }
+    tasks_->parallel_for_light(s.count, min_range_light, births_and_census);
     for (uint32_t w = 1; w < tasks_->workers(); ++w) deaths_[0].merge(deaths_[w]);
     const ParticleStore::Removal removal = s.plan(deaths_[0]);
-    s.compact(removal);
+    update_and_remove(removal, s.count, min_range, !heavy, blocks);
+    last_moves_ = removal.moves;
+}
+
+// The update of every particle (update(b, e, worker)) and the removal of
+// the dead, in one job: nothing moves when the dead are the oldest. Where
+// survivors move (deaths scattered among the oldest), the span that moves is
+// updated a piece at a time just before it does, on one worker (the
+// compaction is serial), while the others update the rest; when that span is
+// more than half the particles, all are updated in parallel first.
+template <class Update>
+void Simulation::update_and_remove(const ParticleStore::Removal &removal, uint32_t n, uint32_t min_range,
+                                   bool light, Update &&update) {
+    ParticleStore &s = particles_;
+    const uint32_t span = removal.hi - removal.lo;
+    if (span == 0 || span > n / 2) {
+        tasks_->parallel_for(n, min_range, [&](uint32_t b, uint32_t e, uint32_t w) { update(b, e, w); }, light);
+        s.compact(removal);
+    } else {
+        // Item 0 is the span; item j > 0 the (j - 1)-th particle of the rest.
+        const uint32_t rest = removal.up ? removal.hi : 0;
+        tasks_->parallel_for(n - span + 1, min_range, [&](uint32_t b, uint32_t e, uint32_t w) {
+            if (b == 0) s.compact(removal, [&](uint32_t lo, uint32_t hi) { update(lo, hi, w); });
+            b = std::max<uint32_t>(b, 1);
+            if (b < e) update(rest + b - 1, rest + e - 1, w);
+        }, light);
+    }
     s.removed(removal);
 }
 
 // The interaction couples the particles: each stage evaluated over all of
-// them before the next. Then the update, and the dead removed: nothing moves
-// when they are the oldest. Where survivors move (deaths scattered among the
-// oldest), the span that moves is updated a piece at a time just before it
-// does, on one worker (the compaction is serial), while the others update
-// the rest; when that span is more than half the particles, all are updated
-// in parallel first.
+// them before the next, then the update with the removal of the dead.
 void Simulation::staged_substep(double t0, double t1, uint32_t first) {
     ParticleStore &s = particles_;
     const uint32_t n = s.count;
@@ -590,24 +635,10 @@ void Simulation::staged_substep(double t0, double t1, uint32_t first) {
         [&](int k) { evaluate(stage[k]); });
     for (uint32_t w = 1; w < tasks_->workers(); ++w) deaths_[0].merge(deaths_[w]);
     const ParticleStore::Removal removal = s.plan(deaths_[0]);
-    auto update = [&](uint32_t b, uint32_t e) {
-        advance(s.x.data(), s.y.data(), s.z.data(), s.vx.data(), s.vy.data(), s.vz.data(),
-                s.birth.data(), t0, t1, first, b, e);
-    };
-    const uint32_t span = removal.hi - removal.lo;
-    if (span == 0 || span > n / 2) {
-        tasks_->parallel_for_light(n, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) { update(b, e); });
-        s.compact(removal);
-    } else {
-        // Item 0 is the span; item j > 0 the (j - 1)-th particle of the rest.
-        const uint32_t rest = removal.up ? removal.hi : 0;
-        tasks_->parallel_for_light(n - span + 1, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) {
-            if (b == 0) s.compact(removal, update);
-            b = std::max<uint32_t>(b, 1);
-            if (b < e) update(rest + b - 1, rest + e - 1);
-        });
-    }
-    s.removed(removal);
+    update_and_remove(removal, n, min_range_light, true, [&](uint32_t b, uint32_t e, uint32_t) {
+        advance(s.x.data(), s.y.data(), s.z.data(), s.vx.data(), s.vy.data(), s.vz.data(), s.birth.data(),
+                t0, t1, first, b, e);
+    });
 }
 
 // One substep over [t0, t1]: the vortex field at t1, the births in it, the

@@ -94,6 +94,12 @@ public:
     // Evaluate stage by stage even where every term is pointwise (tests: the
     // one-pass substep must give the same bits).
     void force_staged(bool on) { force_staged_ = on; }
+    // The one-pass substep's births and census in a pass of their own, the
+    // span that moves taken through its stages just before it moves (1),
+    // never (0), or with more than one worker where the last substep moved
+    // at least overlap_moves survivors (-1, the default): the same bits
+    // every way.
+    void force_overlap(int mode) { overlap_mode_ = mode; }
 
     const Scene &scene() const { return scene_; }
     const ParticleStore &particles() const { return particles_; }
@@ -128,6 +134,9 @@ private:
     // runs in one pass (pointwise_substep), else stage by stage.
     void pointwise_substep(double t0, double t1, uint32_t first);
     void staged_substep(double t0, double t1, uint32_t first);
+    template <class Update>
+    void update_and_remove(const ParticleStore::Removal &removal, uint32_t n, uint32_t min_range, bool light,
+                           Update &&update);
     // The stage's pointwise terms prepared (the vortex states at its time
     // into `lanes`, the grid built once a substep) and counted.
     PreparedStage prepare(const Stage &g, VortexArrays &lanes);
@@ -161,6 +170,9 @@ private:
     // first-level cache), light steps of 10^4 took 3-5% less time, of 10^6
     // the same or less (two builds side by side in one process, CPUs far apart).
     static constexpr uint32_t pointwise_block = 1024;
+    // A removal that moves this many survivors costs more on one thread than
+    // the pass of its own that lets the others work beside it.
+    static constexpr uint32_t overlap_moves = 8192;
     // What a worker counted, summed after the parallel part: integers, so the
     // totals are the same for any split.
     struct alignas(64) WorkerCounts {  // a cache line each: updated a particle at a time
@@ -177,6 +189,8 @@ private:
     int term_count_ = 0;
     bool pointwise_ = true;            // no interaction term
     bool force_staged_ = false;
+    int overlap_mode_ = -1;
+    uint32_t last_moves_ = 0;          // survivors the last substep's removal moved
     VortexField field_;
     Vector<Emitter> emitters_;
     // A substep's births: emitter `emitter`'s particles k0 .. k0 + count - 1

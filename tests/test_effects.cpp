@@ -164,7 +164,8 @@ static void test_vortex_grid_exact(void **) {
 // work, bit for bit, as evaluating stage by stage over all of them, for every
 // integrator and set of pointwise effects, with the grid and without, deaths
 // scattered among the oldest (jittered lifetimes), steps of one and of
-// several substeps, on one worker and on two.
+// several substeps, on one worker and on two, its span that moves taken
+// through its stages in the one pass or just before it moves.
 static void test_one_pass_equals_staged(void **) {
     const uint32_t vortices = FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES | FLAME_EFFECT_VORTEX_DRIFT;
     const uint32_t sets[] = {0, FLAME_EFFECT_BUOYANCY, FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_WIND, vortices,
@@ -175,7 +176,8 @@ static void test_one_pass_equals_staged(void **) {
     for (int integrator = 0; integrator < 3; ++integrator)
         for (uint32_t effects : sets)
             for (int grid = 0; grid < 2; ++grid)
-                for (uint32_t threads = 1; threads <= 2; ++threads) {
+                for (uint32_t threads = 1; threads <= 2; ++threads)
+                    for (int overlap = 0; overlap < 2; ++overlap) {
                     Scene s = all_effects_scene();
                     s.effects = effects;
                     s.params[FLAME_PARAM_SIM_INTEGRATOR] = integrator;
@@ -184,6 +186,7 @@ static void test_one_pass_equals_staged(void **) {
                     s.params[FLAME_PARAM_EMIT_SIZE] = 0.3;
                     Simulation one_pass(s, 9, 8192), staged(s, 9, 8192);
                     staged.force_staged(true);
+                    one_pass.force_overlap(overlap);
                     for (Simulation *sim : {&one_pass, &staged}) {
                         sim->force_vortex_grid(grid);
                         if (threads == 2) {
@@ -199,6 +202,7 @@ static void test_one_pass_equals_staged(void **) {
                     ++compared;
                 }
     print_message("%d flames: one pass = stage by stage\n", compared);
+    assert_int_equal(compared, 120);
 }
 
 // Emitters of every shape, several in one scene: each particle's identity

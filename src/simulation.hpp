@@ -96,9 +96,9 @@ public:
     void force_staged(bool on) { force_staged_ = on; }
     // The one-pass substep's births and census in a pass of their own, the
     // span that moves taken through its stages just before it moves (1),
-    // never (0), or with more than one worker where the last substep moved
-    // at least overlap_moves survivors (-1, the default): the same bits
-    // every way.
+    // never (0), or with more than one worker, awake, where the last
+    // substep moved at least overlap_moves survivors (-1, the default): the
+    // same bits every way.
     void force_overlap(int mode) { overlap_mode_ = mode; }
 
     const Scene &scene() const { return scene_; }

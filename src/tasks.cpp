@@ -209,6 +209,8 @@ struct TaskSystem::Pool {
 
 void TaskSystem::PoolDelete::operator()(Pool *p) const noexcept { delete_object(p); }
 
+bool TaskSystem::asleep() const { return pool_ && pool_->asleep(); }
+
 TaskSystem::TaskSystem() = default;
 TaskSystem::~TaskSystem() = default;
 

@@ -36,6 +36,9 @@ public:
     void use_host(uint32_t workers, flame_enqueue_task_fn *enqueue, flame_finish_task_fn *finish,
                   void *user);
     uint32_t workers() const { return workers_; }
+    // Whether the built-in pool's threads all sleep (the next job that wants
+    // them wakes them, and they help late): false for one worker or a host.
+    bool asleep() const;
     bool host() const { return enqueue_ != nullptr; }
 
     // fn(begin, end, worker, context) over ranges covering [0, count) once,

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "flame3d.h"
+#include "timing.hpp"
 
 namespace {
 
@@ -65,16 +66,8 @@ Lib load(const char *path) {
     return l;
 }
 
-double now_ms() {
-    using namespace std::chrono;
-    return duration<double, std::milli>(steady_clock::now().time_since_epoch()).count();
-}
-
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    const size_t n = v.size();
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+using bench::median;
+using bench::now_ms;
 
 constexpr double lifetime = 10.0 / 24.0, dt = 1.0 / 24.0;
 

@@ -35,19 +35,12 @@
 #include <vector>
 
 #include "flame3d.h"
+#include "timing.hpp"
 
 namespace {
 
-double now_ms() {
-    using namespace std::chrono;
-    return duration<double, std::milli>(steady_clock::now().time_since_epoch()).count();
-}
-
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    const size_t n = v.size();
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
+using bench::median;
+using bench::now_ms;
 
 void require(flame_result r, const flame_t *f, const char *what) {
     if (r == FLAME_OK) return;

@@ -8,13 +8,14 @@ namespace flame3d {
 namespace {
 thread_local const MemoryHooks *current = nullptr;
 
-// Just before each block the caller gets: how to give back the whole one.
+// Just before each block the caller gets: how to give back the whole one
+// (32 bytes with its alignment, so that the block after it is 16-aligned).
 struct alignas(16) Header {
     flame_free_fn *free;  // null: operator delete
     void *user;
     void *block;
-    std::size_t unused;
 };
+static_assert(sizeof(Header) == 32, "the header's size and the blocks' alignment");
 }  // namespace
 
 MemoryScope::MemoryScope(const MemoryHooks *hooks) noexcept : outer_(current) {
@@ -36,7 +37,6 @@ void *allocate(std::size_t n, std::size_t align) {
     header->free = h ? h->free : nullptr;
     header->user = h ? h->user : nullptr;
     header->block = block;
-    header->unused = 0;
     return reinterpret_cast<void *>(at);
 }
 

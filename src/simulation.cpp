@@ -535,11 +535,11 @@ constexpr int stage_evaluations[3][3] = {{1, 0, 0}, {1, 1, 0}, {1, 2, 1}};
 // that the span that moves is known before the stages: then one worker takes
 // it through its stages a piece at a time just before it moves it, while the
 // others take the rest (update_and_remove). Side by side, two threads, the
-// CPUs far: jitter 0.5 at 10^5 and 10^6, 0.80x to 0.97x the time of the one
+// CPUs far: jitter 0.5 at 10^5 and 10^6, 0.80x to 1.00x the time of the one
 // pass; at 10^4 (a few thousand moves) the extra pass costs what it saves.
 // Not when the pool's threads sleep (a step once a frame): the extra job
-// would meet them waking (bench_scaling --paced's steps of 10^5 read 0.67x to
-// 0.93x one thread's speed either way, run to run).
+// would meet them waking (bench_scaling --paced's light steps of 10^5 read
+// 0.67x to 0.93x one thread's speed either way, run to run).
 void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
     ParticleStore &s = particles_;
     const int integrator = static_cast<int>(scene_.params[FLAME_PARAM_SIM_INTEGRATOR]);

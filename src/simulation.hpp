@@ -32,9 +32,11 @@ struct Stage {
     const double *x, *y, *z;
     double c, t0, t1;
     uint32_t first_newborn;
-    // Its first pass (which zeroes (vx, vy, vz) over each range) finds
-    // which particles are dead at t1 there too (ParticleStore::census, per
-    // worker into deaths_): the first evaluation of a substep.
+    // Stage by stage (evaluate()), its first pass, which zeroes (vx, vy,
+    // vz) over each range, finds which particles are dead at t1 there too
+    // (ParticleStore::census, per worker into deaths_): the first evaluation
+    // of a substep. The one-pass substep takes the census itself, a range at
+    // a time, and sets this on no stage.
     bool census = false;
     double common_time() const { return t0 + c * (t1 - t0); }
     double newborn_time(double birth) const { return birth + c * (t1 - birth); }
@@ -154,13 +156,6 @@ private:
     void add_term(Term t, const PreparedStage &p, uint32_t b, uint32_t e, uint32_t worker);
     // The interaction: all pairs, or Barnes-Hut; over every particle.
     void interaction_term(const Stage &st);
-    // f(i) for i in [0, n), in parallel; each i independent of the others.
-    template <class F>
-    void for_each_particle(uint32_t n, F &&f) {
-        tasks_->parallel_for_light(n, min_range_light, [&](uint32_t b, uint32_t e, uint32_t) {
-            for (uint32_t i = b; i < e; ++i) f(i);
-        });
-    }
     // The least particles a task gets: below this the pool's wake-up costs
     // more than the work (light: a few flops a particle; heavy: a vortex sum).
     static constexpr uint32_t min_range_light = 2048, min_range_heavy = 256, min_range_births = 128;

@@ -366,14 +366,19 @@ int main(int argc, char **argv) {
     double quick = 1.0;
     bool light_only = false;  // only the scenes of light terms
     bool paced_only = false;  // only the frames a frame apart
+    uint64_t light_n = 0;     // the light scenes at this N alone (0: 10^4, 10^5, 10^6)
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv_path = argv[++i];
         else if (!std::strcmp(argv[i], "--exact-max") && i + 1 < argc) exact_max = std::strtoull(argv[++i], nullptr, 10);
         else if (!std::strcmp(argv[i], "--quick")) quick = 0.2;
         else if (!std::strcmp(argv[i], "--light")) light_only = true;
         else if (!std::strcmp(argv[i], "--paced")) paced_only = true;
-        else {
-            std::fprintf(stderr, "usage: bench_scaling [--csv FILE] [--exact-max N] [--quick] [--light] [--paced]\n");
+        else if (!std::strcmp(argv[i], "--light-n") && i + 1 < argc) {
+            light_only = true;
+            light_n = std::strtoull(argv[++i], nullptr, 10);
+        } else {
+            std::fprintf(stderr, "usage: bench_scaling [--csv FILE] [--exact-max N] [--quick] [--light] "
+                                 "[--light-n N] [--paced]\n");
             return 2;
         }
     }
@@ -529,6 +534,7 @@ int main(int argc, char **argv) {
     for (const Light &l : lights)
         for (double jitter : {0.5, 0.0})
             for (uint64_t n : {uint64_t{10000}, uint64_t{100000}, uint64_t{1000000}}) {
+                if (light_n != 0 && n != light_n) continue;
                 double ms[3] = {0, 0, 0};
                 uint64_t hash[3] = {0, 0, 0};
                 flame_t *f[3] = {nullptr, full_flame(n, 0, 0.0, 1, jitter), full_flame(n, 0, 0.0, 2, jitter)};

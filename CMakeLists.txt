@@ -52,6 +52,7 @@ set(FLAME_SOURCES
   src/buoyancy.cpp
   src/camera.cpp
   src/census.cpp
+  src/compact.cpp
   src/emitter.cpp
   src/interaction.cpp
   src/interaction_avx512.cpp

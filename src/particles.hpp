@@ -71,6 +71,41 @@ bool census_avx2_available();
 Deaths census_marks(const double *birth, const double *lifetime, uint8_t *alive, double t,
                     uint32_t b, uint32_t e);
 
+// The columns a compaction moves, each from the window's start.
+struct CompactColumns {
+    double *x, *y, *z, *birth, *lifetime;
+    uint64_t *id;
+};
+// The moves of [lo, hi) of a compaction (ParticleStore::compact), each
+// particle copied to the next place w, which moves on past a survivor only:
+// from the top down (up: w the highest place left) or the bottom up (down:
+// w the lowest); returns the next place. The portable ones a particle at a
+// time; the AVX-512 ones eight (src/compact.cpp; the portable ones where the
+// CPU lacks it), picked by compact_avx512_available(). The same places hold
+// the same survivors after either.
+inline uint32_t compact_up_portable(const CompactColumns &c, const uint8_t *alive, uint32_t lo, uint32_t hi,
+                                    uint32_t w) {
+    for (uint32_t i = hi; i-- > lo;) {
+        c.x[w] = c.x[i]; c.y[w] = c.y[i]; c.z[w] = c.z[i];
+        c.birth[w] = c.birth[i]; c.lifetime[w] = c.lifetime[i]; c.id[w] = c.id[i];
+        w -= alive[i];
+    }
+    return w;
+}
+inline uint32_t compact_down_portable(const CompactColumns &c, const uint8_t *alive, uint32_t lo, uint32_t hi,
+                                      uint32_t w) {
+    for (uint32_t i = lo; i < hi; ++i) {
+        c.x[w] = c.x[i]; c.y[w] = c.y[i]; c.z[w] = c.z[i];
+        c.birth[w] = c.birth[i]; c.lifetime[w] = c.lifetime[i]; c.id[w] = c.id[i];
+        w += alive[i];
+    }
+    return w;
+}
+uint32_t compact_up_avx512(const CompactColumns &c, const uint8_t *alive, uint32_t lo, uint32_t hi, uint32_t w);
+uint32_t compact_down_avx512(const CompactColumns &c, const uint8_t *alive, uint32_t lo, uint32_t hi,
+                             uint32_t w);
+bool compact_avx512_available();
+
 struct ParticleStore {
     // Per particle, live ones at [0, count).
     Column<double> x, y, z;    // position in the flame's frame
@@ -153,9 +188,11 @@ struct ParticleStore {
     // Every particle of the span is copied to the next place, which moves on
     // past a survivor only: no branch (a death among the oldest is random
     // when lifetimes are, and a branch on it missed half the time), and the
-    // columns in one loop, so that the chain of places is walked once. A dead
-    // one's copy is overwritten by the next survivor or by the block that
-    // follows, or lies outside the window.
+    // columns in one loop, so that the chain of places is walked once (eight
+    // particles at a time where the CPU has AVX-512: src/compact.cpp, the
+    // serial removal of 10^4 particles with lifetimes jittered by half about
+    // 4 us of an 18 us step before). A dead one's copy is overwritten by the
+    // next survivor or by the block that follows, or lies outside the window.
     //
     // before(b, e) runs on each piece of [lo, hi) just before the compaction
     // first reads it, the pieces covering it once: a pass over the particles
@@ -165,15 +202,14 @@ struct ParticleStore {
         if (r.moves == 0) return;
         const uint8_t *a = alive_.data();
         const uint32_t first = r.d.first, last = r.d.last, dead = r.d.count;
+        const CompactColumns c{x.data(), y.data(), z.data(), birth.data(), lifetime.data(), id.data()};
+        const bool vector = compact_avx512_available() && !portable_compaction;
         if (r.up) {
             uint32_t w = last;  // the next place, from the top down
             for (uint32_t hi = last + 1; hi > first;) {
                 const uint32_t lo = hi - first > piece ? hi - piece : first;
                 before(lo, hi);
-                for (uint32_t i = hi; i-- > lo;) {
-                    move(i, w);
-                    w -= a[i];
-                }
+                w = vector ? compact_up_avx512(c, a, lo, hi, w) : compact_up_portable(c, a, lo, hi, w);
                 hi = lo;
             }
             if (first > 0) before(0, first);
@@ -183,10 +219,9 @@ struct ParticleStore {
             for (uint32_t lo = first; lo <= last;) {
                 const uint32_t hi = last + 1 - lo > piece ? lo + piece : last + 1;
                 before(lo, hi);
-                for (uint32_t i = std::max(lo, first + 1); i < hi; ++i) {
-                    move(i, w);
-                    w += a[i];
-                }
+                const uint32_t from = std::max(lo, first + 1);
+                if (from < hi)
+                    w = vector ? compact_down_avx512(c, a, from, hi, w) : compact_down_portable(c, a, from, hi, w);
                 lo = hi;
             }
             if (last + 1 < count) before(last + 1, count);
@@ -218,6 +253,8 @@ struct ParticleStore {
     }
     void moved_to_front() { set_base(0); }
     uint32_t base() const { return base_; }
+    // The portable compaction where the AVX-512 one would run (tests).
+    bool portable_compaction = false;
 
 private:
     Buffer<double> store_[5];  // x, y, z, birth, lifetime
@@ -241,10 +278,6 @@ private:
         Column<double> *c[5] = {&x, &y, &z, &birth, &lifetime};
         for (int k = 0; k < 5; ++k) c[k]->p_ = store_[k].data() + b;
         id.p_ = store_id_.data() + b;
-    }
-    void move(uint32_t from, uint32_t to) {
-        x[to] = x[from]; y[to] = y[from]; z[to] = z[from];
-        birth[to] = birth[from]; lifetime[to] = lifetime[from]; id[to] = id[from];
     }
     // Live [b, b + n) moved by `by` places (the ranges may overlap).
     void shift(uint32_t b, uint32_t n, int64_t by) {

@@ -238,8 +238,9 @@ static void test_reset(void **) {
 // The store's removal of the dead against a plain filter: the survivors in
 // order, whatever the pattern of deaths (a block at the front, scattered at
 // the front as with random lifetimes, at the end, everywhere), whichever
-// side moves, however the census is split, and after the window has moved
-// back to the storage's start. Births append at the end as in a flame.
+// side moves, however the census is split, with either kernel, and after the
+// window has moved back to the storage's start. Births append at the end as
+// in a flame.
 static void test_store_removal(void **) {
     constexpr uint32_t cap = 3000;
     ParticleStore s;
@@ -289,6 +290,7 @@ static void test_store_removal(void **) {
         Deaths d;
         for (size_t k = parts.size(); k-- > 0;) d.merge(parts[k]);
         const ParticleStore::Removal r = s.plan(d);
+        s.portable_compaction = round % 16 >= 8;  // the portable kernels too, where AVX-512 would run
         ups += r.moves > 0 && r.up;
         downs += r.moves > 0 && !r.up;
         // Every other round with a pass over the pieces of the span just
@@ -390,6 +392,102 @@ static void test_census_kernels(void **) {
             }
     }
     assert_true(cases > 500);
+}
+
+// The compaction kernels agree: over spans of every length around a few
+// groups of eight and longer, with deaths nowhere but the span's dead end,
+// everywhere, scattered thinly and thickly, in pieces of any size as the
+// store calls them, both ways, the AVX-512 ones leave the same survivors in
+// the same places as the portable ones (a particle a time), return the same
+// next place, and touch nothing outside the span (the places above it up,
+// below it down). NaN payloads and -0 move as bits.
+static void test_compact_kernels(void **) {
+    if (!compact_avx512_available()) skip();
+    constexpr uint32_t pad = 16, n = 400;
+    uint64_t lcg = 31;
+    auto rnd = [&] {
+        lcg = lcg * 6364136223846793005ull + 1442695040888963407ull;
+        return lcg >> 11;
+    };
+    struct Columns {
+        std::vector<double> v[5];
+        std::vector<uint64_t> id;
+        CompactColumns c() {
+            return {v[0].data() + pad, v[1].data() + pad, v[2].data() + pad, v[3].data() + pad,
+                    v[4].data() + pad, id.data() + pad};
+        }
+        bool operator==(const Columns &o) const {
+            for (int k = 0; k < 5; ++k)
+                if (std::memcmp(v[k].data(), o.v[k].data(), v[k].size() * sizeof(double))) return false;
+            return id == o.id;
+        }
+    };
+    uint32_t cases = 0;
+    std::vector<uint8_t> alive(n + 2 * pad);
+    for (int pattern = 0; pattern < 5; ++pattern)
+        for (uint32_t len : {1u, 2u, 7u, 8u, 9u, 15u, 16u, 17u, 31u, 64u, 65u, 199u, 400u})
+            for (int up = 0; up < 2; ++up) {
+                Columns a;
+                for (auto &v : a.v) v.resize(n + 2 * pad);
+                a.id.resize(n + 2 * pad);
+                for (uint32_t i = 0; i < n + 2 * pad; ++i) {
+                    for (int k = 0; k < 5; ++k) {
+                        const uint64_t bits = rnd() % 16 == 0 ? 0x7ff8000000000000ull | i | uint64_t(k) << 40
+                                              : rnd() % 16 == 0 ? 0x8000000000000000ull  // -0
+                                                                 : (rnd() & 0x3fffffffffffffull) | 0x3ff0000000000000ull;
+                        std::memcpy(&a.v[k][i], &bits, 8);
+                    }
+                    a.id[i] = rnd();
+                }
+                for (uint32_t i = 0; i < len; ++i) {
+                    bool dies = false;
+                    if (pattern == 1) dies = true;
+                    else if (pattern == 2) dies = rnd() % 10 < 3;
+                    else if (pattern == 3) dies = rnd() % 20 == 0;
+                    else if (pattern == 4) dies = rnd() % 10 < 8;
+                    alive[pad + i] = dies ? 0 : 1;
+                }
+                // The span as the store gives it: up, [first, last] with the
+                // last dead, from w = last down; down, with the first dead,
+                // from first + 1 on with w = first.
+                if (up) alive[pad + len - 1] = 0;
+                else alive[pad] = 0;
+                Columns b = a;
+                const uint32_t piece = 1 + static_cast<uint32_t>(rnd() % 70);
+                const uint8_t *al = alive.data() + pad;
+                uint32_t wa, wb;
+                if (up) {
+                    wa = wb = len - 1;
+                    for (uint32_t hi = len; hi > 0;) {
+                        const uint32_t lo = hi > piece ? hi - piece : 0;
+                        wa = compact_up_portable(a.c(), al, lo, hi, wa);
+                        wb = compact_up_avx512(b.c(), al, lo, hi, wb);
+                        hi = lo;
+                    }
+                } else {
+                    wa = wb = 0;
+                    for (uint32_t lo = 1; lo < len;) {
+                        const uint32_t hi = std::min(len, lo + piece);
+                        wa = compact_down_portable(a.c(), al, lo, hi, wa);
+                        wb = compact_down_avx512(b.c(), al, lo, hi, wb);
+                        lo = hi;
+                    }
+                }
+                assert_int_equal(wa, wb);
+                // The survivors' places: (w, len) up, [0, w) down; the
+                // places outside the span as they were.
+                const uint32_t s0 = up ? wa + 1 : 0, s1 = up ? len : wa;
+                for (int k = 0; k < 6; ++k) {
+                    const void *pa = k < 5 ? static_cast<const void *>(a.v[k].data()) : a.id.data();
+                    const void *pb = k < 5 ? static_cast<const void *>(b.v[k].data()) : b.id.data();
+                    const auto *x = static_cast<const unsigned char *>(pa), *y = static_cast<const unsigned char *>(pb);
+                    assert_memory_equal(x + 8 * (pad + s0), y + 8 * (pad + s0), 8 * size_t{s1 - s0});
+                    assert_memory_equal(x, y, 8 * size_t{pad});
+                    assert_memory_equal(x + 8 * (pad + len), y + 8 * (pad + len), 8 * size_t{n + pad - len});
+                }
+                ++cases;
+            }
+    assert_int_equal(cases, 5 * 13 * 2);
 }
 
 // Births a block at a time (Emitter::births: eight at a time in AVX-512 on a
@@ -564,6 +662,7 @@ int main(void) {
         cmocka_unit_test(test_store_removal),
         cmocka_unit_test(test_copy_is_independent),
         cmocka_unit_test(test_census_kernels),
+        cmocka_unit_test(test_compact_kernels),
         cmocka_unit_test(test_block_births),
         cmocka_unit_test(test_model_exp),
         cmocka_unit_test(test_vector_buoyancy),

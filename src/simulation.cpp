@@ -1,8 +1,12 @@
 #include "simulation.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
+#if defined(__x86_64__) || defined(__i386__)
+#include <x86intrin.h>
+#endif
 
 #include "buoyancy.hpp"
 #include "interaction.hpp"
@@ -34,6 +38,16 @@ void advance(double *__restrict x, double *__restrict y, double *__restrict z,
         z[i] += vz[i] * h;
     }
 }
+
+// A clock for the split's costs only (never for a result): the time-stamp
+// counter where there is one (a few nanoseconds a read), else steady_clock.
+uint64_t ticks() {
+#if defined(__x86_64__) || defined(__i386__)
+    return __rdtsc();
+#else
+    return static_cast<uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
+#endif
+}
 }  // namespace
 
 Simulation::Simulation(const Scene &scene, uint64_t seed, uint32_t capacity)
@@ -60,6 +74,7 @@ void Simulation::reset() {
     time_ = 0.0;
     substeps_ = emitted_ = dropped_ = 0;
     last_moves_ = 0;
+    newborn_weight_ = 1.0;
     counters_ = Counters();
     particles_.clear();
     field_.reset(scene_, seed_, 0.0);
@@ -576,10 +591,30 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
     const bool overlap = overlap_mode_ == 1 || (overlap_mode_ == -1 && tasks_->workers() > 1 &&
                                                 last_moves_ >= overlap_moves && !tasks_->asleep());
     if (!overlap) {
-        tasks_->parallel_for(s.count, min_range, [&](uint32_t b, uint32_t e, uint32_t worker) {
+        // A light pass is cut into few ranges (a worker's share is one or
+        // two), so that the work the newborns add would stay with the
+        // worker whose share they are in: each counts as k particles of the
+        // split instead, k what the last substeps measured a newborn to cost
+        // against one born before (RangeCosts). (A heavy pass's many ranges
+        // balance by themselves.) Item i of the split is particle at(i).
+        const uint32_t newborns = s.count - first;
+        const bool weigh = !heavy && tasks_->workers() > 1 && newborns > 0;
+        const bool measure = weigh && pinned_weight_ == 0.0;
+        const double weight = pinned_weight_ > 0.0 ? pinned_weight_ : newborn_weight_;
+        const uint32_t k = weigh ? static_cast<uint32_t>(std::max(1.0, std::min(std::round(weight),
+                                       (double{UINT32_MAX} - first) / newborns)))
+                                 : 1u;
+        auto at = [first, k](uint32_t i) { return i <= first ? i : first + (i - first + k - 1) / k; };
+        for (uint32_t w = 0; measure && w < tasks_->workers(); ++w) range_costs_[w] = RangeCosts();
+        tasks_->parallel_for(first + k * newborns, min_range, [&](uint32_t ib, uint32_t ie, uint32_t worker) {
+            const uint32_t b = at(ib), e = at(ie);
+            if (b >= e) return;
+            const uint64_t t = measure ? ticks() : 0;
             births_and_census(b, e, worker);
             blocks(b, e, worker);
+            if (measure) range_costs_[worker].add(b, e, first, ticks() - t);
         }, !heavy);
+        if (measure) weigh_newborns();
         for (uint32_t w = 1; w < tasks_->workers(); ++w) deaths_[0].merge(deaths_[w]);
         const ParticleStore::Removal removal = s.plan(deaths_[0]);
         s.compact(removal);
@@ -592,6 +627,25 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
     const ParticleStore::Removal removal = s.plan(deaths_[0]);
     update_and_remove(removal, s.count, min_range, !heavy, blocks);
     last_moves_ = removal.moves;
+}
+
+// A newborn's cost against a particle born before, from the ranges' times:
+// those of old particles alone give a particle's, the others then a
+// newborn's; smoothed over substeps (a range preempted once is one sample of
+// four), from 1 to 64.
+void Simulation::weigh_newborns() {
+    RangeCosts sum;
+    for (uint32_t w = 0; w < tasks_->workers(); ++w) {
+        const RangeCosts &c = range_costs_[w];
+        sum.old_alone += c.old_alone; sum.old_alone_ticks += c.old_alone_ticks;
+        sum.old_mixed += c.old_mixed; sum.newborns += c.newborns; sum.mixed_ticks += c.mixed_ticks;
+    }
+    if (sum.old_alone == 0 || sum.newborns == 0) return;
+    const double one = static_cast<double>(sum.old_alone_ticks) / static_cast<double>(sum.old_alone);
+    const double newborn = (static_cast<double>(sum.mixed_ticks) - one * static_cast<double>(sum.old_mixed)) /
+                           static_cast<double>(sum.newborns);
+    if (!(one > 0.0)) return;
+    newborn_weight_ = 0.75 * newborn_weight_ + 0.25 * std::min(64.0, std::max(1.0, newborn / one));
 }
 
 // The update of every particle (update(b, e, worker)) and the removal of

@@ -205,6 +205,48 @@ static void test_one_pass_equals_staged(void **) {
     assert_int_equal(compared, 120);
 }
 
+// A light pass on two workers splits its particles with each newborn counted
+// as k particles (k measured by default): whatever k, every particle is
+// taken once, so the states are those of one worker bit for bit. Light
+// effect sets, lifetimes jittered or not, 24 steps of about 20,000
+// particles, 2,000 of them newborn a step, so that the pass is cut into
+// several ranges and the newborns' end of it falls into one or more; k from
+// 1 (no weight) to more than the newborns can fill.
+static void test_weighted_split(void **) {
+    const uint32_t sets[] = {0, FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE,
+                             FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_WIND};
+    const double weights[] = {0.0, 1.0, 2.0, 3.0, 7.0, 64.0};
+    TaskSystem two;
+    two.use_pool(2);
+    int compared = 0;
+    for (uint32_t effects : sets)
+        for (double jitter : {0.0, 0.5}) {
+            Scene s = all_effects_scene();
+            s.effects = effects;
+            s.params[FLAME_PARAM_SIM_INTEGRATOR] = 1;
+            s.params[FLAME_PARAM_PARTICLE_LIFETIME] = 10.0 / 24;
+            s.params[FLAME_PARAM_PARTICLE_LIFETIME_JITTER] = jitter;
+            s.params[FLAME_PARAM_EMIT_RATE] = 48000;
+            s.params[FLAME_PARAM_EMIT_SIZE] = 0.3;
+            Simulation one(s, 5, 32768);
+            for (int i = 0; i < 24; ++i) one.step(1.0 / 24);
+            assert_true(one.particles().count > 15000);
+            for (double k : weights) {
+                Simulation split(s, 5, 32768);
+                split.reserve_workers(2);
+                split.set_tasks(two);
+                split.force_overlap(0);
+                split.pin_newborn_weight(k);
+                for (int i = 0; i < 24; ++i) split.step(1.0 / 24);
+                assert_true(same_positions(one, split));
+                assert_true(one.state_hash() == split.state_hash());
+                assert_memory_equal(&one.counters(), &split.counters(), sizeof(Counters));
+                ++compared;
+            }
+        }
+    print_message("%d flames split with newborns weighted = one worker\n", compared);
+}
+
 // Emitters of every shape, several in one scene: each particle's identity
 // names its emitter, positions lie in the shape, counts add up.
 static void test_emitters(void **) {
@@ -372,6 +414,7 @@ int main(void) {
         cmocka_unit_test(test_fade_is_the_curve),
         cmocka_unit_test(test_vortex_grid_exact),
         cmocka_unit_test(test_one_pass_equals_staged),
+        cmocka_unit_test(test_weighted_split),
         cmocka_unit_test(test_emitters),
         cmocka_unit_test(test_transform),
         cmocka_unit_test(test_no_accumulation),

@@ -171,9 +171,10 @@ private:
     // The cost of a pointwise pass's ranges (with more than one worker),
     // per worker: ranges of particles born before the substep alone, and
     // those with newborns (born() and the newborns' own times cost more:
-    // with their ranges split as particles, on two threads at 10^4 the
-    // worker with the newborns took about one and a half times the other's
-    // time). Clock ticks; their sum weighs a newborn for the next split.
+    // with the ranges split as particles, a profile of two threads at 10^4,
+    // no force, gave the births 14.6% of the samples on the worker whose
+    // share held the newborns and 6.1% on the other). Clock ticks; their sum
+    // weighs a newborn for the next split.
     struct alignas(64) RangeCosts {
         uint64_t old_alone = 0, old_alone_ticks = 0, old_mixed = 0, newborns = 0, mixed_ticks = 0;
         void add(uint32_t b, uint32_t e, uint32_t first, uint64_t t) {

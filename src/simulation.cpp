@@ -614,7 +614,7 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
             blocks(b, e, worker);
             if (measure) range_costs_[worker].add(b, e, first, ticks() - t);
         }, !heavy);
-        if (measure) weigh_newborns();
+        if (measure) newborn_weight_ = next_newborn_weight(range_costs_, tasks_->workers(), newborn_weight_);
         for (uint32_t w = 1; w < tasks_->workers(); ++w) deaths_[0].merge(deaths_[w]);
         const ParticleStore::Removal removal = s.plan(deaths_[0]);
         s.compact(removal);
@@ -629,23 +629,18 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
     last_moves_ = removal.moves;
 }
 
-// A newborn's cost against a particle born before, from the ranges' times:
-// those of old particles alone give a particle's, the others then a
-// newborn's; smoothed over substeps (a range preempted once is one sample of
-// four), from 1 to 64.
-void Simulation::weigh_newborns() {
+double Simulation::next_newborn_weight(const RangeCosts *costs, uint32_t workers, double last) {
     RangeCosts sum;
-    for (uint32_t w = 0; w < tasks_->workers(); ++w) {
-        const RangeCosts &c = range_costs_[w];
+    for (uint32_t w = 0; w < workers; ++w) {
+        const RangeCosts &c = costs[w];
         sum.old_alone += c.old_alone; sum.old_alone_ticks += c.old_alone_ticks;
         sum.old_mixed += c.old_mixed; sum.newborns += c.newborns; sum.mixed_ticks += c.mixed_ticks;
     }
-    if (sum.old_alone == 0 || sum.newborns == 0) return;
+    if (sum.old_alone == 0 || sum.newborns == 0 || sum.old_alone_ticks == 0) return last;
     const double one = static_cast<double>(sum.old_alone_ticks) / static_cast<double>(sum.old_alone);
     const double newborn = (static_cast<double>(sum.mixed_ticks) - one * static_cast<double>(sum.old_mixed)) /
                            static_cast<double>(sum.newborns);
-    if (!(one > 0.0)) return;
-    newborn_weight_ = 0.75 * newborn_weight_ + 0.25 * std::min(64.0, std::max(1.0, newborn / one));
+    return 0.75 * last + 0.25 * std::min(64.0, std::max(1.0, newborn / one));
 }
 
 // The update of every particle (update(b, e, worker)) and the removal of

@@ -105,6 +105,33 @@ public:
     // A light pass's newborns each counted as `weight` particles of its
     // split (> 0), not as measured (0, the default): the same bits any way.
     void pin_newborn_weight(double weight) { pinned_weight_ = weight; }
+    // The cost of a pointwise pass's ranges (with more than one worker),
+    // per worker: ranges of particles born before the substep alone, and
+    // those with newborns (born() and the newborns' own times cost more:
+    // with the ranges split as particles, a profile of two threads at 10^4,
+    // no force, gave the births 14.6% of the samples on the worker whose
+    // share held the newborns and 6.1% on the other). Clock ticks; their sum
+    // weighs a newborn for the next split.
+    struct alignas(64) RangeCosts {
+        uint64_t old_alone = 0, old_alone_ticks = 0, old_mixed = 0, newborns = 0, mixed_ticks = 0;
+        void add(uint32_t b, uint32_t e, uint32_t first, uint64_t t) {
+            if (e <= first) {
+                old_alone += e - b;
+                old_alone_ticks += t;
+            } else {
+                const uint32_t m = std::max(b, first);
+                old_mixed += m - b;
+                newborns += e - m;
+                mixed_ticks += t;
+            }
+        }
+    };
+    // The next weight of a newborn from the workers' costs of a pass and
+    // the last weight: those of old particles alone give a particle's cost,
+    // the others then a newborn's; smoothed (a range preempted once is one
+    // sample of four), from 1 to 64; the last where a pass had no range of
+    // either kind.
+    static double next_newborn_weight(const RangeCosts *costs, uint32_t workers, double last);
 
     const Scene &scene() const { return scene_; }
     const ParticleStore &particles() const { return particles_; }
@@ -168,31 +195,9 @@ private:
     // first-level cache), light steps of 10^4 took 3-5% less time, of 10^6
     // the same or less (two builds side by side in one process, CPUs far apart).
     static constexpr uint32_t pointwise_block = 1024;
-    // The cost of a pointwise pass's ranges (with more than one worker),
-    // per worker: ranges of particles born before the substep alone, and
-    // those with newborns (born() and the newborns' own times cost more:
-    // with the ranges split as particles, a profile of two threads at 10^4,
-    // no force, gave the births 14.6% of the samples on the worker whose
-    // share held the newborns and 6.1% on the other). Clock ticks; their sum
-    // weighs a newborn for the next split.
-    struct alignas(64) RangeCosts {
-        uint64_t old_alone = 0, old_alone_ticks = 0, old_mixed = 0, newborns = 0, mixed_ticks = 0;
-        void add(uint32_t b, uint32_t e, uint32_t first, uint64_t t) {
-            if (e <= first) {
-                old_alone += e - b;
-                old_alone_ticks += t;
-            } else {
-                const uint32_t m = std::max(b, first);
-                old_mixed += m - b;
-                newborns += e - m;
-                mixed_ticks += t;
-            }
-        }
-    };
     RangeCosts range_costs_[TaskSystem::max_workers];
     double newborn_weight_ = 1.0;  // a newborn as this many particles of a split
     double pinned_weight_ = 0.0;   // > 0: that weight, not measured (tests)
-    void weigh_newborns();
     // A removal that moves this many survivors costs more on one thread than
     // the pass of its own that lets the others work beside it.
     static constexpr uint32_t overlap_moves = 8192;

@@ -247,6 +247,44 @@ static void test_weighted_split(void **) {
     print_message("%d flames split with newborns weighted = one worker\n", compared);
 }
 
+// The newborns' weight from the ranges' costs: a particle's cost from the
+// ranges of old particles alone, a newborn's from the others less their old
+// particles' share, smoothed a quarter a pass towards it, within 1 to 64,
+// and kept where a pass had no range of either kind.
+static void test_newborn_weight(void **) {
+    using RC = Simulation::RangeCosts;
+    RC c[2];
+    c[0].add(0, 5000, 9000, 5000);      // old alone: 1 tick a particle
+    c[1].add(5000, 9000, 9000, 4000);   // old alone
+    c[1].add(9000, 10000, 9000, 6000);  // newborns alone: 6 ticks each
+    assert_true(std::fabs(Simulation::next_newborn_weight(c, 2, 1.0) - (0.75 + 0.25 * 6.0)) < 1e-12);
+    double w = 1.0;
+    for (int i = 0; i < 60; ++i) w = Simulation::next_newborn_weight(c, 2, w);
+    assert_true(std::fabs(w - 6.0) < 1e-6);
+    // A range with old particles and newborns: their old ones' share is taken off.
+    RC m[1];
+    m[0].add(0, 8000, 9000, 8000);
+    m[0].add(8000, 10000, 9000, 1000 + 5000);  // 1,000 old (1 tick each), 1,000 newborns (5 each)
+    assert_true(std::fabs(Simulation::next_newborn_weight(m, 1, 2.0) - (1.5 + 0.25 * 5.0)) < 1e-12);
+    // Only the first worker's costs count when one worker is named.
+    assert_true(Simulation::next_newborn_weight(c, 1, 3.0) == 3.0);  // no newborn in it: kept
+    // Clamped: a newborn 1,000 times a particle counts as 64, one cheaper as 1.
+    RC big[1], cheap[1];
+    big[0].add(0, 100, 200, 100);
+    big[0].add(100, 200, 100, 100000);
+    cheap[0].add(0, 100, 200, 100);
+    cheap[0].add(100, 200, 100, 10);
+    assert_true(Simulation::next_newborn_weight(big, 1, 64.0) == 64.0);
+    assert_true(std::fabs(Simulation::next_newborn_weight(big, 1, 4.0) - (3.0 + 16.0)) < 1e-12);
+    assert_true(std::fabs(Simulation::next_newborn_weight(cheap, 1, 4.0) - (3.0 + 0.25)) < 1e-12);
+    // A pass of one mixed range (no old particles alone), or no costs: kept.
+    RC one_range[1];
+    one_range[0].add(0, 1000, 900, 5000);
+    assert_true(Simulation::next_newborn_weight(one_range, 1, 2.5) == 2.5);
+    RC none[2];
+    assert_true(Simulation::next_newborn_weight(none, 2, 7.0) == 7.0);
+}
+
 // Emitters of every shape, several in one scene: each particle's identity
 // names its emitter, positions lie in the shape, counts add up.
 static void test_emitters(void **) {
@@ -415,6 +453,7 @@ int main(void) {
         cmocka_unit_test(test_vortex_grid_exact),
         cmocka_unit_test(test_one_pass_equals_staged),
         cmocka_unit_test(test_weighted_split),
+        cmocka_unit_test(test_newborn_weight),
         cmocka_unit_test(test_emitters),
         cmocka_unit_test(test_transform),
         cmocka_unit_test(test_no_accumulation),

@@ -83,11 +83,14 @@ struct CompactColumns {
 // time; the AVX-512 ones eight (src/compact.cpp; the portable ones where the
 // CPU lacks it), picked by compact_avx512_available(). The same places hold
 // the same survivors after either.
+inline void copy_particle(const CompactColumns &c, uint32_t from, uint32_t to) {
+    c.x[to] = c.x[from]; c.y[to] = c.y[from]; c.z[to] = c.z[from];
+    c.birth[to] = c.birth[from]; c.lifetime[to] = c.lifetime[from]; c.id[to] = c.id[from];
+}
 inline uint32_t compact_up_portable(const CompactColumns &c, const uint8_t *alive, uint32_t lo, uint32_t hi,
                                     uint32_t w) {
     for (uint32_t i = hi; i-- > lo;) {
-        c.x[w] = c.x[i]; c.y[w] = c.y[i]; c.z[w] = c.z[i];
-        c.birth[w] = c.birth[i]; c.lifetime[w] = c.lifetime[i]; c.id[w] = c.id[i];
+        copy_particle(c, i, w);
         w -= alive[i];
     }
     return w;
@@ -95,8 +98,7 @@ inline uint32_t compact_up_portable(const CompactColumns &c, const uint8_t *aliv
 inline uint32_t compact_down_portable(const CompactColumns &c, const uint8_t *alive, uint32_t lo, uint32_t hi,
                                       uint32_t w) {
     for (uint32_t i = lo; i < hi; ++i) {
-        c.x[w] = c.x[i]; c.y[w] = c.y[i]; c.z[w] = c.z[i];
-        c.birth[w] = c.birth[i]; c.lifetime[w] = c.lifetime[i]; c.id[w] = c.id[i];
+        copy_particle(c, i, w);
         w += alive[i];
     }
     return w;

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <type_traits>
 #if defined(__x86_64__) || defined(__i386__)
 #include <x86intrin.h>
 #endif
@@ -17,25 +18,45 @@ namespace {
 // Below this many vortices, visiting all is as cheap as the grid.
 constexpr uint32_t grid_threshold = 32;
 
-// The update of [b, e): P += h_i dP/dt, h_i = t1 - max(t0, birth_i). Unaliased
-// arrays, so that it is vectorised (the same operations on each particle).
-void advance(double *__restrict x, double *__restrict y, double *__restrict z,
-             const double *__restrict vx, const double *__restrict vy, const double *__restrict vz,
-             const double *__restrict birth, double t0, double t1, uint32_t first_newborn,
-             uint32_t b, uint32_t e) {
+// The update of [b, e): P += h_i dP/dt, h_i = t1 - max(t0, birth_i), the
+// coordinates of mask M only (bit 0 x, 1 y, 2 z: those whose velocity some
+// term writes). Unaliased arrays, so that it is vectorised (the same
+// operations on each particle); the coordinates in one loop (a loop each
+// made a step of buoyancy and wind at 10^4 14% slower).
+template <unsigned M>
+void advance_masked(double *__restrict x, double *__restrict y, double *__restrict z,
+                    const double *__restrict vx, const double *__restrict vy, const double *__restrict vz,
+                    const double *__restrict birth, double t0, double t1, uint32_t first_newborn,
+                    uint32_t b, uint32_t e) {
     // Those born before t0 all over [t0, t1]: birth not read.
     const double h0 = t1 - t0;
     const uint32_t m = std::min(std::max(b, first_newborn), e);
     for (uint32_t i = b; i < m; ++i) {
-        x[i] += vx[i] * h0;
-        y[i] += vy[i] * h0;
-        z[i] += vz[i] * h0;
+        if constexpr ((M & 1u) != 0) x[i] += vx[i] * h0;
+        if constexpr ((M & 2u) != 0) y[i] += vy[i] * h0;
+        if constexpr ((M & 4u) != 0) z[i] += vz[i] * h0;
     }
     for (uint32_t i = m; i < e; ++i) {
         const double h = t1 - std::max(t0, birth[i]);
-        x[i] += vx[i] * h;
-        y[i] += vy[i] * h;
-        z[i] += vz[i] * h;
+        if constexpr ((M & 1u) != 0) x[i] += vx[i] * h;
+        if constexpr ((M & 2u) != 0) y[i] += vy[i] * h;
+        if constexpr ((M & 4u) != 0) z[i] += vz[i] * h;
+    }
+}
+
+// f(std::integral_constant<unsigned, mask>) for a mask of three bits known
+// only at run time.
+template <class F>
+void with_mask(unsigned mask, F &&f) {
+    switch (mask & 7u) {
+    case 0: f(std::integral_constant<unsigned, 0>{}); break;
+    case 1: f(std::integral_constant<unsigned, 1>{}); break;
+    case 2: f(std::integral_constant<unsigned, 2>{}); break;
+    case 3: f(std::integral_constant<unsigned, 3>{}); break;
+    case 4: f(std::integral_constant<unsigned, 4>{}); break;
+    case 5: f(std::integral_constant<unsigned, 5>{}); break;
+    case 6: f(std::integral_constant<unsigned, 6>{}); break;
+    default: f(std::integral_constant<unsigned, 7>{}); break;
     }
 }
 
@@ -119,6 +140,24 @@ void Simulation::rebuild_pipeline() {
     if (effects_ & FLAME_EFFECT_INTERACTION) terms_[term_count_++] = Term::interaction;
     if (effects_ & FLAME_EFFECT_WIND) terms_[term_count_++] = Term::wind;
     pointwise_ = (effects_ & FLAME_EFFECT_INTERACTION) == 0;
+    // The vortices and the interaction read the positions and write every
+    // component, the wind writes every one, the buoyancy the vertical one.
+    // A component no term writes stays 0 over the substep: x + 0 h is x (but
+    // that -0.0 would become +0.0), so it is left as it is, at no cost (a
+    // light step of births and deaths alone had spent about half its time
+    // clearing and adding zero velocities).
+    positional_ = (effects_ & (FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES |
+                               FLAME_EFFECT_INTERACTION)) != 0;
+    written_ = positional_ || (effects_ & FLAME_EFFECT_WIND) ? 7u : (effects_ & FLAME_EFFECT_BUOYANCY) ? 2u : 0u;
+}
+
+// The update of [b, e): P += h_i dP/dt, the components that some term writes.
+void Simulation::advance(double t0, double t1, uint32_t first_newborn, uint32_t b, uint32_t e) {
+    ParticleStore &s = particles_;
+    with_mask(written_, [&](auto mask) {
+        advance_masked<decltype(mask)::value>(s.x.data(), s.y.data(), s.z.data(), s.vx.data(), s.vy.data(),
+                                              s.vz.data(), s.birth.data(), t0, t1, first_newborn, b, e);
+    });
 }
 
 void Simulation::set_transform(const float m[16], const double inv[9]) {
@@ -444,9 +483,9 @@ void Simulation::interaction_term(const Stage &g) {
 void Simulation::clear_velocities(const Stage &g, uint32_t b, uint32_t e, uint32_t worker) {
     ParticleStore &s = particles_;
     if (g.census) deaths_[worker].merge(s.census(g.t1, b, e));
-    std::fill(s.vx.data() + b, s.vx.data() + e, 0.0);
-    std::fill(s.vy.data() + b, s.vy.data() + e, 0.0);
-    std::fill(s.vz.data() + b, s.vz.data() + e, 0.0);
+    double *const v[3] = {s.vx.data(), s.vy.data(), s.vz.data()};
+    for (int c = 0; c < 3; ++c)
+        if (written_ >> c & 1u) std::fill(v[c] + b, v[c] + e, 0.0);
 }
 
 // F = 0, then each term added in a pass of its own. The first term zeroes
@@ -480,11 +519,14 @@ void Simulation::evaluate(const Stage &g) {
 // "Motion"), integrated by explicit Euler (the paper), the midpoint rule or
 // classic RK4 (sim.integrator), each particle from max(t0, its birth) to t1:
 // the stages, leaving in (vx, vy, vz) the velocity the update applies. Stage
-// positions are X + a h_i k, with k the last stage's velocity.
+// positions are X + a h_i k, with k the last stage's velocity (made only
+// where a term reads them: then every component is written). Only the
+// components some term writes are summed.
 template <class Each, class Eval>
 void Simulation::integrate(double t0, double t1, Each &&each, Eval &&eval) {
     ParticleStore &s = particles_;
     auto offset = [&](double a) {
+        if (!positional_) return;
         each([&](uint32_t b, uint32_t e) {
             for (uint32_t i = b; i < e; ++i) {
                 const double d = a * (t1 - std::max(t0, s.birth[i]));
@@ -505,29 +547,27 @@ void Simulation::integrate(double t0, double t1, Each &&each, Eval &&eval) {
     default: {  // RK4: X += h/6 (k1 + 2 k2 + 2 k3 + k4)
         const double w[3] = {2.0, 2.0, 1.0};
         const double a[3] = {0.5, 0.5, 1.0};
-        each([&](uint32_t b, uint32_t e) {
-            for (uint32_t i = b; i < e; ++i) {
-                s.ax[i] = s.vx[i]; s.ay[i] = s.vy[i]; s.az[i] = s.vz[i];
-            }
-        });
+        // The sums of the components some term writes, in one loop.
+        auto sums = [&](auto &&op) {
+            each([&](uint32_t b, uint32_t e) {
+                with_mask(written_, [&](auto mask) {
+                    constexpr unsigned m = decltype(mask)::value;
+                    for (uint32_t i = b; i < e; ++i) {
+                        if constexpr ((m & 1u) != 0) op(s.ax[i], s.vx[i]);
+                        if constexpr ((m & 2u) != 0) op(s.ay[i], s.vy[i]);
+                        if constexpr ((m & 4u) != 0) op(s.az[i], s.vz[i]);
+                    }
+                });
+            });
+        };
+        sums([](double &acc, double &v) { acc = v; });
         for (int k = 0; k < 3; ++k) {
             offset(a[k]);
             eval(k < 2 ? 1 : 2);
-            each([&](uint32_t b, uint32_t e) {
-                for (uint32_t i = b; i < e; ++i) {
-                    s.ax[i] += w[k] * s.vx[i];
-                    s.ay[i] += w[k] * s.vy[i];
-                    s.az[i] += w[k] * s.vz[i];
-                }
-            });
+            const double wk = w[k];
+            sums([wk](double &acc, double &v) { acc += wk * v; });
         }
-        each([&](uint32_t b, uint32_t e) {
-            for (uint32_t i = b; i < e; ++i) {
-                s.vx[i] = s.ax[i] / 6.0;
-                s.vy[i] = s.ay[i] / 6.0;
-                s.vz[i] = s.az[i] / 6.0;
-            }
-        });
+        sums([](double &acc, double &v) { v = acc / 6.0; });
         break;
     }
     }
@@ -579,8 +619,7 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
                 clear_velocities(p[k].g, c, ce, worker);
                 for (int j = 0; j < term_count_; ++j) add_term(terms_[j], p[k], c, ce, worker);
             });
-            advance(s.x.data(), s.y.data(), s.z.data(), s.vx.data(), s.vy.data(), s.vz.data(),
-                    s.birth.data(), t0, t1, first, c, ce);
+            advance(t0, t1, first, c, ce);
         }
     };
     // A range's births and its census (neither depends on a stage).
@@ -688,8 +727,7 @@ void Simulation::staged_substep(double t0, double t1, uint32_t first) {
     for (uint32_t w = 1; w < tasks_->workers(); ++w) deaths_[0].merge(deaths_[w]);
     const ParticleStore::Removal removal = s.plan(deaths_[0]);
     update_and_remove(removal, n, min_range_light, true, [&](uint32_t b, uint32_t e, uint32_t) {
-        advance(s.x.data(), s.y.data(), s.z.data(), s.vx.data(), s.vy.data(), s.vz.data(), s.birth.data(),
-                t0, t1, first, b, e);
+        advance(t0, t1, first, b, e);
     });
 }
 

@@ -179,6 +179,7 @@ private:
     void evaluate(const Stage &st);
     // (vx, vy, vz) = 0 over [b, e), and the census there if g.census.
     void clear_velocities(const Stage &g, uint32_t b, uint32_t e, uint32_t worker);
+    void advance(double t0, double t1, uint32_t first_newborn, uint32_t b, uint32_t e);
     // The pointwise terms add their velocities over [b, e): one, or all.
     void vortex_range(const PreparedStage &p, uint32_t b, uint32_t e, uint32_t worker);
     void buoyancy_range(const PreparedStage &p, uint32_t b, uint32_t e);
@@ -216,6 +217,13 @@ private:
     Term terms_[4];
     int term_count_ = 0;
     bool pointwise_ = true;            // no interaction term
+    // The velocity's components that some enabled term writes (bit 0 x, 1
+    // y, 2 z), and whether one reads the positions (rebuild_pipeline): the
+    // others are neither cleared nor integrated, their coordinates not
+    // advanced, and the stage positions are not made for terms that do not
+    // read them.
+    unsigned written_ = 7;
+    bool positional_ = true;
     bool force_staged_ = false;
     int overlap_mode_ = -1;
     uint32_t last_moves_ = 0;          // survivors the last substep's removal moved

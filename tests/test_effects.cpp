@@ -205,6 +205,86 @@ static void test_one_pass_equals_staged(void **) {
     assert_int_equal(compared, 120);
 }
 
+// A velocity component no enabled term writes is neither cleared nor
+// integrated, and its coordinate is not advanced (Simulation::written_): x
+// stays x bit for bit, a -0.0 too (x + 0 h would make it +0.0), and no
+// velocity left by an earlier step's effects moves it; the components that
+// are written do move. After steps with every pointwise effect (velocities
+// in every component), each set of light effects for each integrator, on
+// one worker and two: births and deaths alone write none, the buoyancy the
+// vertical one, the wind all three.
+static void test_unwritten_components(void **) {
+    struct Set {
+        uint32_t effects;
+        unsigned written;  // bit 0 x, 1 y, 2 z
+    };
+    const Set sets[] = {{0, 0u},
+                        {FLAME_EFFECT_BUOYANCY, 2u},
+                        {FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE, 2u},
+                        {FLAME_EFFECT_WIND, 7u}};
+    TaskSystem two;
+    two.use_pool(2);
+    int checked = 0;
+    for (int integrator = 0; integrator < 3; ++integrator)
+        for (const Set &set : sets)
+            for (uint32_t threads = 1; threads <= 2; ++threads) {
+                Scene s = all_effects_scene();
+                s.effects &= ~uint32_t{FLAME_EFFECT_INTERACTION};
+                s.params[FLAME_PARAM_SIM_INTEGRATOR] = integrator;
+                s.params[FLAME_PARAM_PARTICLE_LIFETIME_JITTER] = 0.5;
+                s.params[FLAME_PARAM_EMIT_RATE] = 6000;
+                Simulation sim(s, 5, 8192);
+                if (threads == 2) {
+                    sim.reserve_workers(2);
+                    sim.set_tasks(two);
+                }
+                for (int i = 0; i < 12; ++i) sim.step(1.0 / 24);
+                sim.set_effects(set.effects);
+                // The simulation is not const: writing its store through
+                // the const view is defined (a test's way in).
+                auto &p = const_cast<ParticleStore &>(sim.particles());
+                double *c[3] = {p.x.data(), p.y.data(), p.z.data()};
+                for (uint32_t i = 0; i < p.count; i += 5)
+                    for (double *v : c) v[i] = -0.0;
+                std::vector<uint64_t> ids(p.id.data(), p.id.data() + p.count);
+                std::vector<double> before[3];
+                for (int k = 0; k < 3; ++k) before[k].assign(c[k], c[k] + p.count);
+                sim.step(1.0 / 24);
+                // The window may have moved: the columns seen again.
+                c[0] = p.x.data(); c[1] = p.y.data(); c[2] = p.z.data();
+                // Oldest first, so the particles alive before and after
+                // meet in order of identity.
+                uint32_t kept = 0, moved[3] = {0, 0, 0};
+                for (uint32_t i = 0, j = 0; i < sim.particles().count && j < ids.size();) {
+                    if (p.id[i] != ids[j]) {
+                        if (p.id[i] > ids[j]) ++j;  // died
+                        else ++i;                   // born in the step
+                        continue;
+                    }
+                    for (int k = 0; k < 3; ++k) {
+                        const bool same = std::memcmp(&c[k][i], &before[k][j], sizeof(double)) == 0;
+                        if (!(set.written >> k & 1u) && !same) {
+                            print_error("integrator %d effects 0x%x threads %u: coordinate %d of particle %llu "
+                                        "moved (%a -> %a)\n", integrator, set.effects, threads, k,
+                                        static_cast<unsigned long long>(ids[j]), before[k][j], c[k][i]);
+                            fail();
+                        }
+                        moved[k] += !same;
+                    }
+                    ++kept;
+                    ++i;
+                    ++j;
+                }
+                assert_true(kept > 500);
+                // The written ones move (the wind has no vertical part here).
+                if (set.written & 1u) assert_true(moved[0] == kept);
+                if (set.written & 2u && set.effects & FLAME_EFFECT_BUOYANCY) assert_true(moved[1] > kept / 2);
+                if (set.written & 4u) assert_true(moved[2] == kept);
+                ++checked;
+            }
+    assert_int_equal(checked, 24);
+}
+
 // A light pass on two workers splits its particles with each newborn counted
 // as k particles (k measured by default): whatever k, every particle is
 // taken once, so the states are those of one worker bit for bit. Light
@@ -452,6 +532,7 @@ int main(void) {
         cmocka_unit_test(test_fade_is_the_curve),
         cmocka_unit_test(test_vortex_grid_exact),
         cmocka_unit_test(test_one_pass_equals_staged),
+        cmocka_unit_test(test_unwritten_components),
         cmocka_unit_test(test_weighted_split),
         cmocka_unit_test(test_newborn_weight),
         cmocka_unit_test(test_emitters),

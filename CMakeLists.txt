@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-project(flame3d VERSION 0.3.0 LANGUAGES C CXX)
+project(flame3d VERSION 0.4.0 LANGUAGES C CXX)
 
 option(FLAME_WERROR "Treat warnings as errors" OFF)
 option(FLAME_BUILD_TESTS "Build the cmocka tests" ON)

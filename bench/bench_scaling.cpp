@@ -572,7 +572,7 @@ int main(int argc, char **argv) {
             std::fprintf(csv, "wake_notify_us,1,0,%.3f\n", wk.call);
             std::fprintf(csv, "wake_ran_us,1,0,%.3f\n", wk.ran);
         }
-        std::printf("\na frame apart (each after 5 ms idle: the pool's threads asleep), ms\n");
+        std::printf("\na frame apart (each after 5 ms idle: the pool's threads asleep, unless they spin longer), ms\n");
         std::printf("%-32s %8s %12s %12s %8s %s\n", "operation", "N", "1 thread", "2 threads", "speed-up",
                     "hashes");
         struct Paced {
@@ -583,6 +583,7 @@ int main(int argc, char **argv) {
             double jitter;
             bool render;
             int burst = 1;  // operations in a row after each idle
+            double spin = -1.0;  // >= 0: flame_set_thread_spin, seconds
         };
         const Paced paced[] = {
             {"candle preset, step + render", 0, 1, 0xffffffffu, 0.0, true},
@@ -595,6 +596,14 @@ int main(int argc, char **argv) {
             {"+ vortices (j 0.5)", 100000, 0, FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES, 0.5, false},
             // A tool's loop after a pause: 400 steps in a row, the last 200 timed.
             {"+ buoyancy, 400 in a row", 10000, 0, FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE, 0.0, false, 400},
+            // The pool's threads spinning 20 ms for the next job
+            // (flame_set_thread_spin): longer than the 5 ms idle plus the other
+            // flame's turn, so that they never sleep between frames.
+            {"candle preset, spin 20 ms", 0, 1, 0xffffffffu, 0.0, true, 1, 0.02},
+            {"+ buoyancy (j 0.5), spin 20 ms", 10000, 0, FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE, 0.5, false, 1, 0.02},
+            {"+ buoyancy (j 0.5), spin 20 ms", 100000, 0, FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE, 0.5, false, 1, 0.02},
+            {"+ vortices (j 0.5), spin 20 ms", 10000, 0, FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES, 0.5, false, 1, 0.02},
+            {"+ vortices (j 0.5), spin 20 ms", 100000, 0, FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES, 0.5, false, 1, 0.02},
         };
         for (const Paced &p : paced) {
             double ms[3] = {0, 0, 0};
@@ -612,6 +621,7 @@ int main(int argc, char **argv) {
                     f[k] = full_flame(p.n, p.integrator, 0.0, k, p.jitter);
                 }
                 if (p.effects != 0xffffffffu) require(flame_set_effects(f[k], p.effects), f[k], "effects");
+                if (p.spin >= 0.0) require(flame_set_thread_spin(f[k], p.spin), f[k], "flame_set_thread_spin");
             }
             flame_camera cam;
             require(flame_default_camera(f[1], 1.0f, &cam), f[1], "camera");

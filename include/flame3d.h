@@ -47,7 +47,7 @@ extern "C" {
 /* ---- Version ------------------------------------------------------------ */
 
 #define FLAME_VERSION_MAJOR 0
-#define FLAME_VERSION_MINOR 3
+#define FLAME_VERSION_MINOR 4
 #define FLAME_VERSION_PATCH 0
 /** The version this header belongs to: MAJOR*10000 + MINOR*100 + PATCH. */
 #define FLAME_VERSION_NUMBER \
@@ -520,6 +520,27 @@ FLAME_API flame_result flame_set_task_callbacks(flame_t *f, uint32_t worker_coun
 
 /** The number of workers in use (the pool's threads or the host's workers). */
 FLAME_API flame_result flame_get_threads(const flame_t *f, uint32_t *workers);
+
+/* ---- 0.4 ---- */
+
+/**
+ * How long the built-in pool's threads wait for the next job spinning before
+ * they sleep, in seconds, 0 .. 1 (a flame starts with 360e-6). A step or a
+ * render is several jobs in a row, which meet the threads spinning; a game
+ * that steps once a frame meets them asleep, and a thread woken after the
+ * machine has idled may join the frame's jobs late or not at all (two threads
+ * were then up to a tenth slower than one on light steps of 10^5 particles on
+ * the machine of docs/performance.md). A host that can spare the cores may set
+ * it above its frame time, so that the threads never sleep between frames:
+ * they then keep their cores busy while the flame is idle. Results do not
+ * depend on it. Kept across flame_set_threads; a host's job system
+ * (flame_set_task_callbacks) has its own. Out of range or not finite:
+ * FLAME_ERR_INVALID_ARGUMENT, nothing changed.
+ */
+FLAME_API flame_result flame_set_thread_spin(flame_t *f, double seconds);
+
+/** The spin of flame_set_thread_spin, in seconds. */
+FLAME_API flame_result flame_get_thread_spin(const flame_t *f, double *seconds);
 
 #ifdef __cplusplus
 }

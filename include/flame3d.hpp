@@ -227,6 +227,14 @@ public:
     /** Run the step and the renders on the built-in pool with `threads`
         workers, 1 .. 64 (flame_set_threads); results do not depend on it. */
     void set_threads(std::uint32_t threads) { check(flame_set_threads(live(), threads)); }
+    /** Seconds the pool's threads spin for the next job before they sleep,
+        0 .. 1 (flame_set_thread_spin); results do not depend on it. */
+    void set_thread_spin(double seconds) { check(flame_set_thread_spin(live(), seconds)); }
+    double thread_spin() const {
+        double v = 0.0;
+        check(flame_get_thread_spin(live(), &v));
+        return v;
+    }
     /** Run them on the host's job system (flame_set_task_callbacks). */
     void set_task_callbacks(std::uint32_t worker_count, flame_enqueue_task_fn *enqueue,
                             flame_finish_task_fn *finish, void *user_context) {

@@ -531,3 +531,19 @@ flame_result flame_get_threads(const flame_t *f, uint32_t *workers) {
     *workers = f->tasks.workers();
     return FLAME_OK;
 }
+
+flame_result flame_set_thread_spin(flame_t *f, double seconds) {
+    if (!f) return fail(f, FLAME_ERR_INVALID_ARGUMENT, "flame_set_thread_spin: f must not be NULL");
+    FLAME_REQUIRE(f, seconds >= 0.0 && seconds <= flame3d::TaskSystem::max_spin,
+                  "flame_set_thread_spin: seconds = %g must be 0 .. %g", seconds,
+                  flame3d::TaskSystem::max_spin);
+    f->tasks.set_spin(seconds);
+    return FLAME_OK;
+}
+
+flame_result flame_get_thread_spin(const flame_t *f, double *seconds) {
+    if (!f) return fail(f, FLAME_ERR_INVALID_ARGUMENT, "flame_get_thread_spin: f must not be NULL");
+    FLAME_REQUIRE(f, seconds, "flame_get_thread_spin: seconds must not be NULL");
+    *seconds = f->tasks.spin();
+    return FLAME_OK;
+}

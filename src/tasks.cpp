@@ -25,9 +25,11 @@ namespace flame3d {
 // thread still reading the last one; a thread that has not entered by the
 // time the caller has run out of chunks is shut out of it (the job is
 // closed), so a thread still waking up never holds the caller back: the job
-// ran on those that were there. Waiting spins a little before it sleeps on a
-// condition variable: a step is a dozen jobs in a row, each of which would
-// otherwise pay a futex wake-up (the spin is what OpenMP runtimes do). On
+// ran on those that were there. Waiting spins a while before it sleeps on a
+// condition variable (TaskSystem::set_spin: 360 us unless set, a clock read
+// every 64 pauses): a step is a dozen jobs in a row, each of which would
+// otherwise pay a futex wake-up (the spin is what OpenMP runtimes do, and
+// what their KMP_BLOCKTIME / GOMP_SPINCOUNT set). On
 // this project's machine (a virtual one) the notify itself costs the caller
 // about 6 us and the thread runs 3 us later (bench_scaling --paced, after 5
 // ms idle), but a thread woken after the machine has idled helps late: with
@@ -35,9 +37,14 @@ namespace flame3d {
 // took about 1.9 ms on two threads against 0.023 on one (docs/performance.md,
 // "A frame apart"). So a job is asked of sleeping threads once (until one
 // wakes, later jobs do not ask again), is not waited for by them, and a
-// small one is not asked of them at all (TaskSystem::run).
+// small one is not asked of them at all (TaskSystem::run). A host that
+// steps once a frame and can spare the cores may set the spin above its
+// frame: then the threads never sleep between frames (bench_scaling --paced).
 struct TaskSystem::Pool {
-    static constexpr int spins = 20000;  // pause instructions: about 360 us on this project's machine
+    // The caller's wait for the threads in a job to leave it, in pause
+    // instructions: about 360 us on this project's machine.
+    static constexpr int spins = 20000;
+    std::atomic<int64_t> spin_ns{static_cast<int64_t>(default_spin * 1e9)};  // the threads' wait for a job
 
     Vector<std::thread> threads;
     std::mutex mutex;
@@ -113,11 +120,24 @@ struct TaskSystem::Pool {
         }
     }
 
+    // Spin until ready() or for spin_ns, the clock read every 64 pauses.
+    template <class Ready>
+    void wait_spinning(Ready &&ready) const {
+        using clock = std::chrono::steady_clock;
+        const std::chrono::nanoseconds limit(spin_ns.load(std::memory_order_relaxed));
+        if (limit.count() <= 0 || ready()) return;
+        const clock::time_point start = clock::now();
+        for (uint32_t i = 1; !ready(); ++i) {
+            pause();
+            if ((i & 63u) == 0 && clock::now() - start >= limit) return;
+        }
+    }
+
     void loop(uint32_t worker) {
         uint32_t seen = 0;
         for (;;) {
             auto moved = [&] { return stop.load() || generation(job.state.load()) != seen; };
-            for (int i = 0; i < spins && !moved(); ++i) pause();
+            wait_spinning(moved);
             if (!moved()) {
                 std::unique_lock<std::mutex> lock(mutex);
                 sleepers.fetch_add(1);
@@ -211,6 +231,11 @@ void TaskSystem::PoolDelete::operator()(Pool *p) const noexcept { delete_object(
 
 bool TaskSystem::asleep() const { return pool_ && pool_->asleep(); }
 
+void TaskSystem::set_spin(double seconds) {
+    spin_ = seconds;
+    if (pool_) pool_->spin_ns.store(static_cast<int64_t>(seconds * 1e9));
+}
+
 TaskSystem::TaskSystem() = default;
 TaskSystem::~TaskSystem() = default;
 
@@ -223,6 +248,7 @@ void TaskSystem::use_pool(uint32_t threads) {
     std::unique_ptr<Pool, PoolDelete> pool;
     if (threads > 1) {
         pool.reset(new_object<Pool>());
+        pool->spin_ns.store(static_cast<int64_t>(spin_ * 1e9));
         pool->threads.reserve(threads - 1);
         // A failed start destroys the pool, which stops the threads started.
         for (uint32_t w = 1; w < threads; ++w)

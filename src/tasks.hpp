@@ -36,6 +36,12 @@ public:
     void use_host(uint32_t workers, flame_enqueue_task_fn *enqueue, flame_finish_task_fn *finish,
                   void *user);
     uint32_t workers() const { return workers_; }
+    // How long the built-in pool's threads wait for the next job spinning
+    // before they sleep, in seconds (0 .. max_spin; default_spin until set):
+    // kept across use_pool and use_host, used by the pool's threads.
+    static constexpr double default_spin = 360e-6, max_spin = 1.0;
+    void set_spin(double seconds);
+    double spin() const { return spin_; }
     // Whether the built-in pool's threads all sleep (the next job that wants
     // them wakes them, and they help late): false for one worker or a host.
     bool asleep() const;
@@ -81,6 +87,7 @@ private:
         void operator()(Pool *p) const noexcept;
     };
     uint32_t workers_ = 1;
+    double spin_ = default_spin;
     std::unique_ptr<Pool, PoolDelete> pool_;
     flame_enqueue_task_fn *enqueue_ = nullptr;
     flame_finish_task_fn *finish_ = nullptr;

@@ -114,7 +114,7 @@ static void assert_same_after(flame_t *f, flame_t *g, int n) {
 static void test_version(void **state) {
     (void)state;
     assert_int_equal(flame_version_number(), FLAME_VERSION_NUMBER);
-    assert_int_equal(FLAME_VERSION_NUMBER, 300); /* 0.3.0 */
+    assert_int_equal(FLAME_VERSION_NUMBER, 400); /* 0.4.0 */
     char expect[64];
     snprintf(expect, sizeof expect, "%d.%d.%d", FLAME_VERSION_MAJOR, FLAME_VERSION_MINOR,
              FLAME_VERSION_PATCH);

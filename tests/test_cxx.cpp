@@ -343,6 +343,11 @@ void test_effects_transform_scene() {
     msg = expect_error("set_threads 0", FLAME_ERR_INVALID_ARGUMENT, [&] { f.set_threads(0); });
     CHECK(contains(msg, "threads = 0"));
     CHECK(f.threads() == 2);
+    CHECK(f.thread_spin() == 360e-6);
+    f.set_thread_spin(0.01);
+    msg = expect_error("set_thread_spin 2", FLAME_ERR_INVALID_ARGUMENT, [&] { f.set_thread_spin(2.0); });
+    CHECK(contains(msg, "seconds"));
+    CHECK(f.thread_spin() == 0.01);
     for (int i = 0; i < 12; ++i) f.step(step);
 
     // A translation by +2 in y moves every particle by +2 in y.

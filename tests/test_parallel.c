@@ -4,9 +4,13 @@
  * on the caller with shuffled worker numbers, one that defers them to finish
  * and runs them on two threads of its own) give, bit for bit, the same
  * particles (state hash), the same images (8-bit and float) and the same
- * work counters. Scenes large enough that every parallel part is split: the
- * wall (600 particles) and a 12,000-particle flame with Barnes-Hut.
+ * work counters; so does the pool whose threads never spin (they sleep after
+ * every job, and every job meets them waking) or spin through a whole step
+ * (flame_set_thread_spin). Scenes large enough that every parallel part is
+ * split: the wall (600 particles) and a 12,000-particle flame with
+ * Barnes-Hut.
  */
+#include <math.h>
 #define _POSIX_C_SOURCE 200809L
 #include <pthread.h>
 #include <stdlib.h>
@@ -111,7 +115,7 @@ static void finish_deferred(void *task, void *user) {
 
 /* ---- the runs ---------------------------------------------------------- */
 
-typedef enum mode { POOL, BACKWARDS, DEFERRED } mode;
+typedef enum mode { POOL, POOL_NO_SPIN, POOL_LONG_SPIN, BACKWARDS, DEFERRED } mode;
 
 static flame_t *make(const char *preset, const char *text) {
     flame_config cfg;
@@ -126,7 +130,9 @@ static flame_t *make(const char *preset, const char *text) {
 
 static result run(const char *preset, const char *text, mode m, uint32_t threads, host *h) {
     flame_t *f = make(preset, text);
-    if (m == POOL) {
+    if (m == POOL_NO_SPIN) assert_ok(flame_set_thread_spin(f, 0.0));
+    if (m == POOL_LONG_SPIN) assert_ok(flame_set_thread_spin(f, 0.05));
+    if (m == POOL || m == POOL_NO_SPIN || m == POOL_LONG_SPIN) {
         assert_ok(flame_set_threads(f, threads));
     } else {
         h->workers = threads;
@@ -188,6 +194,10 @@ static void check_scene(const char *preset, const char *text, uint32_t min_parti
     assert_same(&one, &two, "2 threads");
     const result three = run(preset, text, POOL, 3, &h);
     assert_same(&one, &three, "3 threads");
+    const result no_spin = run(preset, text, POOL_NO_SPIN, 2, &h);
+    assert_same(&one, &no_spin, "2 threads that never spin");
+    const result long_spin = run(preset, text, POOL_LONG_SPIN, 2, &h);
+    assert_same(&one, &long_spin, "2 threads that spin 50 ms");
     const result back = run(preset, text, BACKWARDS, 5, &h);
     assert_same(&one, &back, "host, ranges backwards");
     assert_true(h.enqueued > 0);
@@ -245,9 +255,48 @@ static void test_bad_thread_settings(void **state) {
     flame_destroy(f);
 }
 
+/* The pool's spin (flame_set_thread_spin): 360 us until set, 0 .. 1 s, kept
+ * across flame_set_threads and a host's callbacks; bad values refused by
+ * name, the setting unchanged. */
+static void test_thread_spin_settings(void **state) {
+    (void)state;
+    flame_t *f = make("candle", NULL);
+    double v = -1.0;
+    assert_ok(flame_get_thread_spin(f, &v));
+    assert_true(v == 360e-6);
+    assert_ok(flame_set_thread_spin(f, 0.02));
+    assert_ok(flame_set_threads(f, 2));
+    assert_ok(flame_get_thread_spin(f, &v));
+    assert_true(v == 0.02);
+    const double bad[] = {-1e-9, -1.0, 1.0000001, 2.0, NAN, INFINITY, -INFINITY};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
+        assert_int_equal(flame_set_thread_spin(f, bad[i]), FLAME_ERR_INVALID_ARGUMENT);
+        assert_non_null(strstr(flame_last_error(f), "seconds"));
+        assert_non_null(strstr(flame_last_error(f), "0 .. 1"));
+        assert_ok(flame_get_thread_spin(f, &v));
+        assert_true(v == 0.02);
+    }
+    assert_ok(flame_set_thread_spin(f, 0.0));
+    assert_ok(flame_step(f, 0.1));
+    assert_ok(flame_set_thread_spin(f, 1.0));
+    host h;
+    memset(&h, 0, sizeof h);
+    assert_ok(flame_set_task_callbacks(f, 2, enqueue_backwards, finish_never, &h));
+    assert_ok(flame_set_threads(f, 3));
+    assert_ok(flame_get_thread_spin(f, &v));
+    assert_true(v == 1.0);
+    assert_ok(flame_set_thread_spin(f, 360e-6));  /* the threads need not spin a second at the end */
+    assert_ok(flame_step(f, 0.1));
+    assert_int_equal(flame_set_thread_spin(NULL, 0.0), FLAME_ERR_INVALID_ARGUMENT);
+    assert_int_equal(flame_get_thread_spin(f, NULL), FLAME_ERR_INVALID_ARGUMENT);
+    assert_int_equal(flame_get_thread_spin(NULL, &v), FLAME_ERR_INVALID_ARGUMENT);
+    flame_destroy(f);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bad_thread_settings),
+        cmocka_unit_test(test_thread_spin_settings),
         cmocka_unit_test(test_wall_any_threads),
         cmocka_unit_test(test_big_flame_any_threads),
     };

@@ -188,6 +188,45 @@ void test_asleep_small_job_inline(void **) {
     assert_true(other);
 }
 
+// The threads' spin (TaskSystem::set_spin): spinning for a second, they are
+// awake 100 ms after a job, and a small light job then takes both workers;
+// set to none, they sleep straight after their next job (well within the
+// second they would have spun); kept across use_pool.
+void test_spin(void **) {
+    TaskSystem tasks;
+    assert_true(tasks.spin() == TaskSystem::default_spin);
+    tasks.set_spin(1.0);
+    tasks.use_pool(2);
+    assert_true(tasks.spin() == 1.0);
+    all_workers_at_once(tasks);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    assert_false(tasks.asleep());
+    // Awake: a light job of a few ranges is theirs too (no rule keeps it on
+    // the caller), within a few tries (the other worker may find every
+    // range taken).
+    bool other = false;
+    for (int tries = 0; tries < 50 && !other; ++tries) {
+        std::atomic<uint32_t> workers{0};
+        tasks.parallel_for_light(4 * 2048, 2048, [&](uint32_t, uint32_t, uint32_t w) {
+            workers.fetch_or(1u << w);
+            const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(200);
+            while (std::chrono::steady_clock::now() < until) {}
+        });
+        other = (workers.load() & 2) != 0;
+    }
+    assert_true(other);
+    tasks.set_spin(0.0);
+    all_workers_at_once(tasks);  // each thread's next wait is without a spin
+    // Half the second they would have spun, however slow the machine.
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
+    while (!tasks.asleep() && std::chrono::steady_clock::now() < deadline)
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    assert_true(tasks.asleep());
+    tasks.use_pool(3);
+    assert_true(tasks.spin() == 0.0);
+    all_workers_at_once(tasks);
+}
+
 // Small light jobs back to back, the threads asleep: the first run on the
 // caller, but a burst of them (over 2 ms with no pause over 1 ms) wakes the
 // threads, and they take part in the jobs that follow.
@@ -252,6 +291,7 @@ int main() {
         cmocka_unit_test(test_one_worker_inline),
         cmocka_unit_test(test_even_ranges),
         cmocka_unit_test(test_asleep_small_job_inline),
+        cmocka_unit_test(test_spin),
         cmocka_unit_test(test_burst_wakes_threads),
         cmocka_unit_test(test_jobs_meet_waking_threads),
     };

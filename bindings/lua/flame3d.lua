@@ -214,10 +214,14 @@ flame_result flame_set_task_callbacks(flame_t *f, uint32_t worker_count,
                                                 flame_finish_task_fn *finish, void *user_context);
 
 flame_result flame_get_threads(const flame_t *f, uint32_t *workers);
+
+flame_result flame_set_thread_spin(flame_t *f, double seconds);
+
+flame_result flame_get_thread_spin(const flame_t *f, double *seconds);
 ]]
 
 -- The binding's own version: the header it was written from.
-M.HEADER_VERSION = {0, 3, 0}
+M.HEADER_VERSION = {0, 4, 0}
 M.cdef = CDEF
 
 ffi.cdef(CDEF)
@@ -502,6 +506,19 @@ function Flame:threads()
     local n = ffi.new("uint32_t[1]")
     check(C.flame_get_threads(h, n), h)
     return tonumber(n[0])
+end
+
+-- Seconds the pool's threads spin for the next job before they sleep, 0 .. 1.
+function Flame:set_thread_spin(seconds)
+    local h = self:live()
+    check(C.flame_set_thread_spin(h, seconds), h)
+end
+
+function Flame:thread_spin()
+    local h = self:live()
+    local v = ffi.new("double[1]")
+    check(C.flame_get_thread_spin(h, v), h)
+    return tonumber(v[0])
 end
 
 function Flame:get_effects()

@@ -175,6 +175,10 @@ do
     e:set_threads(2)
     expect_error(flame3d.ERR_INVALID_ARGUMENT, "threads = 0", e.set_threads, e, 0)
     check(e:threads() == 2, "a refused thread count keeps the threads")
+    check(e:thread_spin() == 360e-6, "the pool spins 360 us at first")
+    e:set_thread_spin(0.01)
+    expect_error(flame3d.ERR_INVALID_ARGUMENT, "seconds", e.set_thread_spin, e, 2)
+    check(e:thread_spin() == 0.01, "a refused spin keeps the spin")
     for _ = 1, 12 do e:step(STEP) end
     check(e:stats().force_evaluations > 0, "stats counts the work")
 

@@ -773,6 +773,24 @@ class Flame:
             handle = self._live()
             _check(_L.flame_set_threads(handle, n), handle)
 
+    @property
+    def thread_spin(self) -> float:
+        """Seconds the built-in pool's threads wait for the next job spinning
+        before they sleep (flame_get_thread_spin); assign 0 .. 1
+        (flame_set_thread_spin). Above a frame's time, the threads never sleep
+        between frames (and keep their cores busy). Results do not depend on it."""
+        v = c_double()
+        with self._lock:
+            handle = self._live()
+            _check(_L.flame_get_thread_spin(handle, byref(v)), handle)
+        return float(v.value)
+
+    @thread_spin.setter
+    def thread_spin(self, seconds: float) -> None:
+        with self._lock:
+            handle = self._live()
+            _check(_L.flame_set_thread_spin(handle, float(seconds)), handle)
+
     def set_transform(self, matrix: Optional[Sequence[float]]) -> None:
         """Place the flame in the world (flame_set_transform): 16 floats,
         column-major affine flame-to-world; None for the identity."""

@@ -42,7 +42,7 @@ __all__ = [
 ]
 
 #: The header version this binding was written against (FLAME_VERSION_*).
-HEADER_VERSION: Tuple[int, int, int] = (0, 3, 0)
+HEADER_VERSION: Tuple[int, int, int] = (0, 4, 0)
 #: FLAME_VERSION_NUMBER of that header: MAJOR*10000 + MINOR*100 + PATCH.
 HEADER_VERSION_NUMBER: int = HEADER_VERSION[0] * 10000 + HEADER_VERSION[1] * 100 + HEADER_VERSION[2]
 
@@ -251,6 +251,9 @@ def _declare(lib: ctypes.CDLL) -> None:
         # threads (the host task callbacks are for native job systems: not bound)
         "flame_set_threads": (result, [FlameHandle, c_uint32]),
         "flame_get_threads": (result, [FlameHandle, P(c_uint32)]),
+        # 0.4
+        "flame_set_thread_spin": (result, [FlameHandle, c_double]),
+        "flame_get_thread_spin": (result, [FlameHandle, P(c_double)]),
     }
     missing = []
     for name, (restype, argtypes) in protos.items():

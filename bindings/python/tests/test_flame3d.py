@@ -735,6 +735,15 @@ class SceneEffectsTest(unittest.TestCase):
             with self.assertRaises(TypeError):
                 f.threads = 1.5  # type: ignore[assignment]
             self.assertEqual(f.threads, 2)
+            self.assertEqual(f.thread_spin, 360e-6)
+            f.thread_spin = 0.01
+            self.assertEqual(f.thread_spin, 0.01)
+            for bad_spin in (-1.0, 1.5, float("nan")):
+                with self.assertRaises(flame3d.FlameError) as e:
+                    f.thread_spin = bad_spin
+                self.assertIn("seconds", str(e.exception))
+            self.assertEqual(f.thread_spin, 0.01)
+            f.step(0.1)
 
     def test_transform_moves_particles(self) -> None:
         with flame3d.Flame(seed=2) as a, flame3d.Flame(seed=2) as b:

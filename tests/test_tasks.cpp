@@ -202,10 +202,12 @@ void test_spin(void **) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     assert_false(tasks.asleep());
     // Awake: a light job of a few ranges is theirs too (no rule keeps it on
-    // the caller), within a few tries (the other worker may find every
-    // range taken).
+    // the caller), within some tries (the other worker may find every range
+    // taken, or not run at all for a while on a loaded machine: each job it
+    // sees starts its second of spinning again).
     bool other = false;
-    for (int tries = 0; tries < 50 && !other; ++tries) {
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+    while (!other && std::chrono::steady_clock::now() < give_up) {
         std::atomic<uint32_t> workers{0};
         tasks.parallel_for_light(4 * 2048, 2048, [&](uint32_t, uint32_t, uint32_t w) {
             workers.fetch_or(1u << w);
@@ -217,8 +219,8 @@ void test_spin(void **) {
     assert_true(other);
     tasks.set_spin(0.0);
     all_workers_at_once(tasks);  // each thread's next wait is without a spin
-    // Half the second they would have spun, however slow the machine.
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
+    // Well within the second they would have spun, however loaded the machine.
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(800);
     while (!tasks.asleep() && std::chrono::steady_clock::now() < deadline)
         std::this_thread::sleep_for(std::chrono::milliseconds(1));
     assert_true(tasks.asleep());

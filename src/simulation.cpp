@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <type_traits>
 #if defined(__x86_64__) || defined(__i386__)
 #include <x86intrin.h>
@@ -95,7 +96,11 @@ void Simulation::reset() {
     time_ = 0.0;
     substeps_ = emitted_ = dropped_ = 0;
     last_moves_ = 0;
-    newborn_weight_ = 1.0;
+    newborn_weight_ = prefix_weight_ = 1.0;
+    least_lifetime_ = std::numeric_limits<double>::infinity();
+    longest_substep_ = 0.0;
+    interleaved_ = false;
+    bound_misses_ = census_spared_ = 0;
     counters_ = Counters();
     particles_.clear();
     field_.reset(scene_, seed_, 0.0);
@@ -263,12 +268,53 @@ void Simulation::emit(double t1) {
         }
         const uint64_t dead = lo, live = n - dead;
         const auto stored = static_cast<uint32_t>(std::min<uint64_t>(live, s.capacity - s.count));
-        if (stored > 0) birth_runs_[birth_run_count_++] = {e, s.count, stored, first + dead, Emitter::spec(scene_, e)};
+        if (stored > 0) {
+            birth_runs_[birth_run_count_++] = {e, s.count, stored, first + dead, Emitter::spec(scene_, e)};
+            least_lifetime_ = std::min(least_lifetime_, least_new_lifetime());
+        }
         s.count += stored;
         emitted_ += n;
         dropped_ += live - stored;
         em.consume(n);
     }
+    interleaved_ = interleaved_ || birth_run_count_ > 1;
+}
+
+// The least lifetime a particle born now can have: T_p (1 + J (u - 0.5))
+// with u in (0, 1) (Emitter::birth, both paths) is at least T_p (1 - J / 2),
+// each operation rounding monotonically; a billionth less, so that no
+// rounding of either side matters.
+double Simulation::least_new_lifetime() const {
+    const Params &p = scene_.params;
+    return p[FLAME_PARAM_PARTICLE_LIFETIME] * (1.0 - 0.5 * p[FLAME_PARAM_PARTICLE_LIFETIME_JITTER]) * (1.0 - 1e-9);
+}
+
+// [0, P) of the particles born before the substep holds every one that can
+// be dead at t1 (the census need look nowhere else), or the whole store
+// where a newborn could die in its first substep. Each particle's lifetime
+// is at least least_lifetime_, so one born after t1 - least_lifetime_ (less
+// a margin for the roundings) is alive at t1. The store is in the order of
+// the substeps the particles were born in, each substep's births in [t0,
+// t1) but, where several emitters have stored births in one substep, not
+// in order among themselves (an emitter's after another's): so birth_i <
+// birth_j + H for i < j, with H the longest substep (0 while the births
+// have come from one emitter a substep: then the store is in order). The
+// bisection's P has birth_P > c (or is the end): then every j >= P has
+// birth_j > c - H, so c is t1 - least_lifetime_ + margin + H.
+uint32_t Simulation::mortal_prefix(double t0, double t1, uint32_t first) const {
+    const ParticleStore &s = particles_;
+    const double least = least_lifetime_, longest = longest_substep_;
+    if (s.count == 0) return 0;
+    const double margin = 64.0 * std::numeric_limits<double>::epsilon() * (std::fabs(t1) + least + longest);
+    // A newborn's t1 - birth is at most t1 - t0.
+    if (!(t1 - t0 + margin < least)) return s.count;
+    const double c = t1 - least + margin + (interleaved_ ? longest : 0.0);
+    uint32_t lo = 0, hi = first;
+    while (lo < hi) {
+        const uint32_t mid = lo + (hi - lo) / 2;
+        if (s.birth[mid] > c) hi = mid; else lo = mid + 1;
+    }
+    return lo;
 }
 
 // The planned births at places [b, e) of the store. Each birth is a function
@@ -583,18 +629,25 @@ constexpr int stage_evaluations[3][3] = {{1, 0, 0}, {1, 1, 0}, {1, 2, 1}};
 // block at a time, in one pass (one job where births and stages took up to
 // six, the block's columns in cache from stage to stage, and the newborns
 // made by the worker that moves them). The same operations on each particle
-// as stage by stage: the same bits. Then the dead are removed, on the
-// calling thread. With more than one worker, where the last substep's
-// removal moved many survivors (deaths scattered among the oldest: lifetimes
-// jittered), the births and the census go first in a pass of their own, so
-// that the span that moves is known before the stages: then one worker takes
-// it through its stages a piece at a time just before it moves it, while the
-// others take the rest (update_and_remove). Side by side, two threads, the
-// CPUs far: jitter 0.5 at 10^5 and 10^6, 0.80x to 1.00x the time of the one
-// pass; at 10^4 (a few thousand moves) the extra pass costs what it saves.
+// as stage by stage: the same bits. The census looks only at the prefix of
+// the store that can hold the dead (mortal_prefix: those old enough to die
+// at t1 with the shortest lifetime any has). Where none of the newborns can
+// die and that prefix is at most one worker's share, it is one item of the
+// job: its census, the removal's plan and its update, and, where the
+// survivors move up (the dead among the oldest, the usual case), the
+// compaction, all of whose places lie in it, each piece updated just before
+// it moves, while the other workers take the rest; the removal is then done
+// when the job is. Else the dead are removed after the job, on the calling
+// thread, or (with more than one worker, where the last substep's removal
+// moved many survivors) the births and the census go first in a pass of
+// their own, so that the span that moves is known before the stages: then
+// one worker takes it through its stages a piece at a time just before it
+// moves it, while the others take the rest (update_and_remove). Side by
+// side, two threads, the CPUs far: jitter 0.5 at 10^5 and 10^6, 0.80x to
+// 1.00x the time of the one pass; at 10^4 (a few thousand moves) the extra
+// pass costs what it saves.
 // Not when the pool's threads sleep (a step once a frame): the extra job
 // would meet them waking (bench_scaling --paced's light steps of 10^5 read
-// 0.67x to 0.93x one thread's speed either way, run to run).
 void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
     ParticleStore &s = particles_;
     const int integrator = static_cast<int>(scene_.params[FLAME_PARAM_SIM_INTEGRATOR]);
@@ -611,6 +664,10 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
         heavy = heavy || p[k].vortices > 0;
     }
     const uint32_t min_range = heavy ? min_range_heavy : min_range_light;
+    const uint32_t n = s.count;
+    // Only [0, mortal) can hold the dead at t1: the census looks there alone.
+    const uint32_t mortal = census_bound_ ? mortal_prefix(t0, t1, first) : n;
+    census_spared_ += n - mortal;
     // The stages and the update of [b, e), a block at a time.
     auto blocks = [&](uint32_t b, uint32_t e, uint32_t worker) {
         for (uint32_t c = b; c < e; c += pointwise_block) {
@@ -625,27 +682,75 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
     // A range's births and its census (neither depends on a stage).
     auto births_and_census = [&](uint32_t b, uint32_t e, uint32_t worker) {
         if (e > first) born(std::max(b, first), e);
-        deaths_[worker].merge(s.census(t1, b, e));
+        if (b < mortal) deaths_[worker].merge(s.census(t1, b, std::min(e, mortal)));
+        if (check_bound_ && e > mortal) deaths_[worker].beyond += s.census(t1, std::max(b, mortal), e).count;
     };
-    const bool overlap = overlap_mode_ == 1 || (overlap_mode_ == -1 && tasks_->workers() > 1 &&
-                                                last_moves_ >= overlap_moves && !tasks_->asleep());
+    // A light pass is cut into few ranges (a worker's share is one or two),
+    // so that the work the newborns add would stay with the worker whose
+    // share they are in: each counts as k particles of the split instead, k
+    // what the last substeps measured a newborn to cost against one born
+    // before (RangeCosts). (A heavy pass's many ranges balance by
+    // themselves.) The mortal prefix may be one item of the job, counted as
+    // what it cost against as many particles born before: where none of the
+    // newborns can die and it is at most one worker's share.
+    const uint32_t workers = tasks_->workers(), newborns = n - first;
+    const bool weigh = !heavy && workers > 1;
+    const bool measure = weigh && pinned_weight_ == 0.0;
+    const double wn = pinned_weight_ > 0.0 ? pinned_weight_ : newborn_weight_;
+    const double wp = pinned_weight_ > 0.0 ? pinned_weight_ : prefix_weight_;
+    uint64_t k = weigh ? static_cast<uint64_t>(std::round(wn)) : 1;
+    uint64_t lead = std::max<uint64_t>(1, weigh ? static_cast<uint64_t>(std::round(wp * mortal)) : mortal);
+    const bool prefix_item =
+        mortal <= first && (removal_mode_ == 1 || (removal_mode_ == -1 && lead * workers <= lead + (first - mortal) +
+                                                                                          k * newborns));
+    // Found too heavy, it is weighed lighter each substep until it is tried
+    // again (and measured).
+    if (!prefix_item && measure && mortal <= first) prefix_weight_ = 0.75 * prefix_weight_ + 0.25;
+    const bool overlap = !prefix_item && (overlap_mode_ == 1 || (overlap_mode_ == -1 && workers > 1 &&
+                                                last_moves_ >= overlap_moves && !tasks_->asleep()));
     if (!overlap) {
-        // A light pass is cut into few ranges (a worker's share is one or
-        // two), so that the work the newborns add would stay with the
-        // worker whose share they are in: each counts as k particles of the
-        // split instead, k what the last substeps measured a newborn to cost
-        // against one born before (RangeCosts). (A heavy pass's many ranges
-        // balance by themselves.) Item i of the split is particle at(i).
-        const uint32_t newborns = s.count - first;
-        const bool weigh = !heavy && tasks_->workers() > 1 && newborns > 0;
-        const bool measure = weigh && pinned_weight_ == 0.0;
-        const double weight = pinned_weight_ > 0.0 ? pinned_weight_ : newborn_weight_;
-        const uint32_t k = weigh ? static_cast<uint32_t>(std::max(1.0, std::min(std::round(weight),
-                                       (double{UINT32_MAX} - first) / newborns)))
-                                 : 1u;
-        auto at = [first, k](uint32_t i) { return i <= first ? i : first + (i - first + k - 1) / k; };
-        for (uint32_t w = 0; measure && w < tasks_->workers(); ++w) range_costs_[w] = RangeCosts();
-        tasks_->parallel_for(first + k * newborns, min_range, [&](uint32_t ib, uint32_t ie, uint32_t worker) {
+        // Items [0, lead) are the prefix (where it is an item), item i >=
+        // lead particle at(i).
+        const uint32_t start = prefix_item ? mortal : 0, old = first - start;
+        if (!prefix_item) lead = 0;
+        if (lead + old + k * newborns >= UINT32_MAX) {  // (weights of at most 64)
+            k = 1;
+            lead = prefix_item ? std::max<uint32_t>(1, start) : 0;
+        }
+        const auto kk = static_cast<uint32_t>(k), ll = static_cast<uint32_t>(lead);
+        auto at = [=](uint32_t i) {
+            const uint32_t j = i - ll;
+            return j <= old ? start + j : first + (j - old + kk - 1) / kk;
+        };
+        for (uint32_t w = 0; measure && w < workers; ++w) range_costs_[w] = RangeCosts();
+        ParticleStore::Removal removal;
+        bool removed = false;
+        auto prefix = [&](uint32_t worker) {
+            // Its census, the removal's plan and its update; where the
+            // survivors move up (the dead among the oldest), every place
+            // the compaction reads and writes lies in it, so it runs here,
+            // each piece updated just before it moves, while the other
+            // workers take the rest.
+            deaths_[worker].merge(s.census(t1, 0, mortal));
+            removal = s.plan(deaths_[worker]);
+            if (removal.moves > 0 && removal.up) {
+                blocks(removal.hi, mortal, worker);
+                s.compact(removal, [&](uint32_t lo, uint32_t hi) { blocks(lo, hi, worker); });
+                removed = true;
+            } else {
+                blocks(0, mortal, worker);
+            }
+        };
+        tasks_->parallel_for(ll + old + kk * newborns, min_range, [&](uint32_t ib, uint32_t ie, uint32_t worker) {
+            if (ib < ll) {  // the range that starts the prefix's items runs it
+                if (ib == 0) {
+                    const uint64_t t = measure ? ticks() : 0;
+                    prefix(worker);
+                    if (measure) range_costs_[worker].add_prefix(mortal, ticks() - t);
+                }
+                ib = ll;
+                if (ib >= ie) return;
+            }
             const uint32_t b = at(ib), e = at(ie);
             if (b >= e) return;
             const uint64_t t = measure ? ticks() : 0;
@@ -653,19 +758,44 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
             blocks(b, e, worker);
             if (measure) range_costs_[worker].add(b, e, first, ticks() - t);
         }, !heavy);
-        if (measure) newborn_weight_ = next_newborn_weight(range_costs_, tasks_->workers(), newborn_weight_);
-        for (uint32_t w = 1; w < tasks_->workers(); ++w) deaths_[0].merge(deaths_[w]);
-        const ParticleStore::Removal removal = s.plan(deaths_[0]);
-        s.compact(removal);
+        if (measure) {
+            newborn_weight_ = next_newborn_weight(range_costs_, workers, newborn_weight_);
+            prefix_weight_ = next_prefix_weight(range_costs_, workers, prefix_weight_);
+        }
+        if (!prefix_item) {
+            for (uint32_t w = 1; w < workers; ++w) deaths_[0].merge(deaths_[w]);
+            removal = s.plan(deaths_[0]);
+        }
+        if (!removed) s.compact(removal);
         s.removed(removal);
         last_moves_ = removal.moves;
+        note_bound_misses();
         return;
     }
-    tasks_->parallel_for_light(s.count, min_range_light, births_and_census);
+    tasks_->parallel_for_light(n, min_range_light, births_and_census);
     for (uint32_t w = 1; w < tasks_->workers(); ++w) deaths_[0].merge(deaths_[w]);
     const ParticleStore::Removal removal = s.plan(deaths_[0]);
-    update_and_remove(removal, s.count, min_range, !heavy, blocks);
+    update_and_remove(removal, n, min_range, !heavy, blocks);
     last_moves_ = removal.moves;
+    note_bound_misses();
+}
+
+double Simulation::next_prefix_weight(const RangeCosts *costs, uint32_t workers, double last) {
+    uint64_t old = 0, old_ticks = 0, prefix = 0, prefix_ticks = 0;
+    for (uint32_t w = 0; w < workers; ++w) {
+        old += costs[w].old_alone;
+        old_ticks += costs[w].old_alone_ticks;
+        prefix += costs[w].prefix;
+        prefix_ticks += costs[w].prefix_ticks;
+    }
+    if (old == 0 || prefix == 0 || old_ticks == 0) return last;
+    const double one = static_cast<double>(old_ticks) / static_cast<double>(old);
+    const double each = static_cast<double>(prefix_ticks) / static_cast<double>(prefix);
+    return 0.75 * last + 0.25 * std::min(64.0, std::max(1.0, each / one));
+}
+
+void Simulation::note_bound_misses() {
+    for (uint32_t w = 0; check_bound_ && w < tasks_->workers(); ++w) bound_misses_ += deaths_[w].beyond;
 }
 
 double Simulation::next_newborn_weight(const RangeCosts *costs, uint32_t workers, double last) {
@@ -736,6 +866,7 @@ void Simulation::staged_substep(double t0, double t1, uint32_t first) {
 void Simulation::substep(double t0, double t1) {
     field_.advance_to(scene_, seed_, t1);
     grid_built_ = false;
+    longest_substep_ = std::max(longest_substep_, t1 - t0);
     ParticleStore &s = particles_;
     const uint32_t first = s.count;
     emit(t1);

@@ -102,6 +102,20 @@ public:
     // substep moved at least overlap_moves survivors (-1, the default): the
     // same bits every way.
     void force_overlap(int mode) { overlap_mode_ = mode; }
+    // The census over the prefix that can hold the dead alone (true, the
+    // default: mortal_prefix), or over every particle (tests: the same bits).
+    void force_census_bound(bool on) { census_bound_ = on; }
+    // Tests: the census also over the rest, counting the dead found there
+    // (bound_misses(): 0 unless the bound is wrong; they are not removed).
+    void check_census_bound(bool on) { check_bound_ = on; }
+    uint64_t bound_misses() const { return bound_misses_; }
+    // Particle-substeps whose census the bound spared (tests: that it bounds).
+    uint64_t census_spared() const { return census_spared_; }
+    // The prefix that can hold the dead taken through its census, update
+    // and removal as one item of the light pass's job: where it is at most
+    // half the particles (-1, the default), whenever no newborn can die (1),
+    // never (0): the same bits every way.
+    void force_prefix_item(int mode) { removal_mode_ = mode; }
     // A light pass's newborns each counted as `weight` particles of its
     // split (> 0), not as measured (0, the default): the same bits any way.
     void pin_newborn_weight(double weight) { pinned_weight_ = weight; }
@@ -114,6 +128,11 @@ public:
     // weighs a newborn for the next split.
     struct alignas(64) RangeCosts {
         uint64_t old_alone = 0, old_alone_ticks = 0, old_mixed = 0, newborns = 0, mixed_ticks = 0;
+        uint64_t prefix = 0, prefix_ticks = 0;  // the prefix item's particles
+        void add_prefix(uint32_t n, uint64_t t) {
+            prefix += n;
+            prefix_ticks += t;
+        }
         void add(uint32_t b, uint32_t e, uint32_t first, uint64_t t) {
             if (e <= first) {
                 old_alone += e - b;
@@ -132,6 +151,10 @@ public:
     // sample of four), from 1 to 64; the last where a pass had no range of
     // either kind.
     static double next_newborn_weight(const RangeCosts *costs, uint32_t workers, double last);
+    // The same for a particle of the prefix item (pointwise_substep): its
+    // census, plan, update and the compaction's share, against a particle
+    // born before the substep, from 1 to 64.
+    static double next_prefix_weight(const RangeCosts *costs, uint32_t workers, double last);
 
     const Scene &scene() const { return scene_; }
     const ParticleStore &particles() const { return particles_; }
@@ -156,6 +179,12 @@ private:
     void substep(double t0, double t1);
     void emit(double t1);
     void born(uint32_t b, uint32_t e);
+    // The least lifetime of a particle born with the present parameters.
+    double least_new_lifetime() const;
+    // The particles born before the substep that can be dead at t1 are
+    // among [0, P): P, or the store's count where a newborn could die.
+    uint32_t mortal_prefix(double t0, double t1, uint32_t first) const;
+    void note_bound_misses();
     VortexField::Selection vortex_selection() const;
     // The stages of the integrator over some particles: each(f) runs f(b, e)
     // over them, eval(k) sets (vx, vy, vz) = F there at stage k (0 at the
@@ -198,6 +227,7 @@ private:
     static constexpr uint32_t pointwise_block = 1024;
     RangeCosts range_costs_[TaskSystem::max_workers];
     double newborn_weight_ = 1.0;  // a newborn as this many particles of a split
+    double prefix_weight_ = 1.0;   // a particle of the prefix item as this many
     double pinned_weight_ = 0.0;   // > 0: that weight, not measured (tests)
     // A removal that moves this many survivors costs more on one thread than
     // the pass of its own that lets the others work beside it.
@@ -208,7 +238,9 @@ private:
         uint64_t vortex = 0, drift = 0;
     };
     WorkerCounts worker_counts_[TaskSystem::max_workers];
-    struct alignas(64) WorkerDeaths : Deaths {};
+    struct alignas(64) WorkerDeaths : Deaths {
+        uint64_t beyond = 0;  // the dead found past the bound (check_census_bound)
+    };
     WorkerDeaths deaths_[TaskSystem::max_workers];
 
     Scene scene_;
@@ -227,6 +259,13 @@ private:
     bool force_staged_ = false;
     int overlap_mode_ = -1;
     uint32_t last_moves_ = 0;          // survivors the last substep's removal moved
+    // Every stored particle's lifetime is at least least_lifetime_, every
+    // substep since the reset at most longest_substep_ long (mortal_prefix).
+    double least_lifetime_ = 0.0, longest_substep_ = 0.0;
+    bool interleaved_ = false;  // some substep since the reset stored births of two emitters
+    bool census_bound_ = true, check_bound_ = false;
+    int removal_mode_ = -1;
+    uint64_t bound_misses_ = 0, census_spared_ = 0;
     VortexField field_;
     Vector<Emitter> emitters_;
     // A substep's births: emitter `emitter`'s particles k0 .. k0 + count - 1

@@ -365,6 +365,145 @@ static void test_newborn_weight(void **) {
     assert_true(Simulation::next_newborn_weight(none, 2, 7.0) == 7.0);
 }
 
+// The census looks only at the prefix of the store that can hold the dead
+// at the substep's end (Simulation::mortal_prefix): a full census beside it
+// (check_census_bound) finds no dead past it, and the states are those of a
+// census over every particle, bit for bit. Lifetimes jittered by 0 to 1;
+// three emitters, whose births interleave in time within a substep (the
+// store is in birth order only substep by substep); steps of varied length
+// (several substeps, or a tenth of one); the lifetime shortened and
+// lengthened and the jitter changed on the way, so that particles of older
+// settings live beside newer ones; at the end lifetimes shorter than a
+// substep (a newborn can die: the census over every particle). And the bound
+// bounds: most particles' census spared where lifetimes are not jittered.
+static void test_census_bound(void **) {
+    TaskSystem two;
+    two.use_pool(2);
+    int flames = 0;
+    for (double jitter : {0.0, 0.5, 1.0})
+        for (int emitters : {1, 3})
+            for (uint32_t threads = 1; threads <= 2; ++threads) {
+                Scene s = all_effects_scene();
+                s.effects = FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE;
+                s.params[FLAME_PARAM_PARTICLE_LIFETIME] = 0.3;
+                s.params[FLAME_PARAM_PARTICLE_LIFETIME_JITTER] = jitter;
+                s.params[FLAME_PARAM_EMIT_RATE] = 6000;
+                s.params[FLAME_PARAM_EMIT_SIZE] = 0.3;
+                for (int e = 1; e < emitters; ++e) {
+                    EmitterSpec spec;
+                    spec.shape = e == 1 ? EmitterShape::disk : EmitterShape::box;
+                    spec.centre = {0.2 * e, 0, 0};
+                    spec.size = 0.2;
+                    spec.rate = e == 1 ? 2500 : 900;
+                    s.emitters.push_back(spec);
+                }
+                Simulation bounded(s, 3, 16384), full(s, 3, 16384);
+                bounded.check_census_bound(true);
+                full.force_census_bound(false);
+                uint64_t substep_particles = 0;
+                for (Simulation *sim : {&bounded, &full})
+                    if (threads == 2) {
+                        sim->reserve_workers(2);
+                        sim->set_tasks(two);
+                    }
+                const double dts[] = {1.0 / 24, 0.1, 1.0 / 240, 0.013, 1.0 / 24};
+                for (int i = 0; i < 70; ++i) {
+                    for (Simulation *sim : {&bounded, &full}) {
+                        if (i == 20) sim->set_param(FLAME_PARAM_PARTICLE_LIFETIME, 0.12);
+                        if (i == 30) sim->set_param(FLAME_PARAM_PARTICLE_LIFETIME_JITTER, 1.0 - jitter);
+                        if (i == 40) sim->set_param(FLAME_PARAM_PARTICLE_LIFETIME, 0.5);
+                        if (i == 60) sim->set_param(FLAME_PARAM_PARTICLE_LIFETIME, 0.01);
+                        sim->step(dts[i % 5]);
+                    }
+                    if (i < 60) substep_particles += bounded.particles().count;
+                    assert_true(bounded.state_hash() == full.state_hash());
+                    if (i == 59) {
+                        assert_true(bounded.particles().count > 1000);
+                        // Most of the store spared, where no lifetime is jittered.
+                        if (jitter == 0.0 && emitters == 1)
+                            assert_true(bounded.census_spared() > substep_particles / 2);
+                        assert_true(bounded.census_spared() > substep_particles / 10);
+                    }
+                }
+                assert_true(bounded.bound_misses() == 0);
+                assert_true(full.census_spared() == 0);
+                ++flames;
+            }
+    assert_int_equal(flames, 12);
+}
+
+// The prefix that can hold the dead as one item of a light pass's job (its
+// census, update and removal; the default where it is at most half the
+// store), whenever no newborn can die, or never, with the overlap's pass of
+// its own or not, on one worker and two: the states and counters of one
+// worker with neither, bit for bit.
+static void test_prefix_item(void **) {
+    const uint32_t sets[] = {0, FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE,
+                             FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_WIND,
+                             FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES};
+    TaskSystem two;
+    two.use_pool(2);
+    int compared = 0;
+    for (uint32_t effects : sets)
+        for (double jitter : {0.0, 0.5})
+            for (int integrator : {0, 2}) {
+                Scene s = all_effects_scene();
+                s.effects = effects;
+                s.params[FLAME_PARAM_SIM_INTEGRATOR] = integrator;
+                s.params[FLAME_PARAM_PARTICLE_LIFETIME] = 10.0 / 24;
+                s.params[FLAME_PARAM_PARTICLE_LIFETIME_JITTER] = jitter;
+                s.params[FLAME_PARAM_EMIT_RATE] = 24000;
+                s.params[FLAME_PARAM_EMIT_SIZE] = 0.3;
+                Simulation one(s, 7, 16384);
+                one.force_prefix_item(0);
+                one.force_overlap(0);
+                for (int i = 0; i < 20; ++i) one.step(1.0 / 24);
+                assert_true(one.particles().count > 8000);
+                for (int mode = -1; mode <= 1; ++mode)
+                    for (int overlap = 0; overlap <= 1; ++overlap)
+                        for (uint32_t threads = 1; threads <= 2; ++threads) {
+                            Simulation sim(s, 7, 16384);
+                            sim.force_prefix_item(mode);
+                            sim.force_overlap(overlap);
+                            if (threads == 2) {
+                                sim.reserve_workers(2);
+                                sim.set_tasks(two);
+                            }
+                            for (int i = 0; i < 20; ++i) sim.step(1.0 / 24);
+                            assert_true(sim.state_hash() == one.state_hash());
+                            assert_memory_equal(&sim.counters(), &one.counters(), sizeof(Counters));
+                            ++compared;
+                        }
+            }
+    assert_int_equal(compared, 192);
+}
+
+// The prefix item's weight: its ticks a particle against a particle born
+// before the substep alone, smoothed a quarter a pass, from 1 to 64, kept
+// where a pass had no range of either kind.
+static void test_prefix_weight(void **) {
+    using RC = Simulation::RangeCosts;
+    RC c[2];
+    c[0].add_prefix(2000, 8000);       // 4 ticks a particle
+    c[0].add(2000, 6000, 9000, 4000);  // old alone: 1 tick a particle
+    c[1].add(6000, 9000, 9000, 3000);
+    assert_true(std::fabs(Simulation::next_prefix_weight(c, 2, 1.0) - (0.75 + 0.25 * 4.0)) < 1e-12);
+    double w = 2.0;
+    for (int i = 0; i < 60; ++i) w = Simulation::next_prefix_weight(c, 2, w);
+    assert_true(std::fabs(w - 4.0) < 1e-6);
+    RC heavy[1], light[1], no_prefix[1], no_old[1];
+    heavy[0].add_prefix(10, 100000);
+    heavy[0].add(10, 20, 30, 10);
+    assert_true(std::fabs(Simulation::next_prefix_weight(heavy, 1, 4.0) - (3.0 + 16.0)) < 1e-12);
+    light[0].add_prefix(100, 10);
+    light[0].add(100, 200, 300, 100);
+    assert_true(std::fabs(Simulation::next_prefix_weight(light, 1, 4.0) - (3.0 + 0.25)) < 1e-12);
+    no_prefix[0].add(0, 100, 200, 100);
+    assert_true(Simulation::next_prefix_weight(no_prefix, 1, 5.0) == 5.0);
+    no_old[0].add_prefix(100, 1000);
+    assert_true(Simulation::next_prefix_weight(no_old, 1, 6.0) == 6.0);
+}
+
 // Emitters of every shape, several in one scene: each particle's identity
 // names its emitter, positions lie in the shape, counts add up.
 static void test_emitters(void **) {
@@ -535,6 +674,9 @@ int main(void) {
         cmocka_unit_test(test_unwritten_components),
         cmocka_unit_test(test_weighted_split),
         cmocka_unit_test(test_newborn_weight),
+        cmocka_unit_test(test_census_bound),
+        cmocka_unit_test(test_prefix_item),
+        cmocka_unit_test(test_prefix_weight),
         cmocka_unit_test(test_emitters),
         cmocka_unit_test(test_transform),
         cmocka_unit_test(test_no_accumulation),

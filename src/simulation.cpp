@@ -713,9 +713,12 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
         // lead particle at(i).
         const uint32_t start = prefix_item ? mortal : 0, old = first - start;
         if (!prefix_item) lead = 0;
-        if (lead + old + k * newborns >= UINT32_MAX) {  // (weights of at most 64)
-            k = 1;
+        // Fewer than 2^32 items: the weights made smaller where there would
+        // be more (of a store of more than 4 million particles).
+        constexpr uint64_t room = UINT32_MAX - 1;
+        if (lead + old + k * newborns > room) {
             lead = prefix_item ? std::max<uint32_t>(1, start) : 0;
+            k = newborns > 0 ? std::max<uint64_t>(1, std::min(k, (room - lead - old) / newborns)) : 1;
         }
         const auto kk = static_cast<uint32_t>(k), ll = static_cast<uint32_t>(lead);
         auto at = [=](uint32_t i) {
@@ -791,7 +794,7 @@ double Simulation::next_prefix_weight(const RangeCosts *costs, uint32_t workers,
     if (old == 0 || prefix == 0 || old_ticks == 0) return last;
     const double one = static_cast<double>(old_ticks) / static_cast<double>(old);
     const double each = static_cast<double>(prefix_ticks) / static_cast<double>(prefix);
-    return 0.75 * last + 0.25 * std::min(64.0, std::max(1.0, each / one));
+    return 0.75 * last + 0.25 * std::min(max_weight, std::max(1.0, each / one));
 }
 
 void Simulation::note_bound_misses() {
@@ -809,7 +812,7 @@ double Simulation::next_newborn_weight(const RangeCosts *costs, uint32_t workers
     const double one = static_cast<double>(sum.old_alone_ticks) / static_cast<double>(sum.old_alone);
     const double newborn = (static_cast<double>(sum.mixed_ticks) - one * static_cast<double>(sum.old_mixed)) /
                            static_cast<double>(sum.newborns);
-    return 0.75 * last + 0.25 * std::min(64.0, std::max(1.0, newborn / one));
+    return 0.75 * last + 0.25 * std::min(max_weight, std::max(1.0, newborn / one));
 }
 
 // The update of every particle (update(b, e, worker)) and the removal of

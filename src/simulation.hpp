@@ -148,12 +148,14 @@ public:
     // The next weight of a newborn from the workers' costs of a pass and
     // the last weight: those of old particles alone give a particle's cost,
     // the others then a newborn's; smoothed (a range preempted once is one
-    // sample of four), from 1 to 64; the last where a pass had no range of
-    // either kind.
+    // sample of four), from 1 to max_weight (a particle born before may
+    // cost next to nothing: no force, the census not its to do); the last
+    // where a pass had no range of either kind.
+    static constexpr double max_weight = 1024.0;
     static double next_newborn_weight(const RangeCosts *costs, uint32_t workers, double last);
     // The same for a particle of the prefix item (pointwise_substep): its
     // census, plan, update and the compaction's share, against a particle
-    // born before the substep, from 1 to 64.
+    // born before the substep, from 1 to max_weight.
     static double next_prefix_weight(const RangeCosts *costs, uint32_t workers, double last);
 
     const Scene &scene() const { return scene_; }

@@ -329,8 +329,8 @@ static void test_weighted_split(void **) {
 
 // The newborns' weight from the ranges' costs: a particle's cost from the
 // ranges of old particles alone, a newborn's from the others less their old
-// particles' share, smoothed a quarter a pass towards it, within 1 to 64,
-// and kept where a pass had no range of either kind.
+// particles' share, smoothed a quarter a pass towards it, within 1 to
+// max_weight, and kept where a pass had no range of either kind.
 static void test_newborn_weight(void **) {
     using RC = Simulation::RangeCosts;
     RC c[2];
@@ -348,14 +348,16 @@ static void test_newborn_weight(void **) {
     assert_true(std::fabs(Simulation::next_newborn_weight(m, 1, 2.0) - (1.5 + 0.25 * 5.0)) < 1e-12);
     // Only the first worker's costs count when one worker is named.
     assert_true(Simulation::next_newborn_weight(c, 1, 3.0) == 3.0);  // no newborn in it: kept
-    // Clamped: a newborn 1,000 times a particle counts as 64, one cheaper as 1.
+    // Clamped: a newborn 10^4 times a particle counts as max_weight, one
+    // cheaper as 1.
+    const double top = Simulation::max_weight;
     RC big[1], cheap[1];
     big[0].add(0, 100, 200, 100);
-    big[0].add(100, 200, 100, 100000);
+    big[0].add(100, 200, 100, 1000000);
     cheap[0].add(0, 100, 200, 100);
     cheap[0].add(100, 200, 100, 10);
-    assert_true(Simulation::next_newborn_weight(big, 1, 64.0) == 64.0);
-    assert_true(std::fabs(Simulation::next_newborn_weight(big, 1, 4.0) - (3.0 + 16.0)) < 1e-12);
+    assert_true(Simulation::next_newborn_weight(big, 1, top) == top);
+    assert_true(std::fabs(Simulation::next_newborn_weight(big, 1, 4.0) - (3.0 + 0.25 * top)) < 1e-12);
     assert_true(std::fabs(Simulation::next_newborn_weight(cheap, 1, 4.0) - (3.0 + 0.25)) < 1e-12);
     // A pass of one mixed range (no old particles alone), or no costs: kept.
     RC one_range[1];
@@ -479,7 +481,7 @@ static void test_prefix_item(void **) {
 }
 
 // The prefix item's weight: its ticks a particle against a particle born
-// before the substep alone, smoothed a quarter a pass, from 1 to 64, kept
+// before the substep alone, smoothed a quarter a pass, from 1 to max_weight, kept
 // where a pass had no range of either kind.
 static void test_prefix_weight(void **) {
     using RC = Simulation::RangeCosts;
@@ -492,9 +494,10 @@ static void test_prefix_weight(void **) {
     for (int i = 0; i < 60; ++i) w = Simulation::next_prefix_weight(c, 2, w);
     assert_true(std::fabs(w - 4.0) < 1e-6);
     RC heavy[1], light[1], no_prefix[1], no_old[1];
-    heavy[0].add_prefix(10, 100000);
+    heavy[0].add_prefix(10, 1000000);
     heavy[0].add(10, 20, 30, 10);
-    assert_true(std::fabs(Simulation::next_prefix_weight(heavy, 1, 4.0) - (3.0 + 16.0)) < 1e-12);
+    assert_true(std::fabs(Simulation::next_prefix_weight(heavy, 1, 4.0) - (3.0 + 0.25 * Simulation::max_weight)) <
+                1e-12);
     light[0].add_prefix(100, 10);
     light[0].add(100, 200, 300, 100);
     assert_true(std::fabs(Simulation::next_prefix_weight(light, 1, 4.0) - (3.0 + 0.25)) < 1e-12);

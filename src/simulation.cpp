@@ -744,7 +744,15 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
                 blocks(0, mortal, worker);
             }
         };
-        tasks_->parallel_for(ll + old + kk * newborns, min_range, [&](uint32_t ib, uint32_t ie, uint32_t worker) {
+        // The least range in items as many particles' worth as min_range
+        // is unweighted: as few ranges as without the weights (with a
+        // newborn at 400 items, a pass of 10^4 had been cut into 32 ranges
+        // where 4 were meant, each a take of a shared counter and two reads
+        // of the clock).
+        const uint32_t items = ll + old + kk * newborns;
+        const auto least = static_cast<uint32_t>(
+            std::max<uint64_t>(min_range, uint64_t{min_range} * items / std::max<uint32_t>(n, 1)));
+        tasks_->parallel_for(items, least, [&](uint32_t ib, uint32_t ie, uint32_t worker) {
             if (ib < ll) {  // the range that starts the prefix's items runs it
                 if (ib == 0) {
                     const uint64_t t = measure ? ticks() : 0;

@@ -25,7 +25,7 @@ set title "flame3d: the cost of each part of a step against N (Euler, one force 
 rows(p, t) = sprintf("< grep '^%s,%d,' %s", p, t, csv)
 
 parts = "update vortices buoyancy interaction_exact interaction_bh render_512"
-titles = "update (births, stages, motion, deaths)|vortices|buoyancy|interaction, exact|interaction, Barnes-Hut θ = 0.5|render 512² (splats as large as the candle ones)"
+titles = "update (births, census, deaths)|vortices|buoyancy|interaction, exact|interaction, Barnes-Hut θ = 0.5|render 512² (splats as large as the candle ones)"
 colors = "#777777 #1f77b4 #2ca02c #d62728 #ff7f0e #9467bd"
 title_of(i) = system(sprintf("echo '%s' | cut -d'|' -f%d", titles, i))
 

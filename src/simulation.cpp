@@ -648,6 +648,7 @@ constexpr int stage_evaluations[3][3] = {{1, 0, 0}, {1, 1, 0}, {1, 2, 1}};
 // pass costs what it saves.
 // Not when the pool's threads sleep (a step once a frame): the extra job
 // would meet them waking (bench_scaling --paced's light steps of 10^5 read
+// 0.67x to 0.93x one thread's speed either way, run to run).
 void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
     ParticleStore &s = particles_;
     const int integrator = static_cast<int>(scene_.params[FLAME_PARAM_SIM_INTEGRATOR]);
@@ -698,10 +699,10 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
     const bool measure = weigh && pinned_weight_ == 0.0;
     const double wn = pinned_weight_ > 0.0 ? pinned_weight_ : newborn_weight_;
     const double wp = pinned_weight_ > 0.0 ? pinned_weight_ : prefix_weight_;
-    uint64_t k = weigh ? static_cast<uint64_t>(std::round(wn)) : 1;
+    uint64_t k = weigh ? static_cast<uint64_t>(std::max(1.0, std::round(wn))) : 1;
     uint64_t lead = std::max<uint64_t>(1, weigh ? static_cast<uint64_t>(std::round(wp * mortal)) : mortal);
     const bool prefix_item =
-        mortal <= first && (removal_mode_ == 1 || (removal_mode_ == -1 && lead * workers <= lead + (first - mortal) +
+        mortal <= first && (prefix_mode_ == 1 || (prefix_mode_ == -1 && lead * workers <= lead + (first - mortal) +
                                                                                           k * newborns));
     // Found too heavy, it is weighed lighter each substep until it is tried
     // again (and measured).
@@ -734,8 +735,7 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
             // the compaction reads and writes lies in it, so it runs here,
             // each piece updated just before it moves, while the other
             // workers take the rest.
-            deaths_[worker].merge(s.census(t1, 0, mortal));
-            removal = s.plan(deaths_[worker]);
+            removal = s.plan(s.census(t1, 0, mortal));
             if (removal.moves > 0 && removal.up) {
                 blocks(removal.hi, mortal, worker);
                 s.compact(removal, [&](uint32_t lo, uint32_t hi) { blocks(lo, hi, worker); });

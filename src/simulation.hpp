@@ -112,10 +112,11 @@ public:
     // Particle-substeps whose census the bound spared (tests: that it bounds).
     uint64_t census_spared() const { return census_spared_; }
     // The prefix that can hold the dead taken through its census, update
-    // and removal as one item of the light pass's job: where it is at most
-    // half the particles (-1, the default), whenever no newborn can die (1),
-    // never (0): the same bits every way.
-    void force_prefix_item(int mode) { removal_mode_ = mode; }
+    // and removal as one item of the light pass's job: where no newborn can
+    // die and it is at most one worker's share by its measured cost (-1,
+    // the default), wherever no newborn can die (1), never (0): the same
+    // bits every way.
+    void force_prefix_item(int mode) { prefix_mode_ = mode; }
     // A light pass's newborns each counted as `weight` particles of its
     // split (> 0), not as measured (0, the default): the same bits any way.
     void pin_newborn_weight(double weight) { pinned_weight_ = weight; }
@@ -266,7 +267,7 @@ private:
     double least_lifetime_ = 0.0, longest_substep_ = 0.0;
     bool interleaved_ = false;  // some substep since the reset stored births of two emitters
     bool census_bound_ = true, check_bound_ = false;
-    int removal_mode_ = -1;
+    int prefix_mode_ = -1;
     uint64_t bound_misses_ = 0, census_spared_ = 0;
     VortexField field_;
     Vector<Emitter> emitters_;

@@ -791,17 +791,23 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
     note_bound_misses();
 }
 
-double Simulation::next_prefix_weight(const RangeCosts *costs, uint32_t workers, double last) {
-    uint64_t old = 0, old_ticks = 0, prefix = 0, prefix_ticks = 0;
+// The workers' costs of a pass, summed.
+static Simulation::RangeCosts summed(const Simulation::RangeCosts *costs, uint32_t workers) {
+    Simulation::RangeCosts sum;
     for (uint32_t w = 0; w < workers; ++w) {
-        old += costs[w].old_alone;
-        old_ticks += costs[w].old_alone_ticks;
-        prefix += costs[w].prefix;
-        prefix_ticks += costs[w].prefix_ticks;
+        const Simulation::RangeCosts &c = costs[w];
+        sum.old_alone += c.old_alone; sum.old_alone_ticks += c.old_alone_ticks;
+        sum.old_mixed += c.old_mixed; sum.newborns += c.newborns; sum.mixed_ticks += c.mixed_ticks;
+        sum.prefix += c.prefix; sum.prefix_ticks += c.prefix_ticks;
     }
-    if (old == 0 || prefix == 0 || old_ticks == 0) return last;
-    const double one = static_cast<double>(old_ticks) / static_cast<double>(old);
-    const double each = static_cast<double>(prefix_ticks) / static_cast<double>(prefix);
+    return sum;
+}
+
+double Simulation::next_prefix_weight(const RangeCosts *costs, uint32_t workers, double last) {
+    const RangeCosts sum = summed(costs, workers);
+    if (sum.old_alone == 0 || sum.prefix == 0 || sum.old_alone_ticks == 0) return last;
+    const double one = static_cast<double>(sum.old_alone_ticks) / static_cast<double>(sum.old_alone);
+    const double each = static_cast<double>(sum.prefix_ticks) / static_cast<double>(sum.prefix);
     return 0.75 * last + 0.25 * std::min(max_weight, std::max(1.0, each / one));
 }
 
@@ -810,12 +816,7 @@ void Simulation::note_bound_misses() {
 }
 
 double Simulation::next_newborn_weight(const RangeCosts *costs, uint32_t workers, double last) {
-    RangeCosts sum;
-    for (uint32_t w = 0; w < workers; ++w) {
-        const RangeCosts &c = costs[w];
-        sum.old_alone += c.old_alone; sum.old_alone_ticks += c.old_alone_ticks;
-        sum.old_mixed += c.old_mixed; sum.newborns += c.newborns; sum.mixed_ticks += c.mixed_ticks;
-    }
+    const RangeCosts sum = summed(costs, workers);
     if (sum.old_alone == 0 || sum.newborns == 0 || sum.old_alone_ticks == 0) return last;
     const double one = static_cast<double>(sum.old_alone_ticks) / static_cast<double>(sum.old_alone);
     const double newborn = (static_cast<double>(sum.mixed_ticks) - one * static_cast<double>(sum.old_mixed)) /

@@ -410,6 +410,7 @@ static void test_census_bound(void **) {
                     }
                 const double dts[] = {1.0 / 24, 0.1, 1.0 / 240, 0.013, 1.0 / 24};
                 for (int i = 0; i < 70; ++i) {
+                    const uint64_t substeps_before = bounded.substeps();
                     for (Simulation *sim : {&bounded, &full}) {
                         if (i == 20) sim->set_param(FLAME_PARAM_PARTICLE_LIFETIME, 0.12);
                         if (i == 30) sim->set_param(FLAME_PARAM_PARTICLE_LIFETIME_JITTER, 1.0 - jitter);
@@ -417,7 +418,8 @@ static void test_census_bound(void **) {
                         if (i == 60) sim->set_param(FLAME_PARAM_PARTICLE_LIFETIME, 0.01);
                         sim->step(dts[i % 5]);
                     }
-                    if (i < 60) substep_particles += bounded.particles().count;
+                    // (each substep of the step counted with the step's end count)
+                    if (i < 60) substep_particles += bounded.particles().count * (bounded.substeps() - substeps_before);
                     assert_true(bounded.state_hash() == full.state_hash());
                     if (i == 59) {
                         assert_true(bounded.particles().count > 1000);

@@ -15,9 +15,10 @@
 // timed operation after 5 ms idle, by which time the pool's threads have
 // gone to sleep, with what waking a sleeping thread costs here on its own
 // (wake_up_us). And what two threads can do at best with a light pass on
-// this machine, whatever the library (light_pass_floor).
+// this machine, whatever the library (light_pass_floor). And the spread of
+// steps in a row: median, 90th percentile, slowest, mean (--spread alone).
 //
-//   bench_scaling [--csv FILE] [--exact-max N] [--quick] [--light] [--paced]
+//   bench_scaling [--csv FILE] [--exact-max N] [--quick] [--light] [--paced] [--spread]
 //
 // The CSV has one line a measurement: part,threads,n,ms.
 #include <algorithm>
@@ -366,6 +367,7 @@ int main(int argc, char **argv) {
     double quick = 1.0;
     bool light_only = false;  // only the scenes of light terms
     bool paced_only = false;  // only the frames a frame apart
+    bool spread_only = false; // only the spread of steps in a row
     uint64_t light_n = 0;     // the light scenes at this N alone (0: 10^4, 10^5, 10^6)
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv_path = argv[++i];
@@ -373,12 +375,13 @@ int main(int argc, char **argv) {
         else if (!std::strcmp(argv[i], "--quick")) quick = 0.2;
         else if (!std::strcmp(argv[i], "--light")) light_only = true;
         else if (!std::strcmp(argv[i], "--paced")) paced_only = true;
+        else if (!std::strcmp(argv[i], "--spread")) spread_only = true;
         else if (!std::strcmp(argv[i], "--light-n") && i + 1 < argc) {
             light_only = true;
             light_n = std::strtoull(argv[++i], nullptr, 10);
         } else {
             std::fprintf(stderr, "usage: bench_scaling [--csv FILE] [--exact-max N] [--quick] [--light] "
-                                 "[--light-n N] [--paced]\n");
+                                 "[--light-n N] [--paced] [--spread]\n");
             return 2;
         }
     }
@@ -389,7 +392,7 @@ int main(int argc, char **argv) {
     }
     if (csv) std::fprintf(csv, "part,threads,n,ms\n");
     std::vector<uint8_t> image(512 * 512 * 4);
-    if (!light_only && !paced_only) {
+    if (!light_only && !paced_only && !spread_only) {
         memory_section(csv);
 
         const Part parts[] = {
@@ -512,7 +515,7 @@ int main(int argc, char **argv) {
         {"+ buoyancy + wind", FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE | FLAME_EFFECT_WIND},
         {"+ vortices", FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES},
     };
-    if (!paced_only) {
+    if (!paced_only && !spread_only) {
     std::printf("\na cache line between two threads: %.0f ns a round trip\n", line_round_trip_ns());
     for (uint32_t n : {10000u, 100000u}) {
         const PassFloor pf = light_pass_floor(n);
@@ -561,7 +564,48 @@ int main(int argc, char **argv) {
                 if (hash[1] != hash[2]) return 1;
             }
     }
-    if (!light_only) {
+    if (spread_only || (!light_only && !paced_only)) {
+        // Steps in a row, each timed: how far the slowest are from the
+        // median (the step that moves the store's columns back to the front
+        // of their storage, once a lifetime, src/particles.hpp), for a game
+        // near its frame budget. Ten lifetimes of fill first, so that the
+        // storage's pages have been met.
+        std::printf("\nsteps in a row (Euler, buoyancy, %d timed after a fill of ten lifetimes), ms\n", 120);
+        std::printf("%-10s %6s %8s %8s %10s %10s %10s %10s\n", "effects", "jitter", "N", "threads", "median",
+                    "90th pct", "max", "mean");
+        for (uint64_t n : {uint64_t{100000}, uint64_t{1000000}})
+            for (double jitter : {0.5, 0.0})
+                for (uint32_t threads : {1u, 2u}) {
+                    flame_t *g = full_flame(n, 0, 0.0, threads, jitter);
+                    require(flame_set_effects(g, FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE), g, "effects");
+                    for (int k = 0; k < 80; ++k) require(flame_step(g, dt), g, "fill");
+                    std::vector<double> t;
+                    for (int k = 0; k < 120; ++k) {
+                        const double t0 = now_ms();
+                        require(flame_step(g, dt), g, "step");
+                        t.push_back(now_ms() - t0);
+                    }
+                    flame_destroy(g);
+                    double mean = 0.0;
+                    for (double v : t) mean += v;
+                    mean /= static_cast<double>(t.size());
+                    std::vector<double> sorted = t;
+                    std::sort(sorted.begin(), sorted.end());
+                    const double p90 = sorted[sorted.size() * 9 / 10], mx = sorted.back();
+                    std::printf("%-10s %6.1f %8llu %8u %10.4f %10.4f %10.4f %10.4f\n", "buoyancy", jitter,
+                                static_cast<unsigned long long>(n), threads, median(t), p90, mx, mean);
+                    std::fflush(stdout);
+                    if (csv) {
+                        const unsigned j = static_cast<unsigned>(jitter * 10);
+                        const unsigned long long nn = static_cast<unsigned long long>(n);
+                        std::fprintf(csv, "spread_median_j%u,%u,%llu,%.6f\n", j, threads, nn, median(t));
+                        std::fprintf(csv, "spread_p90_j%u,%u,%llu,%.6f\n", j, threads, nn, p90);
+                        std::fprintf(csv, "spread_max_j%u,%u,%llu,%.6f\n", j, threads, nn, mx);
+                        std::fprintf(csv, "spread_mean_j%u,%u,%llu,%.6f\n", j, threads, nn, mean);
+                    }
+                }
+    }
+    if (!light_only && !spread_only) {
         // A frame a frame apart: the candle preset's step + 512 x 512 render
         // (about 80 particles), the candle's pipeline at 10^4, and light
         // scenes' steps, each after 5 ms idle.

@@ -111,11 +111,11 @@ typedef struct flame_config {
     uint32_t max_particles; /**< particle capacity, reserved at creation;
                                  1 .. 16777216, default 16384. Births beyond it
                                  are dropped and counted (flame_stats.dropped).
-                                 About 600 bytes a particle of address space,
+                                 About 650 bytes a particle of address space,
                                  written (and so resident) only as far as the
                                  flame uses it: its particles' own 48 bytes
-                                 up to twice over, as their window moves
-                                 through its storage. */
+                                 up to three times over, as their window
+                                 moves through its storage. */
     uint64_t seed;          /**< any value; same seed, same flame. Default 1. */
     const char *preset;     /**< NULL or "candle" (default), "bonfire";
                                  see flame_preset_name(). Read only during

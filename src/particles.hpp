@@ -10,10 +10,17 @@
 // particles when lifetimes are jittered by half); once the window has moved
 // past its own length it is copied back to the storage's start, in parallel
 // (the two do not overlap). The storage of the particles' own columns holds
-// twice the capacity for that; only what the window has passed over is ever
-// written (src/buffer.hpp). Before, every substep's deaths shifted every
+// three times the capacity for that; only what the window has passed over is
+// ever written (src/buffer.hpp). Before, every substep's deaths shifted every
 // younger particle, on one thread: a fifth of a light step at 10^5 particles
 // (docs/performance.md, "Scenes of light terms").
+//
+// The columns go back to the front in three pairs (x and y, z and birth,
+// lifetime and id), each with its own window start, a pair a step where
+// there is room (front_pairs): the step that copied all six had taken twice
+// a median step's time (10^6 particles, one thread, buoyancy: 5.1 to 5.7 ms
+// against 2.4), once a lifetime. The third capacity of room lets the last
+// pair wait two steps and more after the first.
 #pragma once
 #include <algorithm>
 #include <cstdint>
@@ -136,15 +143,15 @@ struct ParticleStore {
 
     void reserve(uint32_t cap) {
         for (auto *v : {&vx, &vy, &vz, &sx, &sy, &sz, &ax, &ay, &az}) v->resize(cap);
-        for (auto &v : store_) v.resize(size_t{2} * cap);
-        store_id_.resize(size_t{2} * cap);
+        for (auto &v : store_) v.resize(size_t{room} * cap);
+        store_id_.resize(size_t{room} * cap);
         alive_.resize(cap);
         capacity = cap;
         clear();
     }
     void clear() {
         count = 0;
-        set_base(0);
+        for (int p = 0; p < pairs; ++p) set_base(p, 0);
     }
 
     bool dead(uint32_t i, double t) const { return dead_at(birth[i], lifetime[i], t); }
@@ -235,7 +242,8 @@ struct ParticleStore {
     }
     void removed(const Removal &r) {
         if (r.d.count == 0) return;
-        if (r.up) set_base(base_ + r.d.count);
+        if (r.up)
+            for (int p = 0; p < pairs; ++p) set_base(p, base_[p] + r.d.count);
         count -= r.d.count;
     }
     // All on the calling thread.
@@ -245,16 +253,44 @@ struct ParticleStore {
         removed(r);
     }
 
-    // Whether the window has moved past its own length (then it does not
-    // overlap the storage's start): copy [0, count) with move_to_front, in
-    // pieces and in parallel if wanted, then call moved_to_front().
-    bool wants_front() const { return base_ > 0 && base_ >= count; }
-    void move_to_front(uint32_t b, uint32_t e) {
-        for (auto &v : store_) std::memcpy(v.data() + b, v.data() + base_ + b, (e - b) * sizeof(double));
-        std::memcpy(store_id_.data() + b, store_id_.data() + base_ + b, (e - b) * sizeof(uint64_t));
+    // The columns' pairs that go back to their storage's start after a
+    // substep (bit p for pair p: 0 x and y, 1 z and birth, 2 lifetime and
+    // id): every one whose window starts past two capacities (the next
+    // births could run past its storage's end: a pair's storage holds three,
+    // its window up to one); else, where `another` (then cleared: one a
+    // step), the first whose window no longer overlaps its storage's start.
+    // Copy [0, count) with move_to_front, in pieces and in parallel if
+    // wanted, then call moved_to_front().
+    unsigned front_pairs(bool &another) const {
+        unsigned must = 0, may = 0;
+        for (int p = 0; p < pairs; ++p) {
+            if (base_[p] > size_t{room - 1} * capacity) must |= 1u << p;
+            else if (base_[p] > 0 && base_[p] >= count) may |= 1u << p;
+        }
+        if (front_mode == 1) return must | may;
+        if (must != 0 || !another || front_mode == 2 || may == 0) return must;
+        another = false;
+        return may & (~may + 1);  // the first
     }
-    void moved_to_front() { set_base(0); }
-    uint32_t base() const { return base_; }
+    // Tests: every pair that can go, as soon as it can (1), or only those
+    // that must (2), not a pair a step (0): the same particles any way.
+    int front_mode = 0;
+    void move_to_front(unsigned pair_mask, uint32_t b, uint32_t e) {
+        for (int p = 0; p < pairs; ++p) {
+            if ((pair_mask >> p & 1u) == 0) continue;
+            for (int k = 2 * p; k < 2 * p + 2; ++k) {
+                if (k < 5) std::memcpy(store_[k].data() + b, store_[k].data() + base_[p] + b, (e - b) * sizeof(double));
+                else std::memcpy(store_id_.data() + b, store_id_.data() + base_[p] + b, (e - b) * sizeof(uint64_t));
+            }
+        }
+    }
+    void moved_to_front(unsigned pair_mask) {
+        for (int p = 0; p < pairs; ++p)
+            if (pair_mask >> p & 1u) set_base(p, 0);
+    }
+    static constexpr int pairs = 3;
+    static constexpr uint32_t room = 3;  // a column's storage, in capacities
+    uint32_t base(int pair) const { return base_[pair]; }
     // The portable compaction where the AVX-512 one would run (tests).
     bool portable_compaction = false;
 
@@ -262,7 +298,7 @@ private:
     Buffer<double> store_[5];  // x, y, z, birth, lifetime
     Buffer<uint64_t> store_id_;
     Buffer<uint8_t> alive_;  // census()'s marks, in the window's places
-    uint32_t base_ = 0;
+    uint32_t base_[pairs] = {0, 0, 0};  // each pair's window start
 
     void copy_from(const ParticleStore &o) {
         vx = o.vx; vy = o.vy; vz = o.vz;
@@ -273,13 +309,15 @@ private:
         for (int k = 0; k < 5; ++k) store_[k] = o.store_[k];
         store_id_ = o.store_id_;
         alive_ = o.alive_;
-        set_base(o.base_);
+        for (int p = 0; p < pairs; ++p) set_base(p, o.base_[p]);
     }
-    void set_base(uint32_t b) {
-        base_ = b;
+    void set_base(int pair, uint32_t b) {
+        base_[pair] = b;
         Column<double> *c[5] = {&x, &y, &z, &birth, &lifetime};
-        for (int k = 0; k < 5; ++k) c[k]->p_ = store_[k].data() + b;
-        id.p_ = store_id_.data() + b;
+        for (int k = 2 * pair; k < 2 * pair + 2; ++k) {
+            if (k < 5) c[k]->p_ = store_[k].data() + b;
+            else id.p_ = store_id_.data() + b;
+        }
     }
     // Live [b, b + n) moved by `by` places (the ranges may overlap).
     void shift(uint32_t b, uint32_t n, int64_t by) {

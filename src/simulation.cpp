@@ -194,6 +194,7 @@ double Simulation::max_substep() const {
 void Simulation::step(double dt) {
     if (!(dt > 0.0)) return;
     const double t_start = time_;
+    front_pair_free_ = true;
     const double n = std::ceil(dt / max_substep());
     const auto steps = static_cast<uint64_t>(n);
     double t0 = t_start;
@@ -892,10 +893,13 @@ void Simulation::substep(double t0, double t1) {
         counters_.vortex += worker_counts_[w].vortex;
         counters_.drift += worker_counts_[w].drift;
     }
-    if (s.wants_front()) {
+    // A pair of the columns a step back to their storage's start where it
+    // can be, and any that must (ParticleStore::front_pairs).
+    const unsigned pairs = s.front_pairs(front_pair_free_);
+    if (pairs != 0) {
         tasks_->parallel_for_light(s.count, min_range_light,
-                             [&s](uint32_t b, uint32_t e, uint32_t) { s.move_to_front(b, e); });
-        s.moved_to_front();
+                                   [&s, pairs](uint32_t b, uint32_t e, uint32_t) { s.move_to_front(pairs, b, e); });
+        s.moved_to_front(pairs);
     }
     ++substeps_;
 }

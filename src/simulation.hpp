@@ -117,6 +117,10 @@ public:
     // the default), wherever no newborn can die (1), never (0): the same
     // bits every way.
     void force_prefix_item(int mode) { prefix_mode_ = mode; }
+    // The store's columns back to the front of their storage a pair a step
+    // (0, the default), all that can as soon as they can (1), or only when
+    // they must (2): the same bits every way (ParticleStore::front_pairs).
+    void force_front(int mode) { particles_.front_mode = mode; }
     // A light pass's newborns each counted as `weight` particles of its
     // split (> 0), not as measured (0, the default): the same bits any way.
     void pin_newborn_weight(double weight) { pinned_weight_ = weight; }
@@ -266,6 +270,7 @@ private:
     // substep since the reset at most longest_substep_ long (mortal_prefix).
     double least_lifetime_ = 0.0, longest_substep_ = 0.0;
     bool interleaved_ = false;  // some substep since the reset stored births of two emitters
+    bool front_pair_free_ = true;  // no pair of the store's columns went to the front by choice this step
     bool census_bound_ = true, check_bound_ = false;
     int prefix_mode_ = -1;
     uint64_t bound_misses_ = 0, census_spared_ = 0;

@@ -235,6 +235,57 @@ static void test_reset(void **) {
     assert_true(same_particles(a, b));
 }
 
+// The columns' pairs go back to their storage's start at different steps
+// (src/particles.hpp), a pair a step by choice and any that must: flames at
+// their capacity whose particles live a few substeps, stepped one and ten
+// substeps a step, with pairs moved a pair a step (the default), all as soon
+// as they can, or only when they must, have the same particles bit for bit,
+// every pair's window with room for a capacity of births after each step.
+static void test_front_pairs(void **) {
+    Scene s = test::quiet_scene();
+    Params &p = s.params;
+    p[FLAME_PARAM_EMIT_RATE] = 20000;
+    p[FLAME_PARAM_PARTICLE_LIFETIME] = 0.05;
+    p[FLAME_PARAM_PARTICLE_LIFETIME_JITTER] = 0.5;
+    p[FLAME_PARAM_BUOYANCY_K] = 1;
+    p[FLAME_PARAM_SIM_MAX_SUBSTEP] = 0.01;
+    constexpr uint32_t cap = 900;  // below the ~1,000 alive: births dropped
+    for (const double dt : {0.01, 0.1}) {
+        Simulation sim[3] = {Simulation(s, 3, cap), Simulation(s, 3, cap), Simulation(s, 3, cap)};
+        for (int m = 0; m < 3; ++m) sim[m].force_front(m);
+        uint32_t last[3][ParticleStore::pairs] = {};
+        uint32_t single = 0, several = 0, apart = 0, forced = 0;
+        for (int step = 0; step < 300; ++step) {
+            uint32_t reset[3] = {0, 0, 0};
+            for (int m = 0; m < 3; ++m) {
+                sim[m].step(dt);
+                const ParticleStore &ps = sim[m].particles();
+                for (int q = 0; q < ParticleStore::pairs; ++q) {
+                    reset[m] += ps.base(q) < last[m][q];
+                    last[m][q] = ps.base(q);
+                    assert_true(uint64_t{ps.base(q)} + cap <= uint64_t{ParticleStore::room} * cap);
+                }
+            }
+            // A step of one substep moves one pair at most by default.
+            if (dt == 0.01) assert_true(reset[0] <= 1);
+            single += reset[0] == 1;
+            several += reset[0] >= 2;
+            apart += sim[0].particles().base(0) != sim[0].particles().base(2);
+            forced += reset[2] > 0;
+            for (int m = 1; m < 3; ++m) {
+                assert_true(same_particles(sim[0], sim[m]));
+                const ParticleStore &pa = sim[0].particles(), &pb = sim[m].particles();
+                for (uint32_t i = 0; i < pa.count; ++i)
+                    assert_true(pa.birth[i] == pb.birth[i] && pa.lifetime[i] == pb.lifetime[i]);
+            }
+        }
+        assert_true(sim[0].dropped() > 0);
+        assert_true(single > 0 && apart > 0 && forced > 0);
+        // Ten substeps a step: some pairs must go beside the one by choice.
+        if (dt == 0.1) assert_true(several > 0);
+    }
+}
+
 // The store's removal of the dead against a plain filter: the survivors in
 // order, whatever the pattern of deaths (a block at the front, scattered at
 // the front as with random lifetimes, at the end, everywhere), whichever
@@ -251,7 +302,7 @@ static void test_store_removal(void **) {
         lcg = lcg * 6364136223846793005ull + 1442695040888963407ull;
         return static_cast<double>(lcg >> 11) * 0x1p-53;
     };
-    uint32_t fronts = 0, ups = 0, downs = 0, hooked_ups = 0, hooked_downs = 0;
+    uint32_t fronts = 0, staggered = 0, forced = 0, ups = 0, downs = 0, hooked_ups = 0, hooked_downs = 0;
     for (int round = 0; round < 400; ++round) {
         // Births: birth = their id, so a particle's data says who it is.
         const auto born = static_cast<uint32_t>(std::min<double>(cap - s.count, 200 * rnd()));
@@ -317,12 +368,23 @@ static void test_store_removal(void **) {
             for (uint32_t i = 0; i < seen.size(); ++i) assert_int_equal(seen[i], i >= r.lo && i < r.hi);
         }
         s.removed(r);
-        if (s.wants_front()) {
-            for (uint32_t b = 0; b < s.count; b += 100) s.move_to_front(b, std::min(s.count, b + 100));
-            s.moved_to_front();
+        // A pair a round where it can go, any that must (a round is a
+        // step); from round 200 to 299 none by choice (as if each step's
+        // choice had gone to an earlier substep), so that they must.
+        bool another = round < 200 || round >= 300;
+        const unsigned pairs = s.front_pairs(another);
+        forced += pairs != 0 && round >= 200 && round < 300;
+        if (pairs != 0) {
+            for (uint32_t b = 0; b < s.count; b += 100) s.move_to_front(pairs, b, std::min(s.count, b + 100));
+            s.moved_to_front(pairs);
             ++fronts;
+            // Some pairs moved while others stayed: the columns' windows
+            // start at different places of their storage.
+            staggered += s.base(0) != s.base(1) || s.base(1) != s.base(2);
         }
-        assert_true(s.base() + s.count + (cap - s.count) <= 2 * cap);
+        // Room for the next births up to the capacity in every pair's storage.
+        for (int p = 0; p < ParticleStore::pairs; ++p)
+            assert_true(uint64_t{s.base(p)} + cap <= uint64_t{ParticleStore::room} * cap);
         assert_int_equal(s.count, want.size());
         for (uint32_t i = 0; i < s.count; ++i) {
             assert_int_equal(s.id[i], want[i]);
@@ -336,7 +398,7 @@ static void test_store_removal(void **) {
         for (uint32_t i = 0; i < s.count; ++i) s.lifetime[i] = 1e13;
     }
     // Every way through was taken.
-    assert_true(fronts > 0 && ups > 0 && downs > 0 && hooked_ups > 0 && hooked_downs > 0);
+    assert_true(fronts > 0 && staggered > 0 && forced > 0 && ups > 0 && downs > 0 && hooked_ups > 0 && hooked_downs > 0);
     // The serial whole.
     s.lifetime[0] = 0.0;
     const uint64_t second = s.id[1];
@@ -660,6 +722,7 @@ int main(void) {
         cmocka_unit_test(test_determinism),
         cmocka_unit_test(test_reset),
         cmocka_unit_test(test_store_removal),
+        cmocka_unit_test(test_front_pairs),
         cmocka_unit_test(test_copy_is_independent),
         cmocka_unit_test(test_census_kernels),
         cmocka_unit_test(test_compact_kernels),

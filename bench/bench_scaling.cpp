@@ -16,7 +16,7 @@
 // gone to sleep, with what waking a sleeping thread costs here on its own
 // (wake_up_us). And what two threads can do at best with a light pass on
 // this machine, whatever the library (light_pass_floor). And the spread of
-// steps in a row: median, 90th percentile, slowest, mean (--spread alone).
+// steps in a row: median, 95th percentile, slowest, mean (--spread alone).
 //
 //   bench_scaling [--csv FILE] [--exact-max N] [--quick] [--light] [--paced] [--spread]
 //
@@ -572,7 +572,7 @@ int main(int argc, char **argv) {
         // storage's pages have been met.
         std::printf("\nsteps in a row (Euler, buoyancy, %d timed after a fill of ten lifetimes), ms\n", 120);
         std::printf("%-10s %6s %8s %8s %10s %10s %10s %10s\n", "effects", "jitter", "N", "threads", "median",
-                    "90th pct", "max", "mean");
+                    "95th pct", "max", "mean");
         for (uint64_t n : {uint64_t{100000}, uint64_t{1000000}})
             for (double jitter : {0.5, 0.0})
                 for (uint32_t threads : {1u, 2u}) {
@@ -591,15 +591,15 @@ int main(int argc, char **argv) {
                     mean /= static_cast<double>(t.size());
                     std::vector<double> sorted = t;
                     std::sort(sorted.begin(), sorted.end());
-                    const double p90 = sorted[sorted.size() * 9 / 10], mx = sorted.back();
+                    const double p95 = sorted[sorted.size() * 95 / 100], mx = sorted.back();
                     std::printf("%-10s %6.1f %8llu %8u %10.4f %10.4f %10.4f %10.4f\n", "buoyancy", jitter,
-                                static_cast<unsigned long long>(n), threads, median(t), p90, mx, mean);
+                                static_cast<unsigned long long>(n), threads, median(t), p95, mx, mean);
                     std::fflush(stdout);
                     if (csv) {
                         const unsigned j = static_cast<unsigned>(jitter * 10);
                         const unsigned long long nn = static_cast<unsigned long long>(n);
                         std::fprintf(csv, "spread_median_j%u,%u,%llu,%.6f\n", j, threads, nn, median(t));
-                        std::fprintf(csv, "spread_p90_j%u,%u,%llu,%.6f\n", j, threads, nn, p90);
+                        std::fprintf(csv, "spread_p95_j%u,%u,%llu,%.6f\n", j, threads, nn, p95);
                         std::fprintf(csv, "spread_max_j%u,%u,%llu,%.6f\n", j, threads, nn, mx);
                         std::fprintf(csv, "spread_mean_j%u,%u,%llu,%.6f\n", j, threads, nn, mean);
                     }

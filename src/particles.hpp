@@ -270,10 +270,19 @@ struct ParticleStore {
         if (front_mode == 1) return must | may;
         if (must != 0 || !another || front_mode == 2 || may == 0) return must;
         another = false;
-        return may & (~may + 1);  // the first
+        // A small store's pairs all at once (stagger_min).
+        return count < stagger_min && front_mode != 3 ? may : may & (~may + 1);  // the first
     }
-    // Tests: every pair that can go, as soon as it can (1), or only those
-    // that must (2), not a pair a step (0): the same particles any way.
+    // Below this many particles the pairs go together: the copy of all six
+    // columns is a tenth of a millisecond or less (10^5 particles, two
+    // threads: 0.07 ms above a 0.03 ms step of births and deaths alone), and
+    // three copies of a pair, each a job of its own, had cost more than half
+    // as much each (the median step of births and deaths alone at 10^5, two
+    // threads, 0.028 -> 0.036 to 0.050 ms, the mean the same).
+    static constexpr uint32_t stagger_min = 1u << 18;
+    // Tests: every pair that can go, as soon as it can (1), only those that
+    // must (2), or a pair a step at any count (3), not as above (0): the
+    // same particles any way.
     int front_mode = 0;
     void move_to_front(unsigned pair_mask, uint32_t b, uint32_t e) {
         for (int p = 0; p < pairs; ++p) {

@@ -118,8 +118,10 @@ public:
     // bits every way.
     void force_prefix_item(int mode) { prefix_mode_ = mode; }
     // The store's columns back to the front of their storage a pair a step
-    // (0, the default), all that can as soon as they can (1), or only when
-    // they must (2): the same bits every way (ParticleStore::front_pairs).
+    // from ParticleStore::stagger_min particles on (0, the default), all
+    // that can as soon as they can (1), only when they must (2), or a pair a
+    // step at any count (3): the same bits every way
+    // (ParticleStore::front_pairs).
     void force_front(int mode) { particles_.front_mode = mode; }
     // A light pass's newborns each counted as `weight` particles of its
     // split (> 0), not as measured (0, the default): the same bits any way.

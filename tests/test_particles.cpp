@@ -238,9 +238,11 @@ static void test_reset(void **) {
 // The columns' pairs go back to their storage's start at different steps
 // (src/particles.hpp), a pair a step by choice and any that must: flames at
 // their capacity whose particles live a few substeps, stepped one and ten
-// substeps a step, with pairs moved a pair a step (the default), all as soon
-// as they can, or only when they must, have the same particles bit for bit,
-// every pair's window with room for a capacity of births after each step.
+// substeps a step, with pairs moved a pair a step (as the default does from
+// stagger_min particles on), all as soon as they can, only when they must,
+// or as the default does at this size (all at once), have the same
+// particles bit for bit, every pair's window with room for a capacity of
+// births after each step.
 static void test_front_pairs(void **) {
     Scene s = test::quiet_scene();
     Params &p = s.params;
@@ -251,13 +253,16 @@ static void test_front_pairs(void **) {
     p[FLAME_PARAM_SIM_MAX_SUBSTEP] = 0.01;
     constexpr uint32_t cap = 900;  // below the ~1,000 alive: births dropped
     for (const double dt : {0.01, 0.1}) {
-        Simulation sim[3] = {Simulation(s, 3, cap), Simulation(s, 3, cap), Simulation(s, 3, cap)};
-        for (int m = 0; m < 3; ++m) sim[m].force_front(m);
-        uint32_t last[3][ParticleStore::pairs] = {};
+        static_assert(cap < ParticleStore::stagger_min, "the default moves the pairs together here");
+        Simulation sim[4] = {Simulation(s, 3, cap), Simulation(s, 3, cap), Simulation(s, 3, cap),
+                             Simulation(s, 3, cap)};
+        const int mode[4] = {3, 1, 2, 0};
+        for (int m = 0; m < 4; ++m) sim[m].force_front(mode[m]);
+        uint32_t last[4][ParticleStore::pairs] = {};
         uint32_t single = 0, several = 0, apart = 0, forced = 0;
         for (int step = 0; step < 300; ++step) {
-            uint32_t reset[3] = {0, 0, 0};
-            for (int m = 0; m < 3; ++m) {
+            uint32_t reset[4] = {0, 0, 0, 0};
+            for (int m = 0; m < 4; ++m) {
                 sim[m].step(dt);
                 const ParticleStore &ps = sim[m].particles();
                 for (int q = 0; q < ParticleStore::pairs; ++q) {
@@ -271,8 +276,11 @@ static void test_front_pairs(void **) {
             single += reset[0] == 1;
             several += reset[0] >= 2;
             apart += sim[0].particles().base(0) != sim[0].particles().base(2);
+            // The default, below stagger_min: the pairs together.
+            const ParticleStore &together = sim[3].particles();
+            assert_true(together.base(0) == together.base(1) && together.base(1) == together.base(2));
             forced += reset[2] > 0;
-            for (int m = 1; m < 3; ++m) {
+            for (int m = 1; m < 4; ++m) {
                 assert_true(same_particles(sim[0], sim[m]));
                 const ParticleStore &pa = sim[0].particles(), &pb = sim[m].particles();
                 for (uint32_t i = 0; i < pa.count; ++i)
@@ -371,6 +379,9 @@ static void test_store_removal(void **) {
         // A pair a round where it can go, any that must (a round is a
         // step); from round 200 to 299 none by choice (as if each step's
         // choice had gone to an earlier substep), so that they must.
+        // Until then a pair a round (front_mode 3: this store is below
+        // stagger_min), from round 300 on as the default does here.
+        s.front_mode = round < 200 ? 3 : 0;
         bool another = round < 200 || round >= 300;
         const unsigned pairs = s.front_pairs(another);
         forced += pairs != 0 && round >= 200 && round < 300;

@@ -17,10 +17,12 @@
 //
 // The columns go back to the front in three pairs (x and y, z and birth,
 // lifetime and id), each with its own window start, a pair a step where
-// there is room (front_pairs): the step that copied all six had taken twice
-// a median step's time (10^6 particles, one thread, buoyancy: 5.1 to 5.7 ms
-// against 2.4), once a lifetime. The third capacity of room lets the last
-// pair wait two steps and more after the first.
+// there is room (front_pairs), from stagger_min particles on: the step that
+// copied all six had taken about twice a median step's time (10^6
+// particles, buoyancy, one thread: 5.7 ms against 3.2 with lifetimes
+// jittered; 4.1 against 3.2 a pair a step; docs/performance.md, "Steps in a
+// row"), once a lifetime. The third capacity of room lets the last pair
+// wait two steps and more after the first.
 #pragma once
 #include <algorithm>
 #include <cstdint>

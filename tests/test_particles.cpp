@@ -294,6 +294,41 @@ static void test_front_pairs(void **) {
     }
 }
 
+// The default's choice by the store's size: from stagger_min particles on a
+// pair a step (the first whose window has left its storage's start), below
+// it every pair that can go. The window is moved by removals of the oldest
+// alone and as many births (nothing is copied, so no particle need be
+// written: the columns' storage stays untouched).
+static void test_front_pairs_by_size(void **) {
+    for (const uint32_t n : {ParticleStore::stagger_min - 1, ParticleStore::stagger_min}) {
+        ParticleStore s;
+        s.reserve(n + 100);
+        s.count = n;
+        // The oldest quarter dies and as many are born, until the windows
+        // start past their length.
+        for (uint32_t round = 0; s.base(0) < s.count; ++round) {
+            assert_true(round < 8);
+            Deaths d;
+            d.first = 0;
+            d.count = s.count / 4;
+            d.last = d.count - 1;
+            const ParticleStore::Removal r = s.plan(d);
+            assert_true(r.up && r.moves == 0);
+            s.removed(r);
+            s.count += d.count;
+        }
+        assert_int_equal(s.count, n);
+        bool another = true;
+        const unsigned pairs = s.front_pairs(another);
+        assert_false(another);
+        assert_int_equal(pairs, n < ParticleStore::stagger_min ? 7u : 1u);
+        // Once it has moved, the next step takes the next pair.
+        s.moved_to_front(pairs);
+        another = true;
+        assert_int_equal(s.front_pairs(another), n < ParticleStore::stagger_min ? 0u : 2u);
+    }
+}
+
 // The store's removal of the dead against a plain filter: the survivors in
 // order, whatever the pattern of deaths (a block at the front, scattered at
 // the front as with random lifetimes, at the end, everywhere), whichever
@@ -376,11 +411,11 @@ static void test_store_removal(void **) {
             for (uint32_t i = 0; i < seen.size(); ++i) assert_int_equal(seen[i], i >= r.lo && i < r.hi);
         }
         s.removed(r);
-        // A pair a round where it can go, any that must (a round is a
-        // step); from round 200 to 299 none by choice (as if each step's
-        // choice had gone to an earlier substep), so that they must.
-        // Until then a pair a round (front_mode 3: this store is below
-        // stagger_min), from round 300 on as the default does here.
+        // Rounds are steps. Until round 200 a pair a round where it can go
+        // (front_mode 3: this store is below stagger_min); from 200 to 299
+        // none by choice (as if each step's choice had gone to an earlier
+        // substep), so that they must; from 300 on as the default does
+        // here (all the pairs together).
         s.front_mode = round < 200 ? 3 : 0;
         bool another = round < 200 || round >= 300;
         const unsigned pairs = s.front_pairs(another);
@@ -734,6 +769,7 @@ int main(void) {
         cmocka_unit_test(test_reset),
         cmocka_unit_test(test_store_removal),
         cmocka_unit_test(test_front_pairs),
+        cmocka_unit_test(test_front_pairs_by_size),
         cmocka_unit_test(test_copy_is_independent),
         cmocka_unit_test(test_census_kernels),
         cmocka_unit_test(test_compact_kernels),

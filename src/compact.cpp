@@ -54,9 +54,14 @@ __attribute__((target("bmi2"))) inline unsigned alive_bits(const uint8_t *alive,
 __attribute__((target("avx512f"))) inline void move8(const CompactColumns &c, __m512i lanes, uint32_t from,
                                                      uint32_t to) {
     // (The maskz forms: the plain ones trip GCC 12's -Wmaybe-uninitialized.)
-    for (double *p : {c.x, c.y, c.z, c.birth, c.lifetime})
-        _mm512_storeu_pd(p + to, _mm512_maskz_permutexvar_pd(0xff, lanes, _mm512_loadu_pd(p + from)));
-    _mm512_storeu_si512(c.id + to, _mm512_maskz_permutexvar_epi64(0xff, lanes, _mm512_loadu_si512(c.id + from)));
+    if (c.x)
+        for (double *p : {c.x, c.y, c.z})
+            _mm512_storeu_pd(p + to, _mm512_maskz_permutexvar_pd(0xff, lanes, _mm512_loadu_pd(p + from)));
+    if (c.birth) {
+        for (double *p : {c.birth, c.lifetime})
+            _mm512_storeu_pd(p + to, _mm512_maskz_permutexvar_pd(0xff, lanes, _mm512_loadu_pd(p + from)));
+        _mm512_storeu_si512(c.id + to, _mm512_maskz_permutexvar_epi64(0xff, lanes, _mm512_loadu_si512(c.id + from)));
+    }
 }
 
 }  // namespace

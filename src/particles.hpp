@@ -80,7 +80,10 @@ bool census_avx2_available();
 Deaths census_marks(const double *birth, const double *lifetime, uint8_t *alive, double t,
                     uint32_t b, uint32_t e);
 
-// The columns a compaction moves, each from the window's start.
+// The columns a compaction moves, each from the window's start: all six, or
+// one half of them (a removal's moves split between two workers, each
+// moving its half: ParticleStore::compact), the other half's pointers null.
+enum class ColumnHalf { both, positions, rest };  // positions x, y, z; rest birth, lifetime, id
 struct CompactColumns {
     double *x, *y, *z, *birth, *lifetime;
     uint64_t *id;
@@ -93,8 +96,8 @@ struct CompactColumns {
 // CPU lacks it), picked by compact_avx512_available(). The same places hold
 // the same survivors after either.
 inline void copy_particle(const CompactColumns &c, uint32_t from, uint32_t to) {
-    c.x[to] = c.x[from]; c.y[to] = c.y[from]; c.z[to] = c.z[from];
-    c.birth[to] = c.birth[from]; c.lifetime[to] = c.lifetime[from]; c.id[to] = c.id[from];
+    if (c.x) { c.x[to] = c.x[from]; c.y[to] = c.y[from]; c.z[to] = c.z[from]; }
+    if (c.birth) { c.birth[to] = c.birth[from]; c.lifetime[to] = c.lifetime[from]; c.id[to] = c.id[from]; }
 }
 inline uint32_t compact_up_portable(const CompactColumns &c, const uint8_t *alive, uint32_t lo, uint32_t hi,
                                     uint32_t w) {
@@ -167,12 +170,16 @@ struct ParticleStore {
     // count) (`d` merges its results), keeping order: the survivors before
     // the last dead move up to it and the window then starts after them, or
     // those after the first dead move down to it, whichever moves fewer.
-    // Then compact(), then removed(). The compaction is one thread's: the
-    // columns compacted side by side on two workers (three each) took as
-    // long; the simulation runs it beside the update of the particles it
-    // does not touch instead. The marks could be read from birth and
-    // lifetime in compact() itself, as the places it writes are never ones
-    // it has yet to read; census() writes them in a parallel pass instead,
+    // Then compact(), then removed(). Two workers may each move half of the
+    // columns (ColumnHalf): the simulation does so where many survivors move
+    // (Simulation::pointwise_substep), the worker that took the census of
+    // the oldest moving its columns (birth and lifetime, in its cache) and
+    // the id, the other the positions (the other way round, the halves took
+    // longer than one worker's whole: 10^6 particles, jitter 0.5, no force,
+    // the CPUs far, a step 0.88 ms, against 0.80 unsplit and 0.55 this way
+    // round). The marks could be read from birth and lifetime in compact()
+    // itself, as the places it writes are never ones it has yet to read;
+    // census() writes them in a parallel pass instead,
     // which took the serial compaction of 10^5 particles (jitter 0.5) from 71
     // to 61 us on one thread, 117 to 97 on two.
     struct Removal {
@@ -208,12 +215,18 @@ struct ParticleStore {
     // before(b, e) runs on each piece of [lo, hi) just before the compaction
     // first reads it, the pieces covering it once: a pass over the particles
     // (the update) done there finds them in cache when they move.
+    //
+    // `half`: only those columns moved (ColumnHalf), the same places as
+    // compacting all six; two workers each moving one half at once write
+    // disjoint columns, and read the census' marks alone.
     template <class Before>
-    void compact(const Removal &r, Before &&before, uint32_t piece = 2048) {
+    void compact(const Removal &r, Before &&before, uint32_t piece = 2048, ColumnHalf half = ColumnHalf::both) {
         if (r.moves == 0) return;
         const uint8_t *a = alive_.data();
         const uint32_t first = r.d.first, last = r.d.last, dead = r.d.count;
-        const CompactColumns c{x.data(), y.data(), z.data(), birth.data(), lifetime.data(), id.data()};
+        CompactColumns c{x.data(), y.data(), z.data(), birth.data(), lifetime.data(), id.data()};
+        if (half == ColumnHalf::positions) c.birth = c.lifetime = nullptr, c.id = nullptr;
+        if (half == ColumnHalf::rest) c.x = c.y = c.z = nullptr;
         const bool vector = compact_avx512_available() && !portable_compaction;
         if (r.up) {
             uint32_t w = last;  // the next place, from the top down
@@ -224,7 +237,7 @@ struct ParticleStore {
                 hi = lo;
             }
             if (first > 0) before(0, first);
-            shift(0, first, dead);  // [0, first): all alive
+            shift(0, first, dead, half);  // [0, first): all alive
         } else {
             uint32_t w = first;
             for (uint32_t lo = first; lo <= last;) {
@@ -236,11 +249,11 @@ struct ParticleStore {
                 lo = hi;
             }
             if (last + 1 < count) before(last + 1, count);
-            shift(last + 1, count - last - 1, -static_cast<int64_t>(dead));
+            shift(last + 1, count - last - 1, -static_cast<int64_t>(dead), half);
         }
     }
-    void compact(const Removal &r) {
-        compact(r, [](uint32_t, uint32_t) {});
+    void compact(const Removal &r, ColumnHalf half = ColumnHalf::both) {
+        compact(r, [](uint32_t, uint32_t) {}, 2048, half);
     }
     void removed(const Removal &r) {
         if (r.d.count == 0) return;
@@ -330,10 +343,15 @@ private:
             else id.p_ = store_id_.data() + b;
         }
     }
-    // Live [b, b + n) moved by `by` places (the ranges may overlap).
-    void shift(uint32_t b, uint32_t n, int64_t by) {
+    // Live [b, b + n) moved by `by` places (the ranges may overlap): the
+    // columns of `half`.
+    void shift(uint32_t b, uint32_t n, int64_t by, ColumnHalf half) {
         if (n == 0) return;
-        for (Column<double> *c : {&x, &y, &z, &birth, &lifetime})
+        if (half != ColumnHalf::rest)
+            for (Column<double> *c : {&x, &y, &z})
+                std::memmove(c->p_ + b + by, c->p_ + b, n * sizeof(double));
+        if (half == ColumnHalf::positions) return;
+        for (Column<double> *c : {&birth, &lifetime})
             std::memmove(c->p_ + b + by, c->p_ + b, n * sizeof(double));
         std::memmove(id.p_ + b + by, id.p_ + b, n * sizeof(uint64_t));
     }

@@ -638,18 +638,24 @@ constexpr int stage_evaluations[3][3] = {{1, 0, 0}, {1, 1, 0}, {1, 2, 1}};
 // survivors move up (the dead among the oldest, the usual case), the
 // compaction, all of whose places lie in it, each piece updated just before
 // it moves, while the other workers take the rest; the removal is then done
-// when the job is. Else the dead are removed after the job, on the calling
-// thread, or (with more than one worker, where the last substep's removal
-// moved many survivors) the births and the census go first in a pass of
-// their own, so that the span that moves is known before the stages: then
-// one worker takes it through its stages a piece at a time just before it
-// moves it, while the others take the rest (update_and_remove). Side by
-// side, two threads, the CPUs far: jitter 0.5 at 10^5 and 10^6, 0.80x to
-// 1.00x the time of the one pass; at 10^4 (a few thousand moves) the extra
-// pass costs what it saves.
-// Not when the pool's threads sleep (a step once a frame): the extra job
-// would meet them waking (bench_scaling --paced's light steps of 10^5 read
-// 0.67x to 0.93x one thread's speed either way, run to run).
+// when the job is. Else the dead are removed after the job: on the calling
+// thread, or, with more than one worker where the last substep's removal
+// moved at least split_moves survivors, in a job of two items, each moving
+// half of the columns (ParticleStore::compact's ColumnHalf). The moves had
+// been one worker's beside the others' update (the births and census in a
+// pass of their own first, so that the span that moves was known): with
+// little or no force to compute, the moves were the substep's longest part
+// and two threads gained little (births, update and deaths alone, lifetimes
+// jittered by half, 10^6 particles: 1.35x, split 2.12x; docs/performance.md,
+// Scenes of light terms). With a force, the worker that updated the oldest
+// has in its cache the columns that move, and the other fetches half of
+// them from it: with buoyancy at 10^5, the CPUs far, 5% slower than the
+// prefix item, the same near. A split only where the prefix item did not
+// fit a worker's share (its weight measured, the item tried again now and
+// then) kept those 5% but took the gain without a force at 10^6 from 2.08x
+// to 1.89x (the trials) and at 10^5 to none. Where the pool's threads sleep
+// (a step once a frame), the two items run on the calling thread
+// (TaskSystem::run, a small light job).
 void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
     ParticleStore &s = particles_;
     const int integrator = static_cast<int>(scene_.params[FLAME_PARAM_SIM_INTEGRATOR]);
@@ -702,92 +708,93 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
     const double wp = pinned_weight_ > 0.0 ? pinned_weight_ : prefix_weight_;
     uint64_t k = weigh ? static_cast<uint64_t>(std::max(1.0, std::round(wn))) : 1;
     uint64_t lead = std::max<uint64_t>(1, weigh ? static_cast<uint64_t>(std::round(wp * mortal)) : mortal);
+    // Many moves: the compaction split between two workers after the job
+    // (then the prefix is not an item).
+    const bool split = workers > 1 && (split_mode_ == 1 || (split_mode_ == -1 && prefix_mode_ != 1 &&
+                                                            last_moves_ >= split_moves));
     const bool prefix_item =
-        mortal <= first && (prefix_mode_ == 1 || (prefix_mode_ == -1 && lead * workers <= lead + (first - mortal) +
-                                                                                          k * newborns));
+        !split && mortal <= first &&
+        (prefix_mode_ == 1 || (prefix_mode_ == -1 && lead * workers <= lead + (first - mortal) + k * newborns));
     // Found too heavy, it is weighed lighter each substep until it is tried
     // again (and measured).
-    if (!prefix_item && measure && mortal <= first) prefix_weight_ = 0.75 * prefix_weight_ + 0.25;
-    const bool overlap = !prefix_item && (overlap_mode_ == 1 || (overlap_mode_ == -1 && workers > 1 &&
-                                                last_moves_ >= overlap_moves && !tasks_->asleep()));
-    if (!overlap) {
-        // Items [0, lead) are the prefix (where it is an item), item i >=
-        // lead particle at(i).
-        const uint32_t start = prefix_item ? mortal : 0, old = first - start;
-        if (!prefix_item) lead = 0;
-        // Fewer than 2^32 items: the weights made smaller where there would
-        // be more (of a store of more than 4 million particles).
-        constexpr uint64_t room = UINT32_MAX - 1;
-        if (lead + old + k * newborns > room) {
-            lead = prefix_item ? std::max<uint32_t>(1, start) : 0;
-            k = newborns > 0 ? std::max<uint64_t>(1, std::min(k, (room - lead - old) / newborns)) : 1;
-        }
-        const auto kk = static_cast<uint32_t>(k), ll = static_cast<uint32_t>(lead);
-        auto at = [=](uint32_t i) {
-            const uint32_t j = i - ll;
-            return j <= old ? start + j : first + (j - old + kk - 1) / kk;
-        };
-        for (uint32_t w = 0; measure && w < workers; ++w) range_costs_[w] = RangeCosts();
-        ParticleStore::Removal removal;
-        bool removed = false;
-        auto prefix = [&](uint32_t worker) {
-            // Its census, the removal's plan and its update; where the
-            // survivors move up (the dead among the oldest), every place
-            // the compaction reads and writes lies in it, so it runs here,
-            // each piece updated just before it moves, while the other
-            // workers take the rest.
-            removal = s.plan(s.census(t1, 0, mortal));
-            if (removal.moves > 0 && removal.up) {
-                blocks(removal.hi, mortal, worker);
-                s.compact(removal, [&](uint32_t lo, uint32_t hi) { blocks(lo, hi, worker); });
-                removed = true;
-            } else {
-                blocks(0, mortal, worker);
-            }
-        };
-        // The least range in items as many particles' worth as min_range
-        // is unweighted: as few ranges as without the weights (with a
-        // newborn at 400 items, a pass of 10^4 had been cut into 32 ranges
-        // where 4 were meant, each a take of a shared counter and two reads
-        // of the clock).
-        const uint32_t items = ll + old + kk * newborns;
-        const auto least = static_cast<uint32_t>(
-            std::max<uint64_t>(min_range, uint64_t{min_range} * items / std::max<uint32_t>(n, 1)));
-        tasks_->parallel_for(items, least, [&](uint32_t ib, uint32_t ie, uint32_t worker) {
-            if (ib < ll) {  // the range that starts the prefix's items runs it
-                if (ib == 0) {
-                    const uint64_t t = measure ? ticks() : 0;
-                    prefix(worker);
-                    if (measure) range_costs_[worker].add_prefix(mortal, ticks() - t);
-                }
-                ib = ll;
-                if (ib >= ie) return;
-            }
-            const uint32_t b = at(ib), e = at(ie);
-            if (b >= e) return;
-            const uint64_t t = measure ? ticks() : 0;
-            births_and_census(b, e, worker);
-            blocks(b, e, worker);
-            if (measure) range_costs_[worker].add(b, e, first, ticks() - t);
-        }, !heavy);
-        if (measure) {
-            newborn_weight_ = next_newborn_weight(range_costs_, workers, newborn_weight_);
-            prefix_weight_ = next_prefix_weight(range_costs_, workers, prefix_weight_);
-        }
-        if (!prefix_item) {
-            for (uint32_t w = 1; w < workers; ++w) deaths_[0].merge(deaths_[w]);
-            removal = s.plan(deaths_[0]);
-        }
-        if (!removed) s.compact(removal);
-        s.removed(removal);
-        last_moves_ = removal.moves;
-        note_bound_misses();
-        return;
+    if (!prefix_item && !split && measure && mortal <= first) prefix_weight_ = 0.75 * prefix_weight_ + 0.25;
+    // Items [0, lead) are the prefix (where it is an item), item i >=
+    // lead particle at(i).
+    const uint32_t start = prefix_item ? mortal : 0, old = first - start;
+    if (!prefix_item) lead = 0;
+    // Fewer than 2^32 items: the weights made smaller where there would
+    // be more (of a store of more than 4 million particles).
+    constexpr uint64_t room = UINT32_MAX - 1;
+    if (lead + old + k * newborns > room) {
+        lead = prefix_item ? std::max<uint32_t>(1, start) : 0;
+        k = newborns > 0 ? std::max<uint64_t>(1, std::min(k, (room - lead - old) / newborns)) : 1;
     }
-    tasks_->parallel_for_light(n, min_range_light, births_and_census);
-    for (uint32_t w = 1; w < tasks_->workers(); ++w) deaths_[0].merge(deaths_[w]);
-    const ParticleStore::Removal removal = s.plan(deaths_[0]);
-    update_and_remove(removal, n, min_range, !heavy, blocks);
+    const auto kk = static_cast<uint32_t>(k), ll = static_cast<uint32_t>(lead);
+    auto at = [=](uint32_t i) {
+        const uint32_t j = i - ll;
+        return j <= old ? start + j : first + (j - old + kk - 1) / kk;
+    };
+    for (uint32_t w = 0; measure && w < workers; ++w) range_costs_[w] = RangeCosts();
+    ParticleStore::Removal removal;
+    bool removed = false;
+    auto prefix = [&](uint32_t worker) {
+        // Its census, the removal's plan and its update; where the
+        // survivors move up (the dead among the oldest), every place
+        // the compaction reads and writes lies in it, so it runs here,
+        // each piece updated just before it moves, while the other
+        // workers take the rest.
+        removal = s.plan(s.census(t1, 0, mortal));
+        if (removal.moves > 0 && removal.up) {
+            blocks(removal.hi, mortal, worker);
+            s.compact(removal, [&](uint32_t lo, uint32_t hi) { blocks(lo, hi, worker); });
+            removed = true;
+        } else {
+            blocks(0, mortal, worker);
+        }
+    };
+    // The least range in items as many particles' worth as min_range
+    // is unweighted: as few ranges as without the weights (with a
+    // newborn at 400 items, a pass of 10^4 had been cut into 32 ranges
+    // where 4 were meant, each a take of a shared counter and two reads
+    // of the clock).
+    const uint32_t items = ll + old + kk * newborns;
+    const auto least = static_cast<uint32_t>(
+        std::max<uint64_t>(min_range, uint64_t{min_range} * items / std::max<uint32_t>(n, 1)));
+    tasks_->parallel_for(items, least, [&](uint32_t ib, uint32_t ie, uint32_t worker) {
+        if (ib < ll) {  // the range that starts the prefix's items runs it
+            if (ib == 0) {
+                const uint64_t t = measure ? ticks() : 0;
+                prefix(worker);
+                if (measure) range_costs_[worker].add_prefix(mortal, ticks() - t);
+            }
+            ib = ll;
+            if (ib >= ie) return;
+        }
+        const uint32_t b = at(ib), e = at(ie);
+        if (b >= e) return;
+        const uint64_t t = measure ? ticks() : 0;
+        births_and_census(b, e, worker);
+        blocks(b, e, worker);
+        if (measure) range_costs_[worker].add(b, e, first, ticks() - t);
+    }, !heavy);
+    if (measure) {
+        newborn_weight_ = next_newborn_weight(range_costs_, workers, newborn_weight_);
+        prefix_weight_ = next_prefix_weight(range_costs_, workers, prefix_weight_);
+    }
+    if (!prefix_item) {
+        for (uint32_t w = 1; w < workers; ++w) deaths_[0].merge(deaths_[w]);
+        removal = s.plan(deaths_[0]);
+    }
+    if (split && removal.moves > 0) {
+        // Item 0's worker took the census of the oldest (the first ranges
+        // are its own): birth and lifetime are in its cache.
+        tasks_->parallel_for(2, 1, [&](uint32_t b, uint32_t e, uint32_t) {
+            for (uint32_t h = b; h < e; ++h) s.compact(removal, h == 0 ? ColumnHalf::rest : ColumnHalf::positions);
+        }, true);
+    } else if (!removed) {
+        s.compact(removal);
+    }
+    s.removed(removal);
     last_moves_ = removal.moves;
     note_bound_misses();
 }

@@ -96,12 +96,12 @@ public:
     // Evaluate stage by stage even where every term is pointwise (tests: the
     // one-pass substep must give the same bits).
     void force_staged(bool on) { force_staged_ = on; }
-    // The one-pass substep's births and census in a pass of their own, the
-    // span that moves taken through its stages just before it moves (1),
-    // never (0), or with more than one worker, awake, where the last
-    // substep moved at least overlap_moves survivors (-1, the default): the
-    // same bits every way.
-    void force_overlap(int mode) { overlap_mode_ = mode; }
+    // The one-pass substep's removal split between two workers, each moving
+    // half of the columns (1), never (0), or with more than one worker
+    // where the last substep moved at least split_moves survivors and the
+    // prefix item is not forced (-1, the default); where split, the prefix
+    // is not an item: the same bits every way.
+    void force_split(int mode) { split_mode_ = mode; }
     // The census over the prefix that can hold the dead alone (true, the
     // default: mortal_prefix), or over every particle (tests: the same bits).
     void force_census_bound(bool on) { census_bound_ = on; }
@@ -114,8 +114,8 @@ public:
     // The prefix that can hold the dead taken through its census, update
     // and removal as one item of the light pass's job: where no newborn can
     // die and it is at most one worker's share by its measured cost (-1,
-    // the default), wherever no newborn can die (1), never (0): the same
-    // bits every way.
+    // the default), wherever no newborn can die (1), never (0), but never
+    // where the removal is split (force_split): the same bits every way.
     void force_prefix_item(int mode) { prefix_mode_ = mode; }
     // The store's columns back to the front of their storage a pair a step
     // from ParticleStore::stagger_min particles on (0, the default), all
@@ -238,9 +238,9 @@ private:
     double newborn_weight_ = 1.0;  // a newborn as this many particles of a split
     double prefix_weight_ = 1.0;   // a particle of the prefix item as this many
     double pinned_weight_ = 0.0;   // > 0: that weight, not measured (tests)
-    // A removal that moves this many survivors costs more on one thread than
-    // the pass of its own that lets the others work beside it.
-    static constexpr uint32_t overlap_moves = 8192;
+    // A removal that moves this many survivors is split between two
+    // workers (pointwise_substep).
+    static constexpr uint32_t split_moves = 8192;
     // What a worker counted, summed after the parallel part: integers, so the
     // totals are the same for any split.
     struct alignas(64) WorkerCounts {  // a cache line each: updated a particle at a time
@@ -266,7 +266,7 @@ private:
     unsigned written_ = 7;
     bool positional_ = true;
     bool force_staged_ = false;
-    int overlap_mode_ = -1;
+    int split_mode_ = -1;
     uint32_t last_moves_ = 0;          // survivors the last substep's removal moved
     // Every stored particle's lifetime is at least least_lifetime_, every
     // substep since the reset at most longest_substep_ long (mortal_prefix).

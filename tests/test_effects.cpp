@@ -164,8 +164,8 @@ static void test_vortex_grid_exact(void **) {
 // work, bit for bit, as evaluating stage by stage over all of them, for every
 // integrator and set of pointwise effects, with the grid and without, deaths
 // scattered among the oldest (jittered lifetimes), steps of one and of
-// several substeps, on one worker and on two, its span that moves taken
-// through its stages in the one pass or just before it moves.
+// several substeps, on one worker and on two, the removal's moves split
+// between two workers by columns or not.
 static void test_one_pass_equals_staged(void **) {
     const uint32_t vortices = FLAME_EFFECT_RANDOM_VORTICES | FLAME_EFFECT_FIXED_VORTICES | FLAME_EFFECT_VORTEX_DRIFT;
     const uint32_t sets[] = {0, FLAME_EFFECT_BUOYANCY, FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_WIND, vortices,
@@ -177,7 +177,7 @@ static void test_one_pass_equals_staged(void **) {
         for (uint32_t effects : sets)
             for (int grid = 0; grid < 2; ++grid)
                 for (uint32_t threads = 1; threads <= 2; ++threads)
-                    for (int overlap = 0; overlap < 2; ++overlap) {
+                    for (int split = 0; split < 2; ++split) {
                     Scene s = all_effects_scene();
                     s.effects = effects;
                     s.params[FLAME_PARAM_SIM_INTEGRATOR] = integrator;
@@ -186,7 +186,7 @@ static void test_one_pass_equals_staged(void **) {
                     s.params[FLAME_PARAM_EMIT_SIZE] = 0.3;
                     Simulation one_pass(s, 9, 8192), staged(s, 9, 8192);
                     staged.force_staged(true);
-                    one_pass.force_overlap(overlap);
+                    one_pass.force_split(split);
                     for (Simulation *sim : {&one_pass, &staged}) {
                         sim->force_vortex_grid(grid);
                         if (threads == 2) {
@@ -315,7 +315,6 @@ static void test_weighted_split(void **) {
                 Simulation split(s, 5, 32768);
                 split.reserve_workers(2);
                 split.set_tasks(two);
-                split.force_overlap(0);
                 split.pin_newborn_weight(k);
                 for (int i = 0; i < 24; ++i) split.step(1.0 / 24);
                 assert_true(same_positions(one, split));
@@ -438,9 +437,10 @@ static void test_census_bound(void **) {
 
 // The prefix that can hold the dead as one item of a light pass's job (its
 // census, update and removal; the default where it is at most half the
-// store), whenever no newborn can die, or never, with the overlap's pass of
-// its own or not, on one worker and two: the states and counters of one
-// worker with neither, bit for bit.
+// store), whenever no newborn can die, or never, with the removal split by
+// columns between two workers or not (a forced split takes the prefix's
+// place), on one worker and two: the states and counters of one worker with
+// neither, bit for bit.
 static void test_prefix_item(void **) {
     const uint32_t sets[] = {0, FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE,
                              FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_WIND,
@@ -460,15 +460,15 @@ static void test_prefix_item(void **) {
                 s.params[FLAME_PARAM_EMIT_SIZE] = 0.3;
                 Simulation one(s, 7, 16384);
                 one.force_prefix_item(0);
-                one.force_overlap(0);
+                one.force_split(0);
                 for (int i = 0; i < 20; ++i) one.step(1.0 / 24);
                 assert_true(one.particles().count > 8000);
                 for (int mode = -1; mode <= 1; ++mode)
-                    for (int overlap = 0; overlap <= 1; ++overlap)
+                    for (int split = 0; split <= 1; ++split)
                         for (uint32_t threads = 1; threads <= 2; ++threads) {
                             Simulation sim(s, 7, 16384);
                             sim.force_prefix_item(mode);
-                            sim.force_overlap(overlap);
+                            sim.force_split(split);
                             if (threads == 2) {
                                 sim.reserve_workers(2);
                                 sim.set_tasks(two);

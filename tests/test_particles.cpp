@@ -332,8 +332,9 @@ static void test_front_pairs_by_size(void **) {
 // The store's removal of the dead against a plain filter: the survivors in
 // order, whatever the pattern of deaths (a block at the front, scattered at
 // the front as with random lifetimes, at the end, everywhere), whichever
-// side moves, however the census is split, with either kernel, and after the
-// window has moved back to the storage's start. Births append at the end as
+// side moves, however the census is split, with either kernel, all six
+// columns at once or half of them at a time (ColumnHalf, as two workers
+// split it), and after the window has moved back to the storage's start. Births append at the end as
 // in a flame.
 static void test_store_removal(void **) {
     constexpr uint32_t cap = 3000;
@@ -345,7 +346,8 @@ static void test_store_removal(void **) {
         lcg = lcg * 6364136223846793005ull + 1442695040888963407ull;
         return static_cast<double>(lcg >> 11) * 0x1p-53;
     };
-    uint32_t fronts = 0, staggered = 0, forced = 0, ups = 0, downs = 0, hooked_ups = 0, hooked_downs = 0;
+    uint32_t fronts = 0, staggered = 0, forced = 0, ups = 0, downs = 0, hooked_ups = 0, hooked_downs = 0,
+             halved_ups = 0, halved_downs = 0;
     for (int round = 0; round < 400; ++round) {
         // Births: birth = their id, so a particle's data says who it is.
         const auto born = static_cast<uint32_t>(std::min<double>(cap - s.count, 200 * rnd()));
@@ -394,7 +396,15 @@ static void test_store_removal(void **) {
         // many sizes.
         std::vector<uint8_t> seen(s.count, 0);
         std::vector<uint64_t> in_span;
-        if (round % 8 < 4) {
+        if (round % 8 < 4 && round / 8 % 2 == 1) {
+            // Half the columns at a time (as two workers move them), in
+            // either order.
+            halved_ups += r.moves > 0 && r.up;
+            halved_downs += r.moves > 0 && !r.up;
+            const bool positions_first = round / 16 % 2 == 1;
+            s.compact(r, positions_first ? ColumnHalf::positions : ColumnHalf::rest);
+            s.compact(r, positions_first ? ColumnHalf::rest : ColumnHalf::positions);
+        } else if (round % 8 < 4) {
             s.compact(r);
         } else {
             hooked_ups += r.moves > 0 && r.up;
@@ -437,14 +447,15 @@ static void test_store_removal(void **) {
             const double id = static_cast<double>(want[i]);
             const bool stepped = std::binary_search(in_span.begin(), in_span.end(), want[i]);
             assert_true(s.birth[i] == id && s.x[i] == id + 0.25 + (stepped ? 1.0 : 0.0) &&
-                        s.y[i] == id + 0.5 && s.z[i] == id + 0.75);
+                        s.y[i] == id + 0.5 && s.z[i] == id + 0.75 && s.lifetime[i] == 1e13);
             s.x[i] = id + 0.25;
         }
         // Survivors live on.
         for (uint32_t i = 0; i < s.count; ++i) s.lifetime[i] = 1e13;
     }
     // Every way through was taken.
-    assert_true(fronts > 0 && staggered > 0 && forced > 0 && ups > 0 && downs > 0 && hooked_ups > 0 && hooked_downs > 0);
+    assert_true(fronts > 0 && staggered > 0 && forced > 0 && ups > 0 && downs > 0 && hooked_ups > 0 && hooked_downs > 0 &&
+                halved_ups > 0 && halved_downs > 0);
     // The serial whole.
     s.lifetime[0] = 0.0;
     const uint64_t second = s.id[1];

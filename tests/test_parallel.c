@@ -7,8 +7,8 @@
  * work counters; so does the pool whose threads never spin (they sleep after
  * every job, and every job meets them waking) or spin through a whole step
  * (flame_set_thread_spin). Scenes large enough that every parallel part is
- * split: the wall (600 particles) and a 12,000-particle flame with
- * Barnes-Hut.
+ * split: the wall (600 particles), a 12,000-particle flame with
+ * Barnes-Hut, and a flame of light terms whose removals move many survivors.
  */
 #include <math.h>
 #define _POSIX_C_SOURCE 200809L
@@ -117,19 +117,20 @@ static void finish_deferred(void *task, void *user) {
 
 typedef enum mode { POOL, POOL_NO_SPIN, POOL_LONG_SPIN, BACKWARDS, DEFERRED } mode;
 
-static flame_t *make(const char *preset, const char *text) {
+static flame_t *make(const char *preset, const char *text, uint32_t capacity) {
     flame_config cfg;
     flame_config_init(&cfg);
     cfg.preset = preset;
     cfg.scene_text = text;
+    if (capacity > 0) cfg.max_particles = capacity;
     flame_t *f = NULL;
     if (flame_create(&cfg, &f) != FLAME_OK) print_error("%s\n", flame_last_error(NULL));
     assert_non_null(f);
     return f;
 }
 
-static result run(const char *preset, const char *text, mode m, uint32_t threads, host *h) {
-    flame_t *f = make(preset, text);
+static result run(const char *preset, const char *text, uint32_t capacity, mode m, uint32_t threads, host *h) {
+    flame_t *f = make(preset, text, capacity);
     if (m == POOL_NO_SPIN) assert_ok(flame_set_thread_spin(f, 0.0));
     if (m == POOL_LONG_SPIN) assert_ok(flame_set_thread_spin(f, 0.05));
     if (m == POOL || m == POOL_NO_SPIN || m == POOL_LONG_SPIN) {
@@ -185,25 +186,26 @@ static void assert_same(const result *a, const result *b, const char *what) {
                         sizeof(flame_stats) - from);
 }
 
-static void check_scene(const char *preset, const char *text, uint32_t min_particles) {
+/* capacity 0: the default. */
+static void check_scene(const char *preset, const char *text, uint32_t capacity, uint32_t min_particles) {
     host h;
     memset(&h, 0, sizeof h);
-    const result one = run(preset, text, POOL, 1, &h);
+    const result one = run(preset, text, capacity, POOL, 1, &h);
     assert_true(one.particles >= min_particles);
-    const result two = run(preset, text, POOL, 2, &h);
+    const result two = run(preset, text, capacity, POOL, 2, &h);
     assert_same(&one, &two, "2 threads");
-    const result three = run(preset, text, POOL, 3, &h);
+    const result three = run(preset, text, capacity, POOL, 3, &h);
     assert_same(&one, &three, "3 threads");
-    const result no_spin = run(preset, text, POOL_NO_SPIN, 2, &h);
+    const result no_spin = run(preset, text, capacity, POOL_NO_SPIN, 2, &h);
     assert_same(&one, &no_spin, "2 threads that never spin");
-    const result long_spin = run(preset, text, POOL_LONG_SPIN, 2, &h);
+    const result long_spin = run(preset, text, capacity, POOL_LONG_SPIN, 2, &h);
     assert_same(&one, &long_spin, "2 threads that spin 50 ms");
-    const result back = run(preset, text, BACKWARDS, 5, &h);
+    const result back = run(preset, text, capacity, BACKWARDS, 5, &h);
     assert_same(&one, &back, "host, ranges backwards");
     assert_true(h.enqueued > 0);
     assert_int_equal(h.finished, 0);
     memset(&h, 0, sizeof h);
-    const result deferred = run(preset, text, DEFERRED, 2, &h);
+    const result deferred = run(preset, text, capacity, DEFERRED, 2, &h);
     assert_same(&one, &deferred, "host, deferred to finish on two threads");
     assert_true(h.enqueued > 0);
     assert_int_equal(h.finished, h.enqueued);
@@ -211,18 +213,34 @@ static void check_scene(const char *preset, const char *text, uint32_t min_parti
 
 static void test_wall_any_threads(void **state) {
     (void)state;
-    check_scene("wall", NULL, 400);
+    check_scene("wall", NULL, 0, 400);
 }
 
 static void test_big_flame_any_threads(void **state) {
     (void)state;
-    check_scene(NULL, big_scene, 10000);
+    check_scene(NULL, big_scene, 0, 10000);
 }
 
 /* Bad settings are refused by name and change nothing. */
+/* Light terms alone, lifetimes jittered, 10^5 particles: deaths scattered
+ * among the oldest, so that each removal moves more than split_moves
+ * survivors and two workers split it by columns (Simulation::pointwise_substep). */
+static const char *const jittered_scene =
+    "name = \"jittered\"\n"
+    "effects = [\"buoyancy\", \"temperature_fade\", \"wind\"]\n"
+    "[params]\n"
+    "emit.rate = 200000.0\n"
+    "particle.lifetime = 0.25\n"
+    "particle.lifetime_jitter = 0.5\n";
+
+static void test_jittered_flame_any_threads(void **state) {
+    (void)state;
+    check_scene(NULL, jittered_scene, 65536, 40000);
+}
+
 static void test_bad_thread_settings(void **state) {
     (void)state;
-    flame_t *f = make("candle", NULL);
+    flame_t *f = make("candle", NULL, 0);
     uint32_t got = 0;
     assert_ok(flame_set_threads(f, 2));
     assert_int_equal(flame_set_threads(f, 0), FLAME_ERR_INVALID_ARGUMENT);
@@ -260,7 +278,7 @@ static void test_bad_thread_settings(void **state) {
  * name, the setting unchanged. */
 static void test_thread_spin_settings(void **state) {
     (void)state;
-    flame_t *f = make("candle", NULL);
+    flame_t *f = make("candle", NULL, 0);
     double v = -1.0;
     assert_ok(flame_get_thread_spin(f, &v));
     assert_true(v == 360e-6);
@@ -299,6 +317,7 @@ int main(void) {
         cmocka_unit_test(test_thread_spin_settings),
         cmocka_unit_test(test_wall_any_threads),
         cmocka_unit_test(test_big_flame_any_threads),
+        cmocka_unit_test(test_jittered_flame_any_threads),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -615,7 +615,7 @@ static void test_compact_kernels(void **) {
 // wraps past the grid's last cell, blocks of every length around a multiple
 // of eight, seeds with high bits set, an emitter whose rate changed (its
 // epoch is not particle 0), a centre at -0 (y = -0 + 0 = +0 both ways), and
-// the other shapes (one at a time).
+// the other shapes (one at a time); nothing written past the block.
 static void test_block_births(void **) {
     uint32_t cases = 0;
     const double grids[] = {1, 2, 7, 200, 1024};
@@ -644,11 +644,17 @@ static void test_block_births(void **) {
                 const uint64_t starts[] = {em.next(), em.next() + 4 * nn - 3, em.next() + 5 * nn + 1};
                 for (uint64_t k0 : starts)
                     for (uint32_t n : {1u, 7u, 8u, 9u, 16u, 23u, 64u, 101u}) {
-                        std::vector<double> x(n), y(n), z(n), birth(n), life(n);
-                        std::vector<uint64_t> id(n);
+                        // Eight places past the births, which nothing may write.
+                        constexpr double guard = -12345.0;
+                        std::vector<double> x(n + 8, guard), y(n + 8, guard), z(n + 8, guard),
+                            birth(n + 8, guard), life(n + 8, guard);
+                        std::vector<uint64_t> id(n + 8, 777);
                         const uint32_t e = variant;  // the emitter's number only makes the ids
                         em.births(sc, spec, seed, e, k0, n,
                                   {x.data(), y.data(), z.data(), birth.data(), life.data(), id.data()});
+                        for (uint32_t j = n; j < n + 8; ++j)
+                            assert_true(x[j] == guard && y[j] == guard && z[j] == guard && birth[j] == guard &&
+                                        life[j] == guard && id[j] == 777);
                         for (uint32_t j = 0; j < n; ++j) {
                             const uint64_t k = k0 + j, want_id = Emitter::particle_id(e, k);
                             const Emitter::Birth b = Emitter::birth(sc, spec, seed, want_id, k);

@@ -570,14 +570,18 @@ int main(int argc, char **argv) {
         // of their storage, once a lifetime, src/particles.hpp), for a game
         // near its frame budget. Ten lifetimes of fill first, so that the
         // storage's pages have been met.
-        std::printf("\nsteps in a row (Euler, buoyancy, %d timed after a fill of ten lifetimes), ms\n", 120);
+        // Buoyancy, and births, update and deaths alone (no force: the
+        // store's moves are the whole step).
+        std::printf("\nsteps in a row (Euler, %d timed after a fill of ten lifetimes), ms\n", 120);
         std::printf("%-10s %6s %8s %8s %10s %10s %10s %10s\n", "effects", "jitter", "N", "threads", "median",
                     "95th pct", "max", "mean");
+        for (int force = 1; force >= 0; --force)
         for (uint64_t n : {uint64_t{100000}, uint64_t{1000000}})
             for (double jitter : {0.5, 0.0})
                 for (uint32_t threads : {1u, 2u}) {
                     flame_t *g = full_flame(n, 0, 0.0, threads, jitter);
-                    require(flame_set_effects(g, FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE), g, "effects");
+                    require(flame_set_effects(g, force ? FLAME_EFFECT_BUOYANCY | FLAME_EFFECT_TEMPERATURE_FADE : 0u), g,
+                            "effects");
                     for (int k = 0; k < 80; ++k) require(flame_step(g, dt), g, "fill");
                     std::vector<double> t;
                     for (int k = 0; k < 120; ++k) {
@@ -592,16 +596,17 @@ int main(int argc, char **argv) {
                     std::vector<double> sorted = t;
                     std::sort(sorted.begin(), sorted.end());
                     const double p95 = sorted[sorted.size() * 95 / 100], mx = sorted.back();
-                    std::printf("%-10s %6.1f %8llu %8u %10.4f %10.4f %10.4f %10.4f\n", "buoyancy", jitter,
-                                static_cast<unsigned long long>(n), threads, median(t), p95, mx, mean);
+                    std::printf("%-10s %6.1f %8llu %8u %10.4f %10.4f %10.4f %10.4f\n", force ? "buoyancy" : "none",
+                                jitter, static_cast<unsigned long long>(n), threads, median(t), p95, mx, mean);
                     std::fflush(stdout);
                     if (csv) {
                         const unsigned j = static_cast<unsigned>(jitter * 10);
                         const unsigned long long nn = static_cast<unsigned long long>(n);
-                        std::fprintf(csv, "spread_median_j%u,%u,%llu,%.6f\n", j, threads, nn, median(t));
-                        std::fprintf(csv, "spread_p95_j%u,%u,%llu,%.6f\n", j, threads, nn, p95);
-                        std::fprintf(csv, "spread_max_j%u,%u,%llu,%.6f\n", j, threads, nn, mx);
-                        std::fprintf(csv, "spread_mean_j%u,%u,%llu,%.6f\n", j, threads, nn, mean);
+                        const char *what = force ? "spread" : "spread_none";
+                        std::fprintf(csv, "%s_median_j%u,%u,%llu,%.6f\n", what, j, threads, nn, median(t));
+                        std::fprintf(csv, "%s_p95_j%u,%u,%llu,%.6f\n", what, j, threads, nn, p95);
+                        std::fprintf(csv, "%s_max_j%u,%u,%llu,%.6f\n", what, j, threads, nn, mx);
+                        std::fprintf(csv, "%s_mean_j%u,%u,%llu,%.6f\n", what, j, threads, nn, mean);
                     }
                 }
     }

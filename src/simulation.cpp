@@ -643,18 +643,20 @@ constexpr int stage_evaluations[3][3] = {{1, 0, 0}, {1, 1, 0}, {1, 2, 1}};
 // moved at least split_moves survivors, in a job of two items, each moving
 // half of the columns (ParticleStore::compact's ColumnHalf). The moves had
 // been one worker's beside the others' update (the births and census in a
-// pass of their own first, so that the span that moves was known): with
-// little or no force to compute, the moves were the substep's longest part
-// and two threads gained little (births, update and deaths alone, lifetimes
+// pass of their own first, so that the span that moves was known): with no
+// force to compute, the moves were the substep's longest part and two
+// threads gained little (births, update and deaths alone, lifetimes
 // jittered by half, 10^6 particles: 1.35x, split 2.12x; docs/performance.md,
 // Scenes of light terms). With a force, the worker that updated the oldest
 // has in its cache the columns that move, and the other fetches half of
-// them from it: with buoyancy at 10^5, the CPUs far, 5% slower than the
-// prefix item, the same near. A split only where the prefix item did not
-// fit a worker's share (its weight measured, the item tried again now and
-// then) kept those 5% but took the gain without a force at 10^6 from 2.08x
-// to 1.89x (the trials) and at 10^5 to none. Where the pool's threads sleep
-// (a step once a frame), the two items run on the calling thread
+// them from it: with buoyancy at 10^5, the CPUs far, 4% to 5% slower than
+// the prefix item, the same near; so with a force only from split_force_min
+// particles on, where the columns come from memory and the split gained
+// (buoyancy at 10^6, jitter 0.5: 1.85 -> 1.69 ms, near). A split only where
+// the prefix item did not fit a worker's share (its weight measured, the
+// item tried again now and then) took the gain without a force at 10^6 from
+// 2.08x to 1.89x (the trials) and at 10^5 to none. Where the pool's threads
+// sleep (a step once a frame), the two items run on the calling thread
 // (TaskSystem::run, a small light job).
 void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
     ParticleStore &s = particles_;
@@ -709,9 +711,10 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
     uint64_t k = weigh ? static_cast<uint64_t>(std::max(1.0, std::round(wn))) : 1;
     uint64_t lead = std::max<uint64_t>(1, weigh ? static_cast<uint64_t>(std::round(wp * mortal)) : mortal);
     // Many moves: the compaction split between two workers after the job
-    // (then the prefix is not an item).
-    const bool split = workers > 1 && (split_mode_ == 1 || (split_mode_ == -1 && prefix_mode_ != 1 &&
-                                                            last_moves_ >= split_moves));
+    // (then the prefix is not an item); with a force, only in a large store.
+    const bool split =
+        workers > 1 && (split_mode_ == 1 || (split_mode_ == -1 && prefix_mode_ != 1 && last_moves_ >= split_moves &&
+                                             (written_ == 0 || n >= split_force_min)));
     const bool prefix_item =
         !split && mortal <= first &&
         (prefix_mode_ == 1 || (prefix_mode_ == -1 && lead * workers <= lead + (first - mortal) + k * newborns));

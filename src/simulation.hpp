@@ -98,9 +98,10 @@ public:
     void force_staged(bool on) { force_staged_ = on; }
     // The one-pass substep's removal split between two workers, each moving
     // half of the columns (1), never (0), or with more than one worker
-    // where the last substep moved at least split_moves survivors and the
-    // prefix item is not forced (-1, the default); where split, the prefix
-    // is not an item: the same bits every way.
+    // where the last substep moved at least split_moves survivors, no term
+    // writes a velocity or the store holds split_force_min particles, and
+    // the prefix item is not forced (-1, the default); where split, the
+    // prefix is not an item: the same bits every way.
     void force_split(int mode) { split_mode_ = mode; }
     // The census over the prefix that can hold the dead alone (true, the
     // default: mortal_prefix), or over every particle (tests: the same bits).
@@ -239,8 +240,12 @@ private:
     double prefix_weight_ = 1.0;   // a particle of the prefix item as this many
     double pinned_weight_ = 0.0;   // > 0: that weight, not measured (tests)
     // A removal that moves this many survivors is split between two
-    // workers (pointwise_substep).
-    static constexpr uint32_t split_moves = 8192;
+    // workers (pointwise_substep), where no term writes a velocity (the
+    // update does nothing) or the store has split_force_min particles:
+    // with a force and fewer, the first worker's update leaves the columns
+    // in its cache, and the split had the other fetch half of them across
+    // (with buoyancy at 10^5, the CPUs far, 4% to 5% slower).
+    static constexpr uint32_t split_moves = 8192, split_force_min = uint32_t{1} << 18;
     // What a worker counted, summed after the parallel part: integers, so the
     // totals are the same for any split.
     struct alignas(64) WorkerCounts {  // a cache line each: updated a particle at a time

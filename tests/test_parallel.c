@@ -8,7 +8,8 @@
  * every job, and every job meets them waking) or spin through a whole step
  * (flame_set_thread_spin). Scenes large enough that every parallel part is
  * split: the wall (600 particles), a 12,000-particle flame with
- * Barnes-Hut, and a flame of light terms whose removals move many survivors.
+ * Barnes-Hut, and a flame of births and deaths alone whose removals move
+ * many survivors.
  */
 #include <math.h>
 #define _POSIX_C_SOURCE 200809L
@@ -222,12 +223,13 @@ static void test_big_flame_any_threads(void **state) {
 }
 
 /* Bad settings are refused by name and change nothing. */
-/* Light terms alone, lifetimes jittered, 10^5 particles: deaths scattered
- * among the oldest, so that each removal moves more than split_moves
- * survivors and two workers split it by columns (Simulation::pointwise_substep). */
+/* Births and deaths alone (no force), lifetimes jittered, 5x10^4 particles:
+ * deaths scattered among the oldest, so that each removal moves more than
+ * split_moves survivors and two workers split it by columns
+ * (Simulation::pointwise_substep; with a force only in a larger store). */
 static const char *const jittered_scene =
     "name = \"jittered\"\n"
-    "effects = [\"buoyancy\", \"temperature_fade\", \"wind\"]\n"
+    "effects = []\n"
     "[params]\n"
     "emit.rate = 200000.0\n"
     "particle.lifetime = 0.25\n"

@@ -649,8 +649,8 @@ constexpr int stage_evaluations[3][3] = {{1, 0, 0}, {1, 1, 0}, {1, 2, 1}};
 // jittered by half, 10^6 particles: 1.35x, split 2.12x; docs/performance.md,
 // Scenes of light terms). With a force, the worker that updated the oldest
 // has in its cache the columns that move, and the other fetches half of
-// them from it: with buoyancy at 10^5, the CPUs far, 4% to 5% slower than
-// the prefix item, the same near; so with a force only from split_force_min
+// them from it: with buoyancy or wind at 10^5, the CPUs far, 3% to 8%
+// slower than the prefix item, the same near; so with a force only from split_force_min
 // particles on, where the columns come from memory and the split gained
 // (buoyancy at 10^6, jitter 0.5: 1.85 -> 1.69 ms, near). A split only where
 // the prefix item did not fit a worker's share (its weight measured, the

@@ -244,7 +244,7 @@ private:
     // update does nothing) or the store has split_force_min particles:
     // with a force and fewer, the first worker's update leaves the columns
     // in its cache, and the split had the other fetch half of them across
-    // (with buoyancy at 10^5, the CPUs far, 4% to 5% slower).
+    // (with buoyancy or wind at 10^5, the CPUs far, 3% to 8% slower).
     static constexpr uint32_t split_moves = 8192, split_force_min = uint32_t{1} << 18;
     // What a worker counted, summed after the parallel part: integers, so the
     // totals are the same for any split.

@@ -789,6 +789,7 @@ void Simulation::pointwise_substep(double t0, double t1, uint32_t first) {
         removal = s.plan(deaths_[0]);
     }
     if (split && removal.moves > 0) {
+        ++split_removals_;
         // Item 0's worker took the census of the oldest (the first ranges
         // are its own): birth and lifetime are in its cache.
         tasks_->parallel_for(2, 1, [&](uint32_t b, uint32_t e, uint32_t) {

@@ -112,6 +112,10 @@ public:
     uint64_t bound_misses() const { return bound_misses_; }
     // Particle-substeps whose census the bound spared (tests: that it bounds).
     uint64_t census_spared() const { return census_spared_; }
+    // Substeps whose removal was split between two workers (tests: the
+    // default's choice), and the least store that splits with a force.
+    uint64_t split_removals() const { return split_removals_; }
+    static uint32_t split_store_with_force() { return split_force_min; }
     // The prefix that can hold the dead taken through its census, update
     // and removal as one item of the light pass's job: where no newborn can
     // die and it is at most one worker's share by its measured cost (-1,
@@ -280,7 +284,7 @@ private:
     bool front_pair_free_ = true;  // no pair of the store's columns went to the front by choice this step
     bool census_bound_ = true, check_bound_ = false;
     int prefix_mode_ = -1;
-    uint64_t bound_misses_ = 0, census_spared_ = 0;
+    uint64_t bound_misses_ = 0, census_spared_ = 0, split_removals_ = 0;
     VortexField field_;
     Vector<Emitter> emitters_;
     // A substep's births: emitter `emitter`'s particles k0 .. k0 + count - 1

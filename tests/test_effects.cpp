@@ -482,6 +482,37 @@ static void test_prefix_item(void **) {
     assert_int_equal(compared, 192);
 }
 
+// The default's choice of the removal's split (Simulation::pointwise_substep):
+// on two workers, with lifetimes jittered (over split_moves survivors moved a
+// removal), a store below split_force_min particles splits without a force
+// and not with buoyancy; one worker never splits, nor two without jitter
+// (nothing moves). No test of the same bits sees this choice.
+static void test_split_choice(void **) {
+    TaskSystem two;
+    two.use_pool(2);
+    for (uint32_t effects : {0u, uint32_t{FLAME_EFFECT_BUOYANCY}})
+        for (double jitter : {0.0, 0.5})
+            for (uint32_t threads = 1; threads <= 2; ++threads) {
+                Scene s = all_effects_scene();
+                s.effects = effects;
+                s.params[FLAME_PARAM_SIM_INTEGRATOR] = 0;
+                s.params[FLAME_PARAM_PARTICLE_LIFETIME] = 10.0 / 24;
+                s.params[FLAME_PARAM_PARTICLE_LIFETIME_JITTER] = jitter;
+                s.params[FLAME_PARAM_EMIT_RATE] = 120000;
+                s.params[FLAME_PARAM_EMIT_SIZE] = 0.3;
+                Simulation sim(s, 3, 65536);
+                if (threads == 2) {
+                    sim.reserve_workers(2);
+                    sim.set_tasks(two);
+                }
+                for (int i = 0; i < 20; ++i) sim.step(1.0 / 24);
+                assert_true(sim.particles().count > 40000 && sim.particles().count < Simulation::split_store_with_force());
+                const bool want = threads == 2 && jitter > 0.0 && effects == 0;
+                if (want) assert_true(sim.split_removals() > 5);
+                else assert_int_equal(sim.split_removals(), 0);
+            }
+}
+
 // The prefix item's weight: its ticks a particle against a particle born
 // before the substep alone, smoothed a quarter a pass, from 1 to max_weight, kept
 // where a pass had no range of either kind.
@@ -681,6 +712,7 @@ int main(void) {
         cmocka_unit_test(test_newborn_weight),
         cmocka_unit_test(test_census_bound),
         cmocka_unit_test(test_prefix_item),
+        cmocka_unit_test(test_split_choice),
         cmocka_unit_test(test_prefix_weight),
         cmocka_unit_test(test_emitters),
         cmocka_unit_test(test_transform),
